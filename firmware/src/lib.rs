@@ -1,0 +1,10 @@
+//! reckon: a calibrated inertial sensor from a Raspberry Pi 4 and a Waveshare Sense HAT (B)
+//! (TDK ICM-20948).
+//!
+//! The `reckon` binary is a thin wrapper around [`cli::main`]; every subcommand lives in
+//! [`commands`] so tests can drive it without a process.
+
+#![deny(unsafe_code, missing_docs)]
+
+pub mod cli;
+pub mod commands;

@@ -1,0 +1,9 @@
+//! Criterion benchmarks: streaming Allan deviation.
+#![expect(missing_docs, reason = "criterion's macros generate undocumented items")]
+
+use criterion::{Criterion, criterion_group, criterion_main};
+
+fn benches(_c: &mut Criterion) {}
+
+criterion_group!(all, benches);
+criterion_main!(all);

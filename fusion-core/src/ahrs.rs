@@ -1,0 +1,1 @@
+//! Quaternion AHRS with gyro-bias estimation, acceleration and magnetic rejection.

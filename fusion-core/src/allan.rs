@@ -1,0 +1,1 @@
+//! Allan deviation: streaming octave-tau accumulators.

@@ -1,0 +1,1 @@
+//! Gyro and accelerometer bias from still periods; six-position accelerometer calibration.

@@ -1,0 +1,1 @@
+//! Complementary filters for roll and pitch.

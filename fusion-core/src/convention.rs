@@ -1,0 +1,1 @@
+//! Frame conventions: body frame, ENU navigation frame, NED conversion helpers.

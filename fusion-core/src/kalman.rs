@@ -1,0 +1,1 @@
+//! A fixed-size linear Kalman filter over const-generic dimensions.

@@ -1,0 +1,1 @@
+//! Process-noise matrices from physical noise densities and the sample period.

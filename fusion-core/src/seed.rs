@@ -1,0 +1,1 @@
+//! The lab's own dead-reckoning models (`seed` presets), reproduced exactly.

@@ -1,0 +1,1 @@
+//! Stationarity detection from accelerometer and gyroscope windows.

@@ -1,0 +1,1 @@
+//! Roll, pitch and tilt-from-level from the accelerometer.

@@ -1,0 +1,1063 @@
+//! The canonical trace format, shared by the simulator, recording and replay.
+//!
+//! A trace is a EuRoC-style IMU CSV (the format Kalibr and VIO datasets read) plus a JSON
+//! sidecar `<name>.json` beside it. The CSV header is
+//!
+//! ```text
+//! #timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]
+//! ```
+//!
+//! optionally followed by the magnetometer (`m_RS_S_x [uT]`, `m_RS_S_y [uT]`, `m_RS_S_z [uT]`)
+//! and the die temperature (`temp_S [degC]`). Timestamps are integer nanoseconds; all vectors
+//! are in the body frame of the ICM-20948 as printed on the Sense HAT (B) (the magnetometer
+//! already mapped from the AK09916's own axes into that frame).
+//!
+//! Ground truth from the simulator goes in a second CSV, `<name>.truth.csv` (see
+//! [`TruthSample`]), one row per IMU row.
+//!
+//! Every error names the file and, for a malformed row, the line.
+//!
+//! ```
+//! use host_sim::trace::{ImuSample, TraceReader, TraceWriter, Columns};
+//!
+//! let mut buf = Vec::new();
+//! let mut w = TraceWriter::new(&mut buf, Columns::default()).unwrap();
+//! w.write(&ImuSample::new(0, [0.0; 3], [0.0, 0.0, 9.80665])).unwrap();
+//! w.write(&ImuSample::new(10_000_000, [0.01, 0.0, 0.0], [0.0, 0.0, 9.8])).unwrap();
+//! drop(w);
+//!
+//! let r = TraceReader::new(buf.as_slice(), "mem.csv").unwrap();
+//! let rows: Vec<ImuSample> = r.collect::<Result<_, _>>().unwrap();
+//! assert_eq!(rows.len(), 2);
+//! assert_eq!(rows[1].gyro_rad_s[0], 0.01);
+//! ```
+
+use std::fmt;
+use std::fs::File;
+use std::io::{self, BufReader, BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Deserializer, Serialize};
+use serde_json::{Map, Value};
+
+/// Standard gravity, m/s², as the traces use it.
+pub const G_MPS2: f64 = 9.80665;
+
+/// The seven columns every trace has, in order.
+pub const BASE_COLUMNS: [&str; 7] = [
+    "#timestamp [ns]",
+    "w_RS_S_x [rad s^-1]",
+    "w_RS_S_y [rad s^-1]",
+    "w_RS_S_z [rad s^-1]",
+    "a_RS_S_x [m s^-2]",
+    "a_RS_S_y [m s^-2]",
+    "a_RS_S_z [m s^-2]",
+];
+/// Optional magnetometer columns, µT, body frame.
+pub const MAG_COLUMNS: [&str; 3] = ["m_RS_S_x [uT]", "m_RS_S_y [uT]", "m_RS_S_z [uT]"];
+/// Optional die-temperature column, °C.
+pub const TEMP_COLUMN: &str = "temp_S [degC]";
+
+/// Which optional columns a trace carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Columns {
+    /// Magnetometer, µT.
+    pub mag: bool,
+    /// Die temperature, °C.
+    pub temp: bool,
+}
+
+impl Columns {
+    /// Number of CSV columns.
+    #[must_use]
+    pub fn count(self) -> usize {
+        7 + if self.mag { 3 } else { 0 } + usize::from(self.temp)
+    }
+
+    /// The header fields in order.
+    #[must_use]
+    pub fn header(self) -> Vec<&'static str> {
+        let mut h = BASE_COLUMNS.to_vec();
+        if self.mag {
+            h.extend(MAG_COLUMNS);
+        }
+        if self.temp {
+            h.push(TEMP_COLUMN);
+        }
+        h
+    }
+}
+
+/// One IMU sample of a trace.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ImuSample {
+    /// Time, ns (usually from the first sample).
+    pub t_ns: i64,
+    /// Angular rate, rad/s, body frame.
+    pub gyro_rad_s: [f64; 3],
+    /// Specific force, m/s², body frame (reads +9.81 on z when the board lies flat).
+    pub accel_mps2: [f64; 3],
+    /// Magnetic field, µT, body frame, when the trace has it.
+    pub mag_ut: Option<[f64; 3]>,
+    /// Die temperature, °C, when the trace has it.
+    pub temp_c: Option<f64>,
+}
+
+impl ImuSample {
+    /// A 6-axis sample.
+    #[must_use]
+    pub fn new(t_ns: i64, gyro_rad_s: [f64; 3], accel_mps2: [f64; 3]) -> Self {
+        Self {
+            t_ns,
+            gyro_rad_s,
+            accel_mps2,
+            mag_ut: None,
+            temp_c: None,
+        }
+    }
+
+    /// Time in seconds.
+    #[must_use]
+    pub fn t_s(&self) -> f64 {
+        self.t_ns as f64 * 1e-9
+    }
+
+    /// True when the six IMU values equal `other`'s exactly (a poller faster than the sensor
+    /// read the same registers twice).
+    #[must_use]
+    pub fn same_imu_values(&self, other: &Self) -> bool {
+        self.gyro_rad_s == other.gyro_rad_s && self.accel_mps2 == other.accel_mps2
+    }
+}
+
+/// What went wrong in a trace file.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum TraceErrorKind {
+    /// Reading or writing failed.
+    Io(io::Error),
+    /// The file is empty or its first line is not a trace header.
+    MissingHeader(String),
+    /// A header column is not one of the known ones, or is out of order.
+    BadHeader(String),
+    /// A row has the wrong number of fields.
+    ColumnCount {
+        /// Fields the header promises.
+        expected: usize,
+        /// Fields found.
+        found: usize,
+    },
+    /// A field is not a number.
+    NotANumber {
+        /// Column name.
+        column: &'static str,
+        /// The text found.
+        value: String,
+    },
+    /// A field is NaN or infinite.
+    NotFinite {
+        /// Column name.
+        column: &'static str,
+    },
+    /// A timestamp is earlier than the row before it.
+    TimeBackwards {
+        /// Previous timestamp, ns.
+        previous_ns: i64,
+        /// This row's timestamp, ns.
+        t_ns: i64,
+    },
+    /// The sidecar is not valid JSON or has a field of the wrong type.
+    Sidecar(serde_json::Error),
+    /// The CSV layer failed (e.g. invalid UTF-8).
+    Csv(String),
+}
+
+impl fmt::Display for TraceErrorKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Io(e) => write!(f, "{e}"),
+            Self::MissingHeader(found) => write!(
+                f,
+                "expected a header starting with `#timestamp [ns]`, found {found:?}"
+            ),
+            Self::BadHeader(msg) => write!(f, "bad header: {msg}"),
+            Self::ColumnCount { expected, found } => {
+                write!(f, "expected {expected} columns, found {found}")
+            }
+            Self::NotANumber { column, value } => {
+                write!(f, "column `{column}`: {value:?} is not a number")
+            }
+            Self::NotFinite { column } => write!(f, "column `{column}`: value is not finite"),
+            Self::TimeBackwards { previous_ns, t_ns } => write!(
+                f,
+                "time goes backwards: {t_ns} ns after {previous_ns} ns on the previous row"
+            ),
+            Self::Sidecar(e) => write!(f, "sidecar: {e}"),
+            Self::Csv(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+/// An error in a trace file, naming the file and (for a row) the 1-based line.
+#[derive(Debug)]
+pub struct TraceError {
+    /// The file.
+    pub path: PathBuf,
+    /// The 1-based line, when the error is in a row.
+    pub line: Option<u64>,
+    /// What went wrong.
+    pub kind: TraceErrorKind,
+}
+
+impl TraceError {
+    fn new(path: &Path, line: Option<u64>, kind: TraceErrorKind) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            line,
+            kind,
+        }
+    }
+}
+
+impl fmt::Display for TraceError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            Some(line) => write!(f, "{}:{line}: {}", self.path.display(), self.kind),
+            None => write!(f, "{}: {}", self.path.display(), self.kind),
+        }
+    }
+}
+
+impl std::error::Error for TraceError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match &self.kind {
+            TraceErrorKind::Io(e) => Some(e),
+            TraceErrorKind::Sidecar(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+fn column_name(columns: Columns, index: usize) -> &'static str {
+    match index {
+        0..7 => BASE_COLUMNS[index],
+        7..10 if columns.mag => MAG_COLUMNS[index - 7],
+        _ => TEMP_COLUMN,
+    }
+}
+
+/// Parses the header line into the optional columns it announces.
+fn parse_header(fields: &[&str]) -> Result<Columns, TraceErrorKind> {
+    let first = fields.first().copied().unwrap_or("");
+    if !first.trim().starts_with("#timestamp") {
+        return Err(TraceErrorKind::MissingHeader(fields.join(",")));
+    }
+    if fields.len() < 7 {
+        return Err(TraceErrorKind::BadHeader(format!(
+            "expected at least the 7 IMU columns, found {}",
+            fields.len()
+        )));
+    }
+    let names: Vec<&str> = fields.iter().map(|f| f.trim()).collect();
+    for (i, (got, want)) in names.iter().zip(BASE_COLUMNS).enumerate().skip(1) {
+        if *got != want {
+            return Err(TraceErrorKind::BadHeader(format!(
+                "column {} is `{got}`, expected `{want}`",
+                i + 1
+            )));
+        }
+    }
+    let rest = &names[7..];
+    let columns = match rest {
+        [] => Columns::default(),
+        [t] if *t == TEMP_COLUMN => Columns {
+            mag: false,
+            temp: true,
+        },
+        [x, y, z] if [*x, *y, *z] == MAG_COLUMNS => Columns {
+            mag: true,
+            temp: false,
+        },
+        [x, y, z, t] if [*x, *y, *z] == MAG_COLUMNS && *t == TEMP_COLUMN => Columns {
+            mag: true,
+            temp: true,
+        },
+        _ => {
+            return Err(TraceErrorKind::BadHeader(format!(
+                "unknown optional columns {rest:?}; expected {MAG_COLUMNS:?} and/or `{TEMP_COLUMN}`"
+            )));
+        }
+    };
+    Ok(columns)
+}
+
+/// Streams the rows of a trace CSV, checking each one.
+///
+/// Yields `Err` for a malformed row and carries on with the next one, so a caller can choose
+/// to stop at the first error ([`Iterator::collect`] into a `Result`) or to skip bad rows.
+pub struct TraceReader<R: Read> {
+    path: PathBuf,
+    columns: Columns,
+    records: csv::StringRecordsIntoIter<R>,
+    previous_ns: Option<i64>,
+}
+
+impl TraceReader<BufReader<File>> {
+    /// Opens a trace CSV and reads its header.
+    ///
+    /// # Errors
+    /// The file cannot be opened, or its first line is not a trace header.
+    pub fn open(path: impl AsRef<Path>) -> Result<Self, TraceError> {
+        let path = path.as_ref();
+        let file =
+            File::open(path).map_err(|e| TraceError::new(path, None, TraceErrorKind::Io(e)))?;
+        Self::new(BufReader::with_capacity(1 << 16, file), path)
+    }
+}
+
+impl<R: Read> TraceReader<R> {
+    /// Reads the header from `reader`; `path` is used in error messages.
+    ///
+    /// # Errors
+    /// The input is empty or its first line is not a trace header.
+    pub fn new(reader: R, path: impl AsRef<Path>) -> Result<Self, TraceError> {
+        let path = path.as_ref().to_path_buf();
+        let mut records = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .comment(None)
+            .from_reader(reader)
+            .into_records();
+        let header = match records.next() {
+            None => {
+                return Err(TraceError::new(
+                    &path,
+                    Some(1),
+                    TraceErrorKind::MissingHeader(String::new()),
+                ));
+            }
+            Some(Err(e)) => return Err(csv_error(&path, &e)),
+            Some(Ok(h)) => h,
+        };
+        let fields: Vec<&str> = header.iter().collect();
+        let columns = parse_header(&fields).map_err(|k| TraceError::new(&path, Some(1), k))?;
+        Ok(Self {
+            path,
+            columns,
+            records,
+            previous_ns: None,
+        })
+    }
+
+    /// The optional columns this trace has.
+    #[must_use]
+    pub fn columns(&self) -> Columns {
+        self.columns
+    }
+
+    /// The file name used in errors.
+    #[must_use]
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn parse_row(&mut self, record: &csv::StringRecord) -> Result<ImuSample, TraceError> {
+        let line = record.position().map(csv::Position::line);
+        let err = |kind| TraceError::new(&self.path, line, kind);
+        let expected = self.columns.count();
+        if record.len() != expected {
+            return Err(err(TraceErrorKind::ColumnCount {
+                expected,
+                found: record.len(),
+            }));
+        }
+        let t_text = &record[0];
+        let t_ns: i64 = t_text.parse().map_err(|_| {
+            err(TraceErrorKind::NotANumber {
+                column: BASE_COLUMNS[0],
+                value: t_text.to_owned(),
+            })
+        })?;
+        let mut values = [0.0_f64; 11];
+        for (i, text) in record.iter().enumerate().skip(1) {
+            let column = column_name(self.columns, i);
+            let v: f64 = text.parse().map_err(|_| {
+                err(TraceErrorKind::NotANumber {
+                    column,
+                    value: text.to_owned(),
+                })
+            })?;
+            if !v.is_finite() {
+                return Err(err(TraceErrorKind::NotFinite { column }));
+            }
+            values[i] = v;
+        }
+        if let Some(previous_ns) = self.previous_ns
+            && t_ns < previous_ns
+        {
+            return Err(err(TraceErrorKind::TimeBackwards { previous_ns, t_ns }));
+        }
+        self.previous_ns = Some(t_ns);
+        let mag_ut = self.columns.mag.then(|| [values[7], values[8], values[9]]);
+        let temp_c = self.columns.temp.then(|| values[expected - 1]);
+        Ok(ImuSample {
+            t_ns,
+            gyro_rad_s: [values[1], values[2], values[3]],
+            accel_mps2: [values[4], values[5], values[6]],
+            mag_ut,
+            temp_c,
+        })
+    }
+}
+
+fn csv_error(path: &Path, e: &csv::Error) -> TraceError {
+    let line = e.position().map(csv::Position::line);
+    let kind = match e.kind() {
+        csv::ErrorKind::Io(io) => TraceErrorKind::Io(io::Error::new(io.kind(), io.to_string())),
+        _ => TraceErrorKind::Csv(e.to_string()),
+    };
+    TraceError::new(path, line, kind)
+}
+
+impl<R: Read> Iterator for TraceReader<R> {
+    type Item = Result<ImuSample, TraceError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            let record = match self.records.next()? {
+                Ok(r) => r,
+                Err(e) => return Some(Err(csv_error(&self.path, &e))),
+            };
+            // Blank lines carry no sample.
+            if record.len() == 1 && record[0].is_empty() {
+                continue;
+            }
+            return Some(self.parse_row(&record));
+        }
+    }
+}
+
+/// Writes trace rows in the canonical format.
+///
+/// Floats are written in Rust's shortest round-trip form, so a written trace reads back
+/// bit-identical and the same input always gives byte-identical files.
+pub struct TraceWriter<W: Write> {
+    out: W,
+    columns: Columns,
+    line: String,
+}
+
+impl TraceWriter<BufWriter<File>> {
+    /// Creates `path` (failing if it exists, so a recording is never overwritten by accident)
+    /// and writes the header.
+    ///
+    /// # Errors
+    /// The file exists or cannot be created.
+    pub fn create_new(path: impl AsRef<Path>, columns: Columns) -> Result<Self, TraceError> {
+        let path = path.as_ref();
+        let file = File::options()
+            .write(true)
+            .create_new(true)
+            .open(path)
+            .map_err(|e| TraceError::new(path, None, TraceErrorKind::Io(e)))?;
+        Self::new(BufWriter::new(file), columns)
+            .map_err(|e| TraceError::new(path, None, TraceErrorKind::Io(e)))
+    }
+}
+
+impl<W: Write> TraceWriter<W> {
+    /// Writes the header for `columns` to `out`.
+    ///
+    /// # Errors
+    /// Writing fails.
+    pub fn new(mut out: W, columns: Columns) -> io::Result<Self> {
+        writeln!(out, "{}", columns.header().join(","))?;
+        Ok(Self {
+            out,
+            columns,
+            line: String::with_capacity(256),
+        })
+    }
+
+    /// The optional columns written.
+    #[must_use]
+    pub fn columns(&self) -> Columns {
+        self.columns
+    }
+
+    /// Writes one row. Optional values the sample lacks are written as `nan` only if the
+    /// trace was created with that column; prefer creating the writer with the right columns.
+    ///
+    /// # Errors
+    /// Writing fails.
+    pub fn write(&mut self, s: &ImuSample) -> io::Result<()> {
+        use fmt::Write as _;
+        let line = &mut self.line;
+        line.clear();
+        let _ = write!(line, "{}", s.t_ns);
+        for v in s.gyro_rad_s.iter().chain(&s.accel_mps2) {
+            let _ = write!(line, ",{v}");
+        }
+        if self.columns.mag {
+            for v in s.mag_ut.unwrap_or([f64::NAN; 3]) {
+                let _ = write!(line, ",{v}");
+            }
+        }
+        if self.columns.temp {
+            let _ = write!(line, ",{}", s.temp_c.unwrap_or(f64::NAN));
+        }
+        line.push('\n');
+        self.out.write_all(line.as_bytes())
+    }
+
+    /// Flushes buffered rows to the underlying writer (and, for a file, to the OS).
+    ///
+    /// # Errors
+    /// Writing fails.
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+
+    /// Flushes and returns the underlying writer.
+    ///
+    /// # Errors
+    /// Flushing fails.
+    pub fn into_inner(mut self) -> io::Result<W> {
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}
+
+/// Ground truth for one sample, as the simulator knows it.
+///
+/// The navigation frame is ENU (x east, y north, z up); `q_nb` rotates body-frame vectors
+/// into it. Written to `<name>.truth.csv` with the header [`TRUTH_COLUMNS`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TruthSample {
+    /// Time, ns, matching the IMU row.
+    pub t_ns: i64,
+    /// Position, m, navigation frame (ENU).
+    pub position_m: [f64; 3],
+    /// Velocity, m/s, navigation frame (ENU).
+    pub velocity_mps: [f64; 3],
+    /// Orientation, unit quaternion `[w, x, y, z]`, body → navigation.
+    pub q_nb: [f64; 4],
+    /// True angular rate, rad/s, body frame.
+    pub gyro_rad_s: [f64; 3],
+    /// True specific force, m/s², body frame.
+    pub accel_mps2: [f64; 3],
+}
+
+/// Header of a ground-truth CSV.
+pub const TRUTH_COLUMNS: [&str; 17] = [
+    "#timestamp [ns]",
+    "p_x [m]",
+    "p_y [m]",
+    "p_z [m]",
+    "v_x [m s^-1]",
+    "v_y [m s^-1]",
+    "v_z [m s^-1]",
+    "q_w []",
+    "q_x []",
+    "q_y []",
+    "q_z []",
+    "w_x [rad s^-1]",
+    "w_y [rad s^-1]",
+    "w_z [rad s^-1]",
+    "f_x [m s^-2]",
+    "f_y [m s^-2]",
+    "f_z [m s^-2]",
+];
+
+/// The truth file that belongs to a trace: `a/b.csv` → `a/b.truth.csv`.
+#[must_use]
+pub fn truth_path(trace_csv: &Path) -> PathBuf {
+    trace_csv.with_extension("truth.csv")
+}
+
+/// The sidecar that belongs to a trace: `a/b.csv` → `a/b.json`.
+#[must_use]
+pub fn sidecar_path(trace_csv: &Path) -> PathBuf {
+    trace_csv.with_extension("json")
+}
+
+/// Writes ground-truth rows.
+pub struct TruthWriter<W: Write> {
+    out: W,
+    line: String,
+}
+
+impl<W: Write> TruthWriter<W> {
+    /// Writes the header.
+    ///
+    /// # Errors
+    /// Writing fails.
+    pub fn new(mut out: W) -> io::Result<Self> {
+        writeln!(out, "{}", TRUTH_COLUMNS.join(","))?;
+        Ok(Self {
+            out,
+            line: String::with_capacity(384),
+        })
+    }
+
+    /// Writes one row.
+    ///
+    /// # Errors
+    /// Writing fails.
+    pub fn write(&mut self, s: &TruthSample) -> io::Result<()> {
+        use fmt::Write as _;
+        let line = &mut self.line;
+        line.clear();
+        let _ = write!(line, "{}", s.t_ns);
+        let values = s
+            .position_m
+            .iter()
+            .chain(&s.velocity_mps)
+            .chain(&s.q_nb)
+            .chain(&s.gyro_rad_s)
+            .chain(&s.accel_mps2);
+        for v in values {
+            let _ = write!(line, ",{v}");
+        }
+        line.push('\n');
+        self.out.write_all(line.as_bytes())
+    }
+
+    /// Flushes and returns the underlying writer.
+    ///
+    /// # Errors
+    /// Flushing fails.
+    pub fn into_inner(mut self) -> io::Result<W> {
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}
+
+/// Reads a whole ground-truth CSV.
+///
+/// # Errors
+/// The file cannot be read, or a row is malformed (the error names the line).
+pub fn read_truth(path: impl AsRef<Path>) -> Result<Vec<TruthSample>, TraceError> {
+    let path = path.as_ref();
+    let file = File::open(path).map_err(|e| TraceError::new(path, None, TraceErrorKind::Io(e)))?;
+    let mut records = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(BufReader::new(file))
+        .into_records();
+    match records.next() {
+        Some(Ok(h)) if h.iter().eq(TRUTH_COLUMNS.iter().copied()) => {}
+        Some(Ok(h)) => {
+            return Err(TraceError::new(
+                path,
+                Some(1),
+                TraceErrorKind::BadHeader(format!(
+                    "expected the truth header {TRUTH_COLUMNS:?}, found {:?}",
+                    h.iter().collect::<Vec<_>>()
+                )),
+            ));
+        }
+        Some(Err(e)) => return Err(csv_error(path, &e)),
+        None => {
+            return Err(TraceError::new(
+                path,
+                Some(1),
+                TraceErrorKind::MissingHeader(String::new()),
+            ));
+        }
+    }
+    let mut out = Vec::new();
+    for record in records {
+        let record = record.map_err(|e| csv_error(path, &e))?;
+        let line = record.position().map(csv::Position::line);
+        let err = |kind| TraceError::new(path, line, kind);
+        if record.len() != TRUTH_COLUMNS.len() {
+            return Err(err(TraceErrorKind::ColumnCount {
+                expected: TRUTH_COLUMNS.len(),
+                found: record.len(),
+            }));
+        }
+        let t_ns = record[0].parse().map_err(|_| {
+            err(TraceErrorKind::NotANumber {
+                column: TRUTH_COLUMNS[0],
+                value: record[0].into(),
+            })
+        })?;
+        let mut v = [0.0; 16];
+        for (i, slot) in v.iter_mut().enumerate() {
+            let text = &record[i + 1];
+            *slot = text.parse().map_err(|_| {
+                err(TraceErrorKind::NotANumber {
+                    column: TRUTH_COLUMNS[i + 1],
+                    value: text.into(),
+                })
+            })?;
+        }
+        out.push(TruthSample {
+            t_ns,
+            position_m: [v[0], v[1], v[2]],
+            velocity_mps: [v[3], v[4], v[5]],
+            q_nb: [v[6], v[7], v[8], v[9]],
+            gyro_rad_s: [v[10], v[11], v[12]],
+            accel_mps2: [v[13], v[14], v[15]],
+        });
+    }
+    Ok(out)
+}
+
+/// Accepts a number, or anything else (a note such as `"unknown"`) as `None`.
+fn lenient_f64<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    Ok(Value::deserialize(d)?.as_f64())
+}
+
+/// Accepts a boolean, or anything else (a note such as `"unknown"`) as `None`.
+fn lenient_bool<'de, D: Deserializer<'de>>(d: D) -> Result<Option<bool>, D::Error> {
+    Ok(Value::deserialize(d)?.as_bool())
+}
+
+/// What is known of where the board went during a trace.
+///
+/// Real recordings state their ground truth in words as often as in numbers; fields that
+/// are not numbers (e.g. `"unknown"`) read as `None`, and everything else is kept in `extra`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct GroundTruth {
+    /// Path shape: `there_and_back`, `repeated_there_and_back`, `one_way`, `square`,
+    /// `tilt`, `stationary`, ...
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<String>,
+    /// The leg or side length, m.
+    #[serde(
+        default,
+        deserialize_with = "lenient_f64",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub distance_m: Option<f64>,
+    /// Whether the board ends where it started.
+    #[serde(
+        default,
+        deserialize_with = "lenient_bool",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub returns_to_start: Option<bool>,
+    /// Total path length, m.
+    #[serde(
+        default,
+        deserialize_with = "lenient_f64",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub distance_travelled_m: Option<f64>,
+    /// Final tilt, degrees, for tilt recordings.
+    #[serde(
+        default,
+        deserialize_with = "lenient_f64",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub tilt_deg: Option<f64>,
+    /// How sure the source is (`documented`, `file_name`, `simulated`, ...).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub confidence: Option<String>,
+    /// Everything else the sidecar says about the truth.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+/// The JSON sidecar `<name>.json` beside a trace.
+///
+/// Only the fields the tools act on are typed; every other field (provenance, statistics,
+/// notes) is kept in `extra` and written back unchanged.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Sidecar {
+    /// Trace name (the CSV's stem).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// Scenario, e.g. `there_and_back_1d` or the simulator's scenario name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<String>,
+    /// Sample rate of the rows, Hz.
+    #[serde(
+        default,
+        deserialize_with = "lenient_f64",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub rate_hz: Option<f64>,
+    /// The course's recorder subtracted its start-up mean and nominal gravity was added back
+    /// on z: the accelerometer bias and start-up tilt are gone from this trace.
+    #[serde(
+        default,
+        deserialize_with = "lenient_bool",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub gravity_restored: Option<bool>,
+    /// Where the board went.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ground_truth: Option<GroundTruth>,
+    /// Everything else.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+impl Sidecar {
+    /// Reads a sidecar file.
+    ///
+    /// # Errors
+    /// The file cannot be read or is not a JSON object of the right shape.
+    pub fn read(path: impl AsRef<Path>) -> Result<Self, TraceError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| TraceError::new(path, None, TraceErrorKind::Io(e)))?;
+        serde_json::from_str(&text).map_err(|e| {
+            let line = Some(e.line() as u64);
+            TraceError::new(path, line, TraceErrorKind::Sidecar(e))
+        })
+    }
+
+    /// Writes the sidecar atomically: to a temporary file beside it, then renamed into place,
+    /// so a reader never sees half a sidecar.
+    ///
+    /// # Errors
+    /// Writing or renaming fails.
+    pub fn write_atomic(&self, path: impl AsRef<Path>) -> Result<(), TraceError> {
+        let path = path.as_ref();
+        let io_err = |e| TraceError::new(path, None, TraceErrorKind::Io(e));
+        let mut tmp = path.as_os_str().to_owned();
+        tmp.push(".tmp");
+        let tmp = PathBuf::from(tmp);
+        let text = serde_json::to_string_pretty(self)
+            .map_err(|e| TraceError::new(path, None, TraceErrorKind::Sidecar(e)))?;
+        let mut f = File::create(&tmp).map_err(io_err)?;
+        f.write_all(text.as_bytes()).map_err(io_err)?;
+        f.write_all(b"\n").map_err(io_err)?;
+        f.sync_all().map_err(io_err)?;
+        std::fs::rename(&tmp, path).map_err(io_err)
+    }
+}
+
+/// A whole trace in memory: its rows and, when present, its sidecar.
+#[derive(Debug, Clone, Default)]
+pub struct Trace {
+    /// The CSV file it came from.
+    pub path: PathBuf,
+    /// Optional columns present.
+    pub columns: Columns,
+    /// The rows, in file order.
+    pub samples: Vec<ImuSample>,
+    /// `<name>.json`, if it exists beside the CSV.
+    pub sidecar: Option<Sidecar>,
+}
+
+impl Trace {
+    /// Reads a trace CSV and, if present, its sidecar. Stops at the first malformed row.
+    ///
+    /// # Errors
+    /// The CSV cannot be read or has a malformed row (the error names file and line), or the
+    /// sidecar exists but is not valid.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, TraceError> {
+        let path = path.as_ref();
+        let reader = TraceReader::open(path)?;
+        let columns = reader.columns();
+        let samples = reader.collect::<Result<Vec<_>, _>>()?;
+        let side = sidecar_path(path);
+        let sidecar = if side.exists() {
+            Some(Sidecar::read(&side)?)
+        } else {
+            None
+        };
+        Ok(Self {
+            path: path.to_path_buf(),
+            columns,
+            samples,
+            sidecar,
+        })
+    }
+
+    /// Median interval between consecutive rows, s (0 for fewer than two rows).
+    #[must_use]
+    pub fn median_period_s(&self) -> f64 {
+        let mut dt: Vec<i64> = self
+            .samples
+            .windows(2)
+            .map(|w| w[1].t_ns - w[0].t_ns)
+            .collect();
+        if dt.is_empty() {
+            return 0.0;
+        }
+        let mid = dt.len() / 2;
+        let (_, m, _) = dt.select_nth_unstable(mid);
+        *m as f64 * 1e-9
+    }
+
+    /// Duration from the first to the last row, s.
+    #[must_use]
+    pub fn duration_s(&self) -> f64 {
+        match (self.samples.first(), self.samples.last()) {
+            (Some(a), Some(b)) => (b.t_ns - a.t_ns) as f64 * 1e-9,
+            _ => 0.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEADER: &str = "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]";
+
+    fn read(text: &str) -> Result<Vec<ImuSample>, TraceError> {
+        TraceReader::new(text.as_bytes(), "t.csv")?.collect()
+    }
+
+    #[test]
+    fn reads_rows_and_optional_columns() {
+        let text = format!(
+            "{HEADER},m_RS_S_x [uT],m_RS_S_y [uT],m_RS_S_z [uT],temp_S [degC]\n\
+             0,0.1,0.2,0.3,1,2,3,10,20,30,25.5\r\n\
+             \n\
+             5,-0.1,-0.2,-0.3,-1,-2,-3,-10,-20,-30,26\n"
+        );
+        let rows = read(&text).unwrap();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].gyro_rad_s, [0.1, 0.2, 0.3]);
+        assert_eq!(rows[0].accel_mps2, [1.0, 2.0, 3.0]);
+        assert_eq!(rows[0].mag_ut, Some([10.0, 20.0, 30.0]));
+        assert_eq!(rows[0].temp_c, Some(25.5));
+        assert_eq!(rows[1].t_ns, 5);
+        assert_eq!(rows[1].mag_ut, Some([-10.0, -20.0, -30.0]));
+    }
+
+    #[test]
+    fn errors_name_file_line_and_column() {
+        let e = read(&format!("{HEADER}\n0,0,0,0,0,0,9.8\n1,0,0,0,0,0\n")).unwrap_err();
+        assert_eq!(e.to_string(), "t.csv:3: expected 7 columns, found 6");
+
+        let e = read(&format!("{HEADER}\n0,0,0,0,0,abc,9.8\n")).unwrap_err();
+        assert_eq!(e.line, Some(2));
+        assert!(e.to_string().contains("a_RS_S_y [m s^-2]"), "{e}");
+        assert!(e.to_string().contains("\"abc\""), "{e}");
+
+        let e = read(&format!("{HEADER}\n10,0,0,0,0,0,9.8\n9,0,0,0,0,0,9.8\n")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.csv:3: time goes backwards: 9 ns after 10 ns on the previous row"
+        );
+
+        let e = read(&format!("{HEADER}\n0.5,0,0,0,0,0,9.8\n")).unwrap_err();
+        assert!(e.to_string().contains("#timestamp [ns]"), "{e}");
+
+        let e = read(&format!("{HEADER}\n0,0,0,0,0,inf,9.8\n")).unwrap_err();
+        assert!(e.to_string().contains("not finite"), "{e}");
+    }
+
+    #[test]
+    fn rejects_bad_headers() {
+        let e = read("").unwrap_err();
+        assert!(matches!(e.kind, TraceErrorKind::MissingHeader(_)));
+        let e = read("time,ax,ay\n").unwrap_err();
+        assert_eq!(e.line, Some(1));
+        let e = read(&format!("{HEADER},extra\n")).unwrap_err();
+        assert!(e.to_string().contains("unknown optional columns"), "{e}");
+        let swapped = HEADER.replace("w_RS_S_x", "w_RS_S_q");
+        assert!(read(&swapped).is_err());
+    }
+
+    #[test]
+    fn equal_timestamps_are_allowed() {
+        let rows = read(&format!("{HEADER}\n1,0,0,0,0,0,9.8\n1,0,0,0,0,0,9.8\n")).unwrap();
+        assert!(rows[0].same_imu_values(&rows[1]));
+    }
+
+    #[test]
+    fn writer_round_trips_bit_exactly() {
+        let samples = [
+            ImuSample {
+                t_ns: 0,
+                gyro_rad_s: [0.1, -1e-9, 3.0],
+                accel_mps2: [0.0, -0.0, 9.80665],
+                mag_ut: Some([12.5, -3.25, 40.0]),
+                temp_c: Some(24.123_456_789),
+            },
+            ImuSample {
+                t_ns: 9_999_999_999,
+                gyro_rad_s: [f64::MIN_POSITIVE, 1.0 / 3.0, -2.0 / 7.0],
+                accel_mps2: [1e300, -1e-300, 0.1 + 0.2],
+                mag_ut: Some([0.0; 3]),
+                temp_c: Some(-40.0),
+            },
+        ];
+        let mut w = TraceWriter::new(
+            Vec::new(),
+            Columns {
+                mag: true,
+                temp: true,
+            },
+        )
+        .unwrap();
+        for s in &samples {
+            w.write(s).unwrap();
+        }
+        let bytes = w.into_inner().unwrap();
+        let back = read(std::str::from_utf8(&bytes).unwrap()).unwrap();
+        assert_eq!(back, samples);
+    }
+
+    #[test]
+    fn truth_round_trips_and_checks_header() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.truth.csv");
+        let s = TruthSample {
+            t_ns: 7,
+            position_m: [1.0, 2.0, 3.0],
+            velocity_mps: [0.1, 0.2, 0.3],
+            q_nb: [1.0, 0.0, 0.0, 0.0],
+            gyro_rad_s: [0.0, 0.0, 0.5],
+            accel_mps2: [0.0, 0.0, G_MPS2],
+        };
+        let mut w = TruthWriter::new(File::create(&path).unwrap()).unwrap();
+        w.write(&s).unwrap();
+        w.into_inner().unwrap();
+        assert_eq!(read_truth(&path).unwrap(), vec![s]);
+        assert_eq!(truth_path(Path::new("a/b.csv")), Path::new("a/b.truth.csv"));
+
+        std::fs::write(&path, "#timestamp [ns],p_x [m]\n").unwrap();
+        let e = read_truth(&path).unwrap_err();
+        assert_eq!(e.line, Some(1));
+    }
+
+    #[test]
+    fn sidecar_keeps_unknown_fields_and_reads_words_as_none() {
+        let json = r#"{"name":"x","rate_hz":99.3,"gravity_restored":true,
+            "ground_truth":{"path":"there_and_back","distance_m":"unknown","returns_to_start":true,"source":"file name"},
+            "team":"abc"}"#;
+        let s: Sidecar = serde_json::from_str(json).unwrap();
+        let gt = s.ground_truth.as_ref().unwrap();
+        assert_eq!(gt.distance_m, None);
+        assert_eq!(gt.returns_to_start, Some(true));
+        assert_eq!(gt.extra["source"], "file name");
+        assert_eq!(s.extra["team"], "abc");
+
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.json");
+        s.write_atomic(&p).unwrap();
+        assert_eq!(Sidecar::read(&p).unwrap().extra["team"], "abc");
+        assert!(!dir.path().join("x.json.tmp").exists());
+
+        std::fs::write(&p, "{\n\"rate_hz\": 1,\n oops").unwrap();
+        let e = Sidecar::read(&p).unwrap_err();
+        assert_eq!(e.line, Some(3), "{e}");
+    }
+
+    #[test]
+    fn create_new_never_overwrites() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.csv");
+        TraceWriter::create_new(&p, Columns::default())
+            .unwrap()
+            .into_inner()
+            .unwrap();
+        let e = TraceWriter::create_new(&p, Columns::default())
+            .err()
+            .unwrap();
+        assert!(e.to_string().starts_with(&p.display().to_string()), "{e}");
+    }
+}
