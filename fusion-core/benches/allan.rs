@@ -1,5 +1,8 @@
 //! Criterion benchmarks: streaming Allan deviation.
-#![expect(missing_docs, reason = "criterion's macros generate undocumented items")]
+#![expect(
+    missing_docs,
+    reason = "criterion's macros generate undocumented items"
+)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
 

@@ -1,5 +1,8 @@
 //! Criterion benchmarks: tilt, complementary filter and AHRS updates.
-#![expect(missing_docs, reason = "criterion's macros generate undocumented items")]
+#![expect(
+    missing_docs,
+    reason = "criterion's macros generate undocumented items"
+)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
