@@ -2,9 +2,16 @@
 //! (TDK ICM-20948).
 //!
 //! The `reckon` binary is a thin wrapper around [`cli::main`]; every subcommand lives in
-//! [`commands`] so tests can drive it without a process.
+//! [`commands`] so tests can drive it without a process. The pieces they share:
+//!
+//! - [`estimate`]: what `reckon run` emits;
+//! - [`stream`]: the text, CSV, JSON-lines and binary formats of the stream, and its decoder.
 
 #![deny(unsafe_code, missing_docs)]
 
 pub mod cli;
 pub mod commands;
+pub mod estimate;
+pub mod legacy;
+pub mod provenance;
+pub mod stream;

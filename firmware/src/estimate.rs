@@ -1,0 +1,194 @@
+//! What `reckon run` emits: one state estimate, in the units and frames of the stream.
+
+use serde::{Deserialize, Serialize};
+
+/// Status bits of an [`Estimate`] (the `flags` field of every stream format).
+///
+/// Bit values are part of the stream format (README, "The stream"); never renumber them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Flags(pub u16);
+
+impl Flags {
+    /// The board is at rest (zero-velocity detector).
+    pub const STATIONARY: Self = Self(1 << 0);
+    /// The samples come from the simulated ICM-20948, not hardware.
+    pub const SIMULATED: Self = Self(1 << 1);
+    /// Samples were lost (FIFO overflow or a read error) since the previous estimate.
+    pub const SAMPLES_LOST: Self = Self(1 << 2);
+    /// Repeated samples were dropped since the previous estimate.
+    pub const SAMPLES_DUPLICATED: Self = Self(1 << 3);
+    /// The orientation filter is still converging after start-up.
+    pub const INITIALISING: Self = Self(1 << 4);
+    /// The accelerometer reached its full scale since the previous estimate.
+    pub const ACCEL_SATURATED: Self = Self(1 << 5);
+    /// The gyroscope reached its full scale since the previous estimate.
+    pub const GYRO_SATURATED: Self = Self(1 << 6);
+    /// The magnetometer is used for heading.
+    pub const MAG_IN_USE: Self = Self(1 << 7);
+
+    /// No flag set.
+    pub const NONE: Self = Self(0);
+
+    /// Every flag with its name, in bit order (for text output and docs).
+    pub const NAMES: [(Self, &'static str); 8] = [
+        (Self::STATIONARY, "stationary"),
+        (Self::SIMULATED, "simulated"),
+        (Self::SAMPLES_LOST, "samples_lost"),
+        (Self::SAMPLES_DUPLICATED, "samples_duplicated"),
+        (Self::INITIALISING, "initialising"),
+        (Self::ACCEL_SATURATED, "accel_saturated"),
+        (Self::GYRO_SATURATED, "gyro_saturated"),
+        (Self::MAG_IN_USE, "mag_in_use"),
+    ];
+
+    /// True when every bit of `other` is set.
+    #[must_use]
+    pub fn contains(self, other: Self) -> bool {
+        self.0 & other.0 == other.0
+    }
+
+    /// Sets or clears the bits of `other`.
+    pub fn set(&mut self, other: Self, on: bool) {
+        if on {
+            self.0 |= other.0;
+        } else {
+            self.0 &= !other.0;
+        }
+    }
+
+    /// The names of the set flags, `|`-separated (`"stationary|simulated"`), or `""`.
+    #[must_use]
+    pub fn names(self) -> String {
+        Self::NAMES
+            .iter()
+            .filter(|(f, _)| self.contains(*f))
+            .map(|(_, n)| *n)
+            .collect::<Vec<_>>()
+            .join("|")
+    }
+}
+
+impl std::ops::BitOr for Flags {
+    type Output = Self;
+    fn bitor(self, rhs: Self) -> Self {
+        Self(self.0 | rhs.0)
+    }
+}
+
+impl std::ops::BitOrAssign for Flags {
+    fn bitor_assign(&mut self, rhs: Self) {
+        self.0 |= rhs.0;
+    }
+}
+
+/// One state estimate.
+///
+/// Frames: body = ICM-20948 axes as printed on the Sense HAT (B); navigation = ENU (x east,
+/// y north, z up); `q_nb` rotates body vectors into ENU. Angles are Z-Y-X (yaw, pitch, roll)
+/// Euler angles of `q_nb`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Estimate {
+    /// Frame counter, +1 per estimate, wrapping at 2³².
+    pub seq: u32,
+    /// Time of the newest IMU sample used, ns since the first sample.
+    pub t_ns: u64,
+    /// Orientation, unit quaternion `[w, x, y, z]`, body → ENU.
+    pub q_nb: [f32; 4],
+    /// Roll, degrees (rotation about body x).
+    pub roll_deg: f32,
+    /// Pitch, degrees (rotation about body y).
+    pub pitch_deg: f32,
+    /// Yaw, degrees (rotation about ENU z, counter-clockwise from east).
+    pub yaw_deg: f32,
+    /// Angle between body z and ENU up, degrees (the lab's "angle from level").
+    pub tilt_deg: f32,
+    /// Position, m, ENU, from the start.
+    pub position_m: [f32; 3],
+    /// Velocity, m/s, ENU.
+    pub velocity_mps: [f32; 3],
+    /// Status bits.
+    pub flags: Flags,
+    /// IMU samples processed so far.
+    pub samples: u32,
+    /// IMU samples lost so far (FIFO overflow, read errors).
+    pub lost: u32,
+    /// Repeated IMU samples dropped so far.
+    pub duplicated: u32,
+}
+
+impl Estimate {
+    /// Time in seconds.
+    #[must_use]
+    pub fn t_s(&self) -> f64 {
+        self.t_ns as f64 / 1e9
+    }
+
+    /// True when the zero-velocity detector says the board is at rest.
+    #[must_use]
+    pub fn stationary(&self) -> bool {
+        self.flags.contains(Flags::STATIONARY)
+    }
+}
+
+/// Roll, pitch and yaw (degrees, Z-Y-X convention) of a body → ENU quaternion `[w, x, y, z]`.
+#[must_use]
+pub fn euler_deg(q: [f32; 4]) -> [f32; 3] {
+    let [w, x, y, z] = q.map(f64::from);
+    let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
+    let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
+    let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
+    [roll, pitch, yaw].map(|a| a.to_degrees() as f32)
+}
+
+/// Angle between body z and ENU up, degrees, of a body → ENU quaternion `[w, x, y, z]`.
+#[must_use]
+pub fn tilt_deg(q: [f32; 4]) -> f32 {
+    let [w, x, y, z] = q.map(f64::from);
+    // Body z in ENU: the third column of the rotation matrix of q_nb. atan2 keeps small
+    // angles accurate where acos of a number near 1 would not.
+    let zx = 2.0 * (x * z + w * y);
+    let zy = 2.0 * (y * z - w * x);
+    let zz = w * w - x * x - y * y + z * z;
+    zx.hypot(zy).atan2(zz).to_degrees() as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn q_axis_angle(axis: [f64; 3], angle_deg: f64) -> [f32; 4] {
+        let h = angle_deg.to_radians() / 2.0;
+        let s = h.sin();
+        [h.cos(), axis[0] * s, axis[1] * s, axis[2] * s].map(|v| v as f32)
+    }
+
+    #[test]
+    fn euler_of_single_axis_rotations() {
+        let [r, p, y] = euler_deg(q_axis_angle([1.0, 0.0, 0.0], 30.0));
+        assert!((r - 30.0).abs() < 1e-4 && p.abs() < 1e-4 && y.abs() < 1e-4);
+        let [r, p, y] = euler_deg(q_axis_angle([0.0, 1.0, 0.0], -20.0));
+        assert!(r.abs() < 1e-4 && (p + 20.0).abs() < 1e-4 && y.abs() < 1e-4);
+        let [r, p, y] = euler_deg(q_axis_angle([0.0, 0.0, 1.0], 135.0));
+        assert!(r.abs() < 1e-4 && p.abs() < 1e-4 && (y - 135.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn tilt_ignores_yaw() {
+        assert!(tilt_deg([1.0, 0.0, 0.0, 0.0]).abs() < 1e-4);
+        assert!((tilt_deg(q_axis_angle([0.0, 0.0, 1.0], 80.0))).abs() < 1e-3);
+        let t = tilt_deg(q_axis_angle([0.6, 0.8, 0.0], 18.0));
+        assert!((t - 18.0).abs() < 1e-3, "{t}");
+    }
+
+    #[test]
+    fn flags_names_and_bits() {
+        let f = Flags::STATIONARY | Flags::SIMULATED;
+        assert_eq!(f.0, 0b11);
+        assert_eq!(f.names(), "stationary|simulated");
+        let mut g = f;
+        g.set(Flags::STATIONARY, false);
+        assert_eq!(g, Flags::SIMULATED);
+        assert!(!g.contains(Flags::STATIONARY));
+    }
+}

@@ -1,0 +1,173 @@
+//! The line-oriented formats: `text` (serial-plotter `label:value` pairs), `csv` and `jsonl`.
+
+use std::fmt::Write as _;
+
+use serde::Serialize;
+
+use crate::estimate::{Estimate, Flags};
+
+/// Header line of the CSV format (and of the estimates CSV that `replay` and
+/// `monitor --record` write).
+pub const CSV_HEADER: &str = "seq,t_s,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg,tilt_deg,\
+p_x_m,p_y_m,p_z_m,v_x_mps,v_y_mps,v_z_mps,stationary,flags,samples,lost,duplicated";
+
+/// Appends `e` as one `text` line:
+/// `roll_deg:1.20 pitch_deg:-0.30 yaw_deg:45.00 tilt_deg:1.24 x_m:0.012 ... stationary:1`.
+///
+/// The Arduino IDE's serial plotter and similar tools plot each label as a series.
+pub fn write_text(out: &mut Vec<u8>, e: &Estimate) {
+    let mut s = String::with_capacity(192);
+    let [x, y, z] = e.position_m;
+    let [vx, vy, vz] = e.velocity_mps;
+    let _ = writeln!(
+        s,
+        "roll_deg:{:.2} pitch_deg:{:.2} yaw_deg:{:.2} tilt_deg:{:.2} \
+         x_m:{x:.3} y_m:{y:.3} z_m:{z:.3} vx_mps:{vx:.3} vy_mps:{vy:.3} vz_mps:{vz:.3} \
+         stationary:{}",
+        e.roll_deg,
+        e.pitch_deg,
+        e.yaw_deg,
+        e.tilt_deg,
+        u8::from(e.stationary()),
+    );
+    out.extend_from_slice(s.as_bytes());
+}
+
+/// Appends `e` as one CSV row (columns of [`CSV_HEADER`]); floats in shortest round-trip
+/// form, so a row reads back bit-exactly.
+pub fn write_csv_row(out: &mut Vec<u8>, e: &Estimate) {
+    let mut s = String::with_capacity(256);
+    let _ = write!(s, "{},{}", e.seq, e.t_s());
+    for v in e
+        .q_nb
+        .iter()
+        .chain(&[e.roll_deg, e.pitch_deg, e.yaw_deg, e.tilt_deg])
+        .chain(&e.position_m)
+        .chain(&e.velocity_mps)
+    {
+        let _ = write!(s, ",{v}");
+    }
+    let _ = writeln!(
+        s,
+        ",{},{},{},{},{}",
+        u8::from(e.stationary()),
+        e.flags.0,
+        e.samples,
+        e.lost,
+        e.duplicated
+    );
+    out.extend_from_slice(s.as_bytes());
+}
+
+/// The JSON object of one `jsonl` line: every [`Estimate`] field plus `t_s`, `stationary`
+/// and the flag names.
+#[derive(Serialize)]
+struct JsonLine<'a> {
+    t_s: f64,
+    #[serde(flatten)]
+    estimate: &'a Estimate,
+    stationary: bool,
+    flag_names: String,
+}
+
+/// Appends `e` as one JSON line.
+pub fn write_jsonl(out: &mut Vec<u8>, e: &Estimate) {
+    let line = JsonLine {
+        t_s: e.t_s(),
+        estimate: e,
+        stationary: e.stationary(),
+        flag_names: e.flags.names(),
+    };
+    // Serializing plain numbers and strings into a Vec cannot fail.
+    let _ = serde_json::to_writer(&mut *out, &line);
+    out.push(b'\n');
+}
+
+/// Parses one JSON line written by [`write_jsonl`] (what `monitor --format jsonl` reads).
+///
+/// # Errors
+/// The line is not such an object.
+pub fn parse_jsonl(line: &str) -> Result<Estimate, serde_json::Error> {
+    serde_json::from_str(line)
+}
+
+/// A moving, tilted estimate with every field non-trivial, for sizing lines.
+#[must_use]
+pub fn typical_estimate() -> Estimate {
+    Estimate {
+        seq: 123_456,
+        t_ns: 1_234_567_890_123,
+        q_nb: [0.981_234_5, -0.012_345_6, 0.123_456_7, -0.145_678_9],
+        roll_deg: -1.234_567,
+        pitch_deg: 14.123_456,
+        yaw_deg: -167.123_45,
+        tilt_deg: 14.234_567,
+        position_m: [-1.234_567, 12.345_67, -0.012_345],
+        velocity_mps: [-0.123_456, 1.234_567, -0.001_234],
+        flags: Flags::SIMULATED | Flags::SAMPLES_LOST,
+        samples: 277_777,
+        lost: 12,
+        duplicated: 3,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn text_line() {
+        let mut out = Vec::new();
+        let e = Estimate {
+            roll_deg: 1.2,
+            pitch_deg: -0.304,
+            yaw_deg: 45.0,
+            tilt_deg: 1.237,
+            position_m: [0.0125, 0.0, -2.0],
+            velocity_mps: [0.1, 0.0, 0.0],
+            flags: Flags::STATIONARY,
+            ..Estimate::default()
+        };
+        write_text(&mut out, &e);
+        assert_eq!(
+            String::from_utf8(out).unwrap(),
+            "roll_deg:1.20 pitch_deg:-0.30 yaw_deg:45.00 tilt_deg:1.24 x_m:0.013 y_m:0.000 \
+             z_m:-2.000 vx_mps:0.100 vy_mps:0.000 vz_mps:0.000 stationary:1\n"
+        );
+    }
+
+    #[test]
+    fn csv_row_matches_header() {
+        let mut out = Vec::new();
+        let e = typical_estimate();
+        write_csv_row(&mut out, &e);
+        let row = String::from_utf8(out).unwrap();
+        let fields: Vec<&str> = row.trim_end().split(',').collect();
+        let names: Vec<&str> = CSV_HEADER.split(',').collect();
+        assert_eq!(fields.len(), names.len());
+        let get = |n: &str| fields[names.iter().position(|h| *h == n).unwrap()];
+        assert_eq!(get("seq"), "123456");
+        assert_eq!(get("t_s"), "1234.567890123");
+        assert_eq!(get("q_x").parse::<f32>().unwrap(), e.q_nb[1]);
+        assert_eq!(get("yaw_deg").parse::<f32>().unwrap(), e.yaw_deg);
+        assert_eq!(get("p_y_m").parse::<f32>().unwrap(), e.position_m[1]);
+        assert_eq!(get("v_z_mps").parse::<f32>().unwrap(), e.velocity_mps[2]);
+        assert_eq!(get("stationary"), "0");
+        assert_eq!(get("flags"), "6");
+        assert_eq!(get("lost"), "12");
+    }
+
+    #[test]
+    fn jsonl_round_trips() {
+        let mut out = Vec::new();
+        let e = typical_estimate();
+        write_jsonl(&mut out, &e);
+        let line = String::from_utf8(out).unwrap();
+        assert!(line.ends_with('\n') && line.matches('\n').count() == 1);
+        let v: serde_json::Value = serde_json::from_str(&line).unwrap();
+        assert_eq!(v["stationary"], false);
+        assert_eq!(v["flag_names"], "simulated|samples_lost");
+        assert_eq!(v["seq"], 123_456);
+        assert_eq!(parse_jsonl(&line).unwrap(), e);
+    }
+}
