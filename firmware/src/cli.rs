@@ -1,6 +1,8 @@
 //! Command-line parsing and dispatch.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
 
 use clap::{Parser, Subcommand};
 
@@ -13,6 +15,9 @@ use crate::commands;
 #[derive(Debug, Parser)]
 #[command(name = "reckon", version, about, long_about = None, propagate_version = true)]
 pub struct Cli {
+    /// Settings file (TOML) for run, tilt and record; flags override it.
+    #[arg(long, global = true, env = "RECKON_CONFIG", value_name = "FILE")]
+    pub config: Option<PathBuf>,
     /// The subcommand.
     #[command(subcommand)]
     pub command: Command,
@@ -61,17 +66,45 @@ pub fn main() -> ExitCode {
 /// # Errors
 /// Whatever the command reports.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
+    let config = || crate::config::Config::from_option(cli.config.as_deref());
     match cli.command {
         Command::Demo(args) => commands::demo::run(&args, &mut std::io::stdout().lock()),
-        Command::Run(args) => commands::run::run(&args),
-        Command::Tilt(args) => commands::tilt::run(&args),
-        Command::Record(args) => commands::record::run(&args),
+        Command::Run(args) => commands::run::run(&args, &config()?),
+        Command::Tilt(args) => commands::tilt::run(&args, &config()?),
+        Command::Record(args) => commands::record::run(&args, &config()?),
         Command::Replay(args) => commands::replay::run(&args),
         Command::Allan(args) => commands::allan::run(&args),
         Command::Sim(args) => commands::sim::run(&args),
         Command::Convert(args) => commands::convert::run(&args),
         Command::Monitor(args) => commands::monitor::run(&args),
     }
+}
+
+/// Parses a duration: `90` or `90s` (seconds), `500ms`, `2m`, `1h`, `1.5s`.
+///
+/// # Errors
+/// The text is not such a duration.
+pub fn parse_duration(text: &str) -> Result<Duration, String> {
+    let t = text.trim();
+    let split = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(t.len());
+    let (number, unit) = t.split_at(split);
+    let value: f64 = number
+        .parse()
+        .map_err(|_| format!("{text:?} is not a duration (try 30s, 500ms, 5m, 1h)"))?;
+    let seconds = match unit.trim() {
+        "" | "s" => value,
+        "ms" => value * 1e-3,
+        "m" | "min" => value * 60.0,
+        "h" => value * 3600.0,
+        other => {
+            return Err(format!(
+                "unknown unit {other:?} in {text:?} (use ms, s, m or h)"
+            ));
+        }
+    };
+    Duration::try_from_secs_f64(seconds).map_err(|e| format!("{text:?}: {e}"))
 }
 
 /// Logs go to stderr, filtered by `RUST_LOG` (default `warn`).
@@ -82,4 +115,30 @@ fn init_logging() {
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
         .try_init();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn durations() {
+        assert_eq!(parse_duration("90"), Ok(Duration::from_secs(90)));
+        assert_eq!(parse_duration("1.5s"), Ok(Duration::from_millis(1500)));
+        assert_eq!(parse_duration("500ms"), Ok(Duration::from_millis(500)));
+        assert_eq!(parse_duration("2m"), Ok(Duration::from_secs(120)));
+        assert_eq!(parse_duration("1h"), Ok(Duration::from_secs(3600)));
+        assert!(parse_duration("fast").is_err());
+        assert!(
+            parse_duration("3 days")
+                .unwrap_err()
+                .contains("unknown unit")
+        );
+    }
+
+    #[test]
+    fn every_subcommand_parses_its_help() {
+        use clap::CommandFactory;
+        Cli::command().debug_assert();
+    }
 }

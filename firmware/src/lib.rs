@@ -11,7 +11,9 @@
 
 pub mod cli;
 pub mod commands;
+pub mod config;
 pub mod estimate;
+pub mod io;
 pub mod legacy;
 pub mod provenance;
 pub mod stream;

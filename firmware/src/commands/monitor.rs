@@ -1,13 +1,344 @@
 //! `reckon monitor`: on the host: decode and show the stream from `reckon run`, optionally recording it.
 
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use host_sim::trace::Sidecar;
+use serde_json::{Value, json};
+
+use crate::estimate::Estimate;
+use crate::io::{PolledFd, StopFlag, TimedRead, open_serial, serial_error};
+use crate::provenance::{TracePaths, common_fields};
+use crate::stream::binary::{DecoderStats, FrameDecoder};
+use crate::stream::text::JsonlDecoder;
+use crate::stream::{EstimateWriter, Format};
+
 /// Arguments of `reckon monitor`.
 #[derive(Debug, Clone, clap::Args)]
-pub struct MonitorArgs {}
+#[command(after_help = "\
+Examples:
+  reckon monitor --serial /dev/ttyUSB0                 # live values from a Pi's serial port
+  ssh pi@raspberrypi.local reckon run --format binary | reckon monitor --stdin
+  reckon monitor --serial /dev/ttyUSB0 --record walk  # also keep them in walk.csv
+  reckon monitor --stdin --print csv < frames.bin > estimates.csv
+
+The summary at the end counts good frames, CRC errors, undecodable chunks (garbage) and
+gaps in the sequence numbers (frames lost on the way).")]
+pub struct MonitorArgs {
+    /// Serial port to read (e.g. /dev/ttyUSB0).
+    #[arg(
+        long,
+        value_name = "PORT",
+        conflicts_with = "stdin",
+        required_unless_present = "stdin"
+    )]
+    pub serial: Option<String>,
+    /// Serial baud rate.
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// Read the stream from standard input.
+    #[arg(long)]
+    pub stdin: bool,
+    /// Stream format sent by `reckon run --format`: binary or jsonl.
+    #[arg(long, value_enum, default_value_t = Format::Binary)]
+    pub format: Format,
+    /// Also write every estimate received to NAME.csv (+ NAME.json summary).
+    #[arg(long, value_name = "NAME")]
+    pub record: Option<PathBuf>,
+    /// Overwrite the --record files if they exist.
+    #[arg(long)]
+    pub force: bool,
+    /// Print every estimate received to stdout in this format (text, csv, jsonl).
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pub print: Option<Format>,
+    /// Stop after this long (e.g. 30s, 5m); default: until the stream ends or Ctrl-C.
+    #[arg(long, value_parser = crate::cli::parse_duration)]
+    pub duration: Option<Duration>,
+}
+
+/// The decoder for one input format.
+pub enum Decoder {
+    /// COBS binary frames.
+    Binary(Box<FrameDecoder>),
+    /// JSON lines.
+    Jsonl(JsonlDecoder),
+}
+
+impl Decoder {
+    /// A decoder for `format` (binary or jsonl).
+    ///
+    /// # Errors
+    /// `format` is one `monitor` cannot decode.
+    pub fn new(format: Format) -> anyhow::Result<Self> {
+        match format {
+            Format::Binary => Ok(Self::Binary(Box::default())),
+            Format::Jsonl => Ok(Self::Jsonl(JsonlDecoder::new())),
+            other => anyhow::bail!(
+                "monitor decodes binary or jsonl streams, not {other:?}; \
+                 run `reckon run --format binary`"
+            ),
+        }
+    }
+
+    /// Feeds received bytes; appends every good estimate to `out`.
+    pub fn feed(&mut self, input: &[u8], out: &mut Vec<Estimate>) {
+        match self {
+            Self::Binary(d) => d.feed(input, out),
+            Self::Jsonl(d) => d.feed(input, out),
+        }
+    }
+
+    /// The input ended: a partial frame left over is counted as undecodable, a last line
+    /// without its newline is decoded.
+    pub fn finish(&mut self, out: &mut Vec<Estimate>) {
+        match self {
+            Self::Binary(d) => d.finish(),
+            Self::Jsonl(d) => d.finish(out),
+        }
+    }
+
+    /// Counters so far.
+    #[must_use]
+    pub fn stats(&self) -> DecoderStats {
+        match self {
+            Self::Binary(d) => d.stats(),
+            Self::Jsonl(d) => d.stats(),
+        }
+    }
+}
+
+/// What a monitor session saw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// Decoder counters.
+    pub stats: DecoderStats,
+    /// Bytes read.
+    pub bytes: u64,
+    /// The newest estimate.
+    pub last: Option<Estimate>,
+    /// Wall-clock time spent, s.
+    pub elapsed_s: f64,
+}
+
+impl std::fmt::Display for Summary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = &self.stats;
+        write!(
+            f,
+            "{} frames, {} CRC errors, {} undecodable chunks, {} overruns, {} unsupported, \
+             {} gaps ({} frames missing); {} bytes in {:.1} s",
+            s.frames,
+            s.crc_errors,
+            s.bad_frames,
+            s.overruns,
+            s.unsupported,
+            s.gaps,
+            s.missing,
+            self.bytes,
+            self.elapsed_s
+        )?;
+        if let Some(e) = &self.last {
+            write!(f, "; last seq {} at t = {:.3} s", e.seq, e.t_s())?;
+        }
+        Ok(())
+    }
+}
+
+/// Called with every estimate as it arrives.
+pub type EstimateSink<'a> = &'a mut dyn FnMut(&Estimate) -> std::io::Result<()>;
+
+/// Where decoded estimates go besides the live display.
+#[derive(Default)]
+pub struct Sinks<'a> {
+    /// Every estimate, as they arrive.
+    pub on_estimate: Option<EstimateSink<'a>>,
+    /// The live status line (written about ten times a second).
+    pub status: Option<&'a mut dyn Write>,
+}
+
+/// Decodes `input` until it ends, `stop` is raised, or `duration` has passed.
+///
+/// # Errors
+/// Reading fails, or a sink fails.
+pub fn decode_from(
+    input: &mut dyn TimedRead,
+    decoder: &mut Decoder,
+    sinks: &mut Sinks<'_>,
+    stop: &StopFlag,
+    duration: Option<Duration>,
+) -> anyhow::Result<Summary> {
+    let start = Instant::now();
+    let mut buf = [0u8; 4096];
+    let mut out = Vec::new();
+    let mut summary = Summary {
+        stats: DecoderStats::default(),
+        bytes: 0,
+        last: None,
+        elapsed_s: 0.0,
+    };
+    let mut last_status: Option<Instant> = None;
+    let mut ended = false;
+    while !ended && !stop.is_raised() && duration.is_none_or(|d| start.elapsed() < d) {
+        out.clear();
+        if let Some(n) = input.read_timeout(&mut buf).context("reading the stream")? {
+            summary.bytes += n as u64;
+            decoder.feed(&buf[..n], &mut out);
+        } else {
+            decoder.finish(&mut out);
+            ended = true;
+        }
+        if let Some(f) = sinks.on_estimate.as_mut() {
+            for e in &out {
+                f(e).context("writing an estimate")?;
+            }
+        }
+        if let Some(e) = out.last() {
+            summary.last = Some(*e);
+        }
+        if let Some(w) = sinks.status.as_mut()
+            && last_status.is_none_or(|t| t.elapsed() >= Duration::from_millis(100))
+        {
+            last_status = Some(Instant::now());
+            let _ = write!(
+                w,
+                "\r\x1b[2K{}",
+                status_line(summary.last.as_ref(), &decoder.stats())
+            );
+            let _ = w.flush();
+        }
+    }
+    if let Some(w) = sinks.status.as_mut() {
+        let _ = writeln!(w);
+    }
+    summary.stats = decoder.stats();
+    summary.elapsed_s = start.elapsed().as_secs_f64();
+    Ok(summary)
+}
+
+/// The live status line.
+#[must_use]
+pub fn status_line(e: Option<&Estimate>, s: &DecoderStats) -> String {
+    let counts = format!(
+        "frames {} crc {} bad {} gaps {}",
+        s.frames,
+        s.crc_errors,
+        s.bad_frames + s.overruns + s.unsupported,
+        s.gaps
+    );
+    let Some(e) = e else {
+        return format!("waiting for frames... {counts}");
+    };
+    let [x, y, z] = e.position_m;
+    let [vx, vy, vz] = e.velocity_mps;
+    format!(
+        "t {:8.2} s  roll {:+7.2}°  pitch {:+7.2}°  yaw {:+7.2}°  tilt {:6.2}°  \
+         p ({x:+.3}, {y:+.3}, {z:+.3}) m  v ({vx:+.3}, {vy:+.3}, {vz:+.3}) m/s  {}  | {counts}",
+        e.t_s(),
+        e.roll_deg,
+        e.pitch_deg,
+        e.yaw_deg,
+        e.tilt_deg,
+        if e.stationary() { "still " } else { "moving" },
+    )
+}
 
 /// Runs `reckon monitor`.
 ///
 /// # Errors
-/// Always, until the command is implemented.
-pub fn run(_args: &MonitorArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`reckon monitor` is not implemented yet")
+/// The input cannot be opened or read, or the record files exist or cannot be written.
+pub fn run(args: &MonitorArgs) -> anyhow::Result<()> {
+    let mut decoder = Decoder::new(args.format)?;
+    let stop = StopFlag::from_signals()?;
+    let mut input: Box<dyn TimedRead> = match &args.serial {
+        Some(port) => Box::new(open_serial(port, args.baud).map_err(|e| serial_error(port, &e))?),
+        None => Box::new(PolledFd(std::io::stdin())),
+    };
+    let source = args.serial.clone().unwrap_or_else(|| "stdin".to_owned());
+
+    let mut record = match &args.record {
+        Some(name) => {
+            let paths = TracePaths::new(name);
+            paths.claim(args.force)?;
+            let file = std::fs::File::create_new(&paths.csv)
+                .with_context(|| format!("cannot create {}", paths.csv.display()))?;
+            Some((
+                paths,
+                EstimateWriter::new(std::io::BufWriter::new(file), Format::Csv),
+            ))
+        }
+        None => None,
+    };
+    let mut printer = match args.print {
+        Some(Format::Binary) => anyhow::bail!("--print takes text, csv or jsonl"),
+        Some(f) => Some(EstimateWriter::new(std::io::stdout().lock(), f)),
+        None => None,
+    };
+    let mut last_flush = Instant::now();
+    let mut on_estimate = |e: &Estimate| -> std::io::Result<()> {
+        if let Some((_, w)) = record.as_mut() {
+            w.write(e)?;
+            // At most a second of estimates is lost if the host dies.
+            if last_flush.elapsed() >= Duration::from_secs(1) {
+                w.flush()?;
+                last_flush = Instant::now();
+            }
+        }
+        if let Some(p) = printer.as_mut() {
+            p.write(e)?;
+            p.flush()?;
+        }
+        Ok(())
+    };
+    let mut stderr = std::io::stderr();
+    let live = stderr.is_terminal();
+    let mut sinks = Sinks {
+        on_estimate: Some(&mut on_estimate),
+        status: if live { Some(&mut stderr) } else { None },
+    };
+    let summary = decode_from(
+        input.as_mut(),
+        &mut decoder,
+        &mut sinks,
+        &stop,
+        args.duration,
+    )?;
+    if let Some((paths, mut w)) = record {
+        w.flush()
+            .with_context(|| format!("writing {}", paths.csv.display()))?;
+        let mut extra = common_fields("monitor");
+        extra.insert("kind".into(), Value::String("estimates".into()));
+        extra.insert("source".into(), Value::String(source.clone()));
+        extra.insert(
+            "stream_format".into(),
+            json!(format!("{:?}", args.format).to_lowercase()),
+        );
+        extra.insert(
+            "stream".into(),
+            json!({
+                "frames": summary.stats.frames,
+                "crc_errors": summary.stats.crc_errors,
+                "undecodable_chunks": summary.stats.bad_frames,
+                "overruns": summary.stats.overruns,
+                "unsupported": summary.stats.unsupported,
+                "gaps": summary.stats.gaps,
+                "missing_frames": summary.stats.missing,
+                "bytes": summary.bytes,
+            }),
+        );
+        Sidecar {
+            name: Some(paths.name()),
+            extra,
+            ..Sidecar::default()
+        }
+        .write_atomic(&paths.sidecar)?;
+        eprintln!(
+            "reckon: recorded {} estimates to {}",
+            summary.stats.frames,
+            paths.csv.display()
+        );
+    }
+    eprintln!("reckon monitor ({source}): {summary}");
+    Ok(())
 }

@@ -8,6 +8,6 @@ pub struct RecordArgs {}
 ///
 /// # Errors
 /// Always, until the command is implemented.
-pub fn run(_args: &RecordArgs) -> anyhow::Result<()> {
+pub fn run(_args: &RecordArgs, _config: &crate::config::Config) -> anyhow::Result<()> {
     anyhow::bail!("`reckon record` is not implemented yet")
 }

@@ -8,6 +8,6 @@ pub struct RunArgs {}
 ///
 /// # Errors
 /// Always, until the command is implemented.
-pub fn run(_args: &RunArgs) -> anyhow::Result<()> {
+pub fn run(_args: &RunArgs, _config: &crate::config::Config) -> anyhow::Result<()> {
     anyhow::bail!("`reckon run` is not implemented yet")
 }

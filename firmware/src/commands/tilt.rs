@@ -8,6 +8,6 @@ pub struct TiltArgs {}
 ///
 /// # Errors
 /// Always, until the command is implemented.
-pub fn run(_args: &TiltArgs) -> anyhow::Result<()> {
+pub fn run(_args: &TiltArgs, _config: &crate::config::Config) -> anyhow::Result<()> {
     anyhow::bail!("`reckon tilt` is not implemented yet")
 }

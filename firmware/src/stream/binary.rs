@@ -179,9 +179,27 @@ pub struct DecoderStats {
     pub missing: u64,
     /// Places where the sequence jumped (one gap may miss many frames).
     pub gaps: u64,
+    /// Sequence number of the newest good frame.
+    pub last_seq: Option<u32>,
 }
 
 impl DecoderStats {
+    /// Counts a good frame with sequence number `seq`, and any gap before it.
+    pub fn record_frame(&mut self, seq: u32) {
+        if let Some(last) = self.last_seq {
+            let step = seq.wrapping_sub(last);
+            if step != 1 {
+                self.gaps += 1;
+                // A step of 0 or a huge one is a restart of the sender, not missing frames.
+                if step > 1 && step < u32::MAX / 2 {
+                    self.missing += u64::from(step - 1);
+                }
+            }
+        }
+        self.last_seq = Some(seq);
+        self.frames += 1;
+    }
+
     /// Every kind of error together (not counting missing frames).
     #[must_use]
     pub fn errors(&self) -> u64 {
@@ -196,7 +214,6 @@ pub struct FrameDecoder {
     pending: usize,
     /// Inside a run of garbage already counted as an overrun.
     in_garbage: bool,
-    last_seq: Option<u32>,
     stats: DecoderStats,
 }
 
@@ -214,7 +231,6 @@ impl FrameDecoder {
             acc: CobsAccumulator::new(),
             pending: 0,
             in_garbage: false,
-            last_seq: None,
             stats: DecoderStats::default(),
         }
     }
@@ -261,6 +277,16 @@ impl FrameDecoder {
         }
     }
 
+    /// The input ended: bytes since the last delimiter were a truncated frame.
+    pub fn finish(&mut self) {
+        if self.pending > 0 && !self.in_garbage {
+            self.stats.bad_frames += 1;
+        }
+        self.pending = 0;
+        self.in_garbage = false;
+        self.acc = CobsAccumulator::new();
+    }
+
     fn accept(&mut self, frame: Frame, out: &mut Vec<Estimate>) {
         if frame.payload.crc() != frame.crc {
             self.stats.crc_errors += 1;
@@ -270,19 +296,7 @@ impl FrameDecoder {
             self.stats.unsupported += 1;
             return;
         }
-        let seq = frame.payload.seq;
-        if let Some(last) = self.last_seq {
-            let step = seq.wrapping_sub(last);
-            if step != 1 {
-                self.stats.gaps += 1;
-                // A step of 0 or a huge one is a restart of the sender, not missing frames.
-                if step > 1 && step < u32::MAX / 2 {
-                    self.stats.missing += u64::from(step - 1);
-                }
-            }
-        }
-        self.last_seq = Some(seq);
-        self.stats.frames += 1;
+        self.stats.record_frame(frame.payload.seq);
         out.push(frame.payload.to_estimate());
     }
 }

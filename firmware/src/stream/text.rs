@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 use serde::Serialize;
 
 use crate::estimate::{Estimate, Flags};
+use crate::stream::binary::DecoderStats;
 
 /// Header line of the CSV format (and of the estimates CSV that `replay` and
 /// `monitor --record` write).
@@ -91,6 +92,66 @@ pub fn parse_jsonl(line: &str) -> Result<Estimate, serde_json::Error> {
     serde_json::from_str(line)
 }
 
+/// Decodes a `jsonl` byte stream line by line; lines that are not estimates are counted as
+/// bad frames and skipped.
+#[derive(Debug, Default)]
+pub struct JsonlDecoder {
+    line: Vec<u8>,
+    stats: DecoderStats,
+}
+
+impl JsonlDecoder {
+    /// A decoder at the start of a line.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Counters so far.
+    #[must_use]
+    pub fn stats(&self) -> DecoderStats {
+        self.stats
+    }
+
+    /// The input ended: a partial last line is parsed if it is a whole object.
+    pub fn finish(&mut self, out: &mut Vec<Estimate>) {
+        if !self.line.is_empty() {
+            self.feed(b"\n", out);
+        }
+    }
+
+    /// Feeds received bytes; appends every estimate to `out`.
+    pub fn feed(&mut self, input: &[u8], out: &mut Vec<Estimate>) {
+        for &b in input {
+            if b != b'\n' {
+                if self.line.len() < MAX_LINE {
+                    self.line.push(b);
+                } else if self.line.len() == MAX_LINE {
+                    self.stats.overruns += 1;
+                    self.line.push(b);
+                }
+                continue;
+            }
+            let overran = self.line.len() > MAX_LINE;
+            let text = String::from_utf8_lossy(&self.line);
+            let text = text.trim();
+            if !overran && !text.is_empty() {
+                match parse_jsonl(text) {
+                    Ok(e) => {
+                        self.stats.record_frame(e.seq);
+                        out.push(e);
+                    }
+                    Err(_) => self.stats.bad_frames += 1,
+                }
+            }
+            self.line.clear();
+        }
+    }
+}
+
+/// Longest `jsonl` line accepted, bytes.
+const MAX_LINE: usize = 4096;
+
 /// A moving, tilted estimate with every field non-trivial, for sizing lines.
 #[must_use]
 pub fn typical_estimate() -> Estimate {
@@ -169,5 +230,17 @@ mod tests {
         assert_eq!(v["flag_names"], "simulated|samples_lost");
         assert_eq!(v["seq"], 123_456);
         assert_eq!(parse_jsonl(&line).unwrap(), e);
+
+        let mut d = JsonlDecoder::new();
+        let mut got = Vec::new();
+        let two = format!("{line}garbage\n{}", line.replace("123456", "123457"));
+        d.feed(&two.as_bytes()[..10], &mut got);
+        d.feed(&two.as_bytes()[10..], &mut got);
+        assert_eq!(got.len(), 2);
+        assert_eq!(got[1].seq, 123_457);
+        assert_eq!(
+            (d.stats().frames, d.stats().bad_frames, d.stats().gaps),
+            (2, 1, 0)
+        );
     }
 }

@@ -1,0 +1,170 @@
+//! The TOML config file (`--config FILE` or `$RECKON_CONFIG`): settings for `run`, `tilt`
+//! and `record`, so a systemd unit can start `reckon run` without a long command line.
+//! Flags on the command line override it.
+//!
+//! ```toml
+//! [device]
+//! i2c = "/dev/i2c-1"    # the bus
+//! address = 0x68        # 7-bit I2C address
+//! preset = "default"    # "default" (±4 g, ±500 °/s, 225 Hz) or "lab" (the vendor driver's)
+//! odr_hz = 225.0        # output data rate asked of the IMU
+//!
+//! [run]
+//! out = "/dev/serial0"  # "-" for stdout, a serial port, or a file
+//! baud = 115200         # for serial ports
+//! format = "binary"     # text, csv, jsonl, binary
+//! rate_hz = 100.0       # estimates per second
+//!
+//! [estimator]
+//! dims = 3              # dead-reckoning dimensions: 1, 2 or 3
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use serde::Deserialize;
+
+use crate::stream::Format;
+
+/// The whole config file. Every field is optional; unknown keys are errors (a typo must not
+/// silently fall back to a default).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// Where the IMU is and how to set it up.
+    #[serde(default)]
+    pub device: DeviceConfig,
+    /// Output of `reckon run`.
+    #[serde(default)]
+    pub run: RunConfig,
+    /// The estimators.
+    #[serde(default)]
+    pub estimator: EstimatorConfig,
+}
+
+/// `[device]`.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DeviceConfig {
+    /// I2C bus device, e.g. `/dev/i2c-1`.
+    pub i2c: Option<PathBuf>,
+    /// 7-bit I2C address (0x68 or 0x69).
+    pub address: Option<u8>,
+    /// Sensor settings preset.
+    pub preset: Option<Preset>,
+    /// Output data rate, Hz.
+    pub odr_hz: Option<f64>,
+}
+
+/// `[run]`.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// `-` (stdout), a serial port, or a file.
+    pub out: Option<String>,
+    /// Serial baud rate.
+    pub baud: Option<u32>,
+    /// Stream format.
+    pub format: Option<Format>,
+    /// Estimates per second, Hz.
+    pub rate_hz: Option<f64>,
+}
+
+/// `[estimator]`.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EstimatorConfig {
+    /// Dead-reckoning dimensions: 1, 2 or 3.
+    pub dims: Option<u8>,
+}
+
+/// Sensor settings presets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// The project default: ±4 g, ±500 °/s, DLPF ≈ 50 Hz, 225 Hz, magnetometer at 100 Hz.
+    #[default]
+    Default,
+    /// The course's vendor Python driver: ±2 g, ±1000 °/s, divider 7, DLPF config 6.
+    Lab,
+}
+
+impl Config {
+    /// Reads and checks a config file.
+    ///
+    /// # Errors
+    /// The file cannot be read, is not TOML, or has an unknown key or a value of the wrong
+    /// type (the error names the file, line and column).
+    pub fn load(path: &Path) -> anyhow::Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read config file {}", path.display()))?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses config text; `path` is used in errors.
+    ///
+    /// # Errors
+    /// As [`Config::load`].
+    pub fn parse(text: &str, path: &Path) -> anyhow::Result<Self> {
+        toml::from_str(text).map_err(|e| {
+            let at = e.span().map(|s| line_col(text, s.start));
+            match at {
+                Some((l, c)) => anyhow::anyhow!("{}:{l}:{c}: {}", path.display(), e.message()),
+                None => anyhow::anyhow!("{}: {}", path.display(), e.message()),
+            }
+        })
+    }
+
+    /// The config named by `--config`/`$RECKON_CONFIG`, or the empty config.
+    ///
+    /// # Errors
+    /// As [`Config::load`].
+    pub fn from_option(path: Option<&Path>) -> anyhow::Result<Self> {
+        path.map_or_else(|| Ok(Self::default()), Self::load)
+    }
+}
+
+/// 1-based line and column of a byte offset.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+    (line, col)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_the_example() {
+        let text = "[device]\ni2c = \"/dev/i2c-1\"\naddress = 0x68\npreset = \"lab\"\n\
+                    [run]\nout = \"/dev/serial0\"\nbaud = 115200\nformat = \"binary\"\nrate_hz = 100.0\n\
+                    [estimator]\ndims = 2\n";
+        let c = Config::parse(text, Path::new("r.toml")).unwrap();
+        assert_eq!(c.device.address, Some(0x68));
+        assert_eq!(c.device.preset, Some(Preset::Lab));
+        assert_eq!(c.run.format, Some(Format::Binary));
+        assert_eq!(c.run.baud, Some(115_200));
+        assert_eq!(c.estimator.dims, Some(2));
+        assert_eq!(
+            Config::parse("", Path::new("e.toml")).unwrap(),
+            Config::default()
+        );
+    }
+
+    #[test]
+    fn errors_name_file_and_line() {
+        let e = Config::parse(
+            "[run]\nbaud = 9600\nfromat = \"csv\"\n",
+            Path::new("r.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("r.toml:3:1: unknown field `fromat`"), "{e}");
+        let e = Config::parse("[run]\nformat = \"xml\"\n", Path::new("r.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("r.toml:2:"), "{e}");
+    }
+}
