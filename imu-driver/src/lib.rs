@@ -1,4 +1,180 @@
-//! A `no_std` driver for the TDK ICM-20948 and its AK09916 magnetometer over embedded-hal 1.0.
+//! A `no_std`, allocation-free driver for the TDK ICM-20948 (accelerometer,
+//! gyroscope, temperature) and the AK09916 magnetometer behind its auxiliary I2C master,
+//! over the [`embedded-hal`](embedded_hal) 1.0 [`I2c`](embedded_hal::i2c::I2c) trait.
+//!
+//! This crate allows you to:
+//! - Bring the chip up with one typed [`Config`]: soft reset, wake, `WHO_AM_I` check,
+//!   full scales, low-pass filters, sample-rate dividers, magnetometer, FIFO, INT1.
+//!   See [`Icm20948::init`].
+//! - Read a sample (accel, gyro, temperature, magnetometer) in one bus transaction, in raw
+//!   counts and in m/s², rad/s, °C and µT, with saturation flags. See
+//!   [`Icm20948::read_sample`].
+//! - Capture every sample through the FIFO, read in bursts of whole packets, decoded
+//!   without allocation, with overflow detection, resynchronisation and lost-sample
+//!   counts. See [`Icm20948::enable_fifo`], [`Icm20948::read_fifo`] and [`Decoder`].
+//! - Timestamp samples from the sensor's own clock, corrected by the part's
+//!   `TIMEBASE_CORRECTION_PLL`. See [`Icm20948::odr_hz`] and [`Sample::index`].
+//! - Read the magnetometer, with its data-ready and overflow flags, mapped into the body
+//!   frame. See [`MagSample`] and [`Icm20948::set_magnetometer_mode`].
+//! - Wait on the INT1 pin or poll data-ready. See [`Icm20948::set_interrupt`] and
+//!   [`Icm20948::data_ready`].
+//! - Write measured biases into the offset registers and read them back. See
+//!   [`Icm20948::cancel_gyro_bias`] and [`Icm20948::accel_offsets`].
+//! - Give the bus back. See [`Icm20948::destroy`].
+//!
+//! ## The device
+//!
+//! The ICM-20948 is a 9-axis MEMS motion tracker: a 3-axis gyroscope (±250…±2000 °/s), a
+//! 3-axis accelerometer (±2…±16 g), a temperature sensor, a 512-byte FIFO and a digital
+//! motion processor on one die, and an AKM AK09916 3-axis magnetometer (±4900 µT) on a
+//! second die, reached through the chip's auxiliary I2C master. Its registers are split
+//! into four banks selected with `REG_BANK_SEL`. On the Waveshare Sense HAT (B) it sits at
+//! I2C address `0x68` next to the HAT's other sensors.
+//!
+//! Datasheet: TDK, *ICM-20948 World's Lowest Power 9-Axis MEMS Motion Tracking Device*,
+//! document DS-000189, revision 1.3 (2017).
+//!
+//! ## Frames, units, and what the datasheet leaves open
+//!
+//! - Accel and gyro are in the body frame, the ICM-20948's axes as printed on the HAT. The
+//!   AK09916's axes differ: X is the same, Y and Z are reversed, so the body-frame field is
+//!   `(mx, −my, −mz)` ([`MagSample::field_ut`]; [`MagSample::raw`] keeps the AK09916 frame).
+//! - FIFO packets are assumed to hold the sensors in register-address order (accel, gyro,
+//!   temperature, then the magnetometer's bytes): see [`FifoLayout`].
+//! - The offset registers' weights are not in the datasheet: see [`offsets`].
+//!
+//! ## Bus ownership and bank tracking
+//!
+//! [`Icm20948::new`] takes the bus by value and does no I/O; share the bus with the HAT's
+//! other sensors by passing an `embedded-hal-bus` device. The driver remembers the selected
+//! register bank and only writes `REG_BANK_SEL` when it changes; every public method leaves
+//! bank 0 selected or unknown, so [`read_sample`](Icm20948::read_sample) and
+//! [`read_fifo`](Icm20948::read_fifo) cost no bank switch.
+//!
+//! ## Usage
+//!
+//! Bring-up, a polled read, and a FIFO capture, generic over any bus (on a Raspberry Pi,
+//! `linux_embedded_hal::I2cdev::new("/dev/i2c-1")` and `linux_embedded_hal::Delay`):
+//!
+//! ```
+//! use embedded_hal::{delay::DelayNs, i2c::I2c};
+//! use imu_driver::{Address, Config, Error, Icm20948, Sample, FIFO_SIZE_BYTES};
+//!
+//! fn capture<I2C: I2c, D: DelayNs>(i2c: I2C, delay: &mut D) -> Result<(), Error<I2C::Error>> {
+//!     let mut imu = Icm20948::new(i2c, Address::Default);
+//!     imu.init(delay, &Config::default())?;
+//!     let s = imu.read_sample()?;
+//!     let [_, _, az] = s.accel_mps2; // ≈ +9.81 lying flat
+//!
+//!     imu.enable_fifo()?;
+//!     let mut buf = [0; FIFO_SIZE_BYTES];
+//!     let mut samples = [Sample::default(); FIFO_SIZE_BYTES / 12];
+//!     let period_s = imu.sample_period_s();
+//!     for _ in 0..10 {
+//!         delay.delay_ms(50);
+//!         let read = imu.read_fifo_samples(&mut buf, &mut samples, Some(0.05))?;
+//!         for s in &samples[..read.packets] {
+//!             let t_s = s.index as f64 * period_s;
+//!             let _ = (t_s, s.gyro_rad_s);
+//!         }
+//!     }
+//!     let _ = az;
+//!     Ok(())
+//! }
+//! ```
 
 #![no_std]
 #![deny(unsafe_code, missing_docs)]
+
+mod config;
+mod device_impl;
+mod fifo;
+mod magnetometer;
+pub mod offsets;
+mod register_address;
+mod sample;
+mod types;
+
+pub use crate::config::{
+    AccelDlpf, AccelRange, BASE_ODR_HZ, Config, FifoContents, GyroDlpf, GyroRange, InterruptConfig,
+    MAG_UT_PER_LSB, MagMode, STANDARD_GRAVITY_MPS2, TEMP_LSB_PER_C, TEMP_OFFSET_C,
+};
+pub use crate::device_impl::{RESET_DELAY_MS, TIMEBASE_FRACTION_PER_LSB, WAKE_DELAY_MS};
+pub use crate::fifo::{FIFO_SIZE_BYTES, FifoRead};
+pub use crate::magnetometer::AUX_POLL_INTERVAL_US;
+pub use crate::sample::{Decoder, FifoLayout, MagSample, Sample};
+pub use crate::types::{Address, ConfigError, Error};
+
+use crate::register_address::Bank;
+
+/// ICM-20948 driver.
+#[derive(Debug)]
+pub struct Icm20948<I2C> {
+    i2c: I2C,
+    address: u8,
+    /// The selected bank, `None` when unknown (at start, after a failed bank write).
+    bank: Option<Bank>,
+    /// Cached configuration registers, updated only after a successful write.
+    regs: Registers,
+    config: Config,
+    timebase_correction: i8,
+    fifo: FifoState,
+    polled_reads: u64,
+    max_burst_len: usize,
+}
+
+/// The configuration registers the driver read-modify-writes, as last written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Registers {
+    user_ctrl: u8,
+    gyro_divider: u8,
+    gyro_config_1: u8,
+    accel_config: u8,
+    int_pin_cfg: u8,
+    int_enable_1: u8,
+    int_enable_2: u8,
+    fifo_en_1: u8,
+    fifo_en_2: u8,
+}
+
+impl Registers {
+    /// Reset values (DS-000189 §7–§10).
+    const RESET: Self = Self {
+        user_ctrl: 0x00,
+        gyro_divider: 0x00,
+        gyro_config_1: 0x01,
+        accel_config: 0x01,
+        int_pin_cfg: 0x00,
+        int_enable_1: 0x00,
+        int_enable_2: 0x00,
+        fifo_en_1: 0x00,
+        fifo_en_2: 0x00,
+    };
+}
+
+/// Where the FIFO capture stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct FifoState {
+    enabled: bool,
+    /// Index of the next packet to be read.
+    next_index: u64,
+    /// Whole packets left in the FIFO by the last read (buffer full).
+    pending_packets: usize,
+}
+
+impl FifoState {
+    const OFF: Self = Self {
+        enabled: false,
+        next_index: 0,
+        pending_packets: 0,
+    };
+}
+
+/// Rounds half away from zero (`core` has no `f64::round`); saturates outside `i64`, NaN is 0.
+fn round_i64(x: f64) -> i64 {
+    if x >= 0.0 {
+        (x + 0.5) as i64
+    } else {
+        (x - 0.5) as i64
+    }
+}

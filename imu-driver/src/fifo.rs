@@ -1,0 +1,249 @@
+//! The FIFO: capture every sample at the configured rate, read it in bursts of whole
+//! packets, never hand out a misaligned one, and count what an overflow lost.
+//!
+//! The FIFO runs in snapshot mode (`FIFO_MODE = 1`): when it is full, new samples are
+//! dropped rather than overwriting old ones. That keeps what is stored aligned on packet
+//! boundaries from the last reset, so after an overflow the stored packets are still
+//! delivered, the FIFO is reset (which restarts it on a packet boundary), and the samples
+//! dropped in between are counted as lost.
+
+use embedded_hal::i2c::I2c;
+
+use crate::register_address::{BitFlags, Register};
+use crate::sample::Sample;
+use crate::types::ConfigError;
+use crate::{Error, FifoState, Icm20948};
+
+/// FIFO size, bytes (DS-000189 §4.16; the datasheet adds that the size "will vary
+/// depending on DMP feature-set", and this driver does not use the DMP). With the default
+/// 12-byte packets it holds 42 samples: 187 ms at 225 Hz.
+pub const FIFO_SIZE_BYTES: usize = 512;
+
+/// What one [`read_fifo`](Icm20948::read_fifo) did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct FifoRead {
+    /// Whole packets now at the start of the caller's buffer.
+    pub packets: usize,
+    /// `packets` × packet length.
+    pub bytes: usize,
+    /// The sample index of the first packet; the others follow without gaps.
+    pub first_index: u64,
+    /// The FIFO had filled up: samples after these packets were lost and the FIFO was
+    /// reset.
+    pub overflow: bool,
+    /// Samples lost after these packets (0 unless `overflow`). Without the time since the
+    /// previous read this is a lower bound (the whole packets that did not fit the buffer,
+    /// plus one); with it, the number the sensor produced in that time minus those
+    /// delivered. The next packet's index accounts for them.
+    pub lost_samples: u32,
+    /// Whole packets left in the FIFO because the buffer was full (no overflow).
+    pub pending_packets: usize,
+}
+
+impl FifoRead {
+    /// [`Error::FifoOverflow`] if samples were lost, for callers that treat that as an error
+    /// (the packets read are still in the buffer).
+    ///
+    /// # Errors
+    /// [`Error::FifoOverflow`] when `overflow` is set.
+    pub fn check<E>(&self) -> Result<(), Error<E>> {
+        if self.overflow {
+            Err(Error::FifoOverflow {
+                lost_samples: self.lost_samples,
+            })
+        } else {
+            Ok(())
+        }
+    }
+}
+
+impl<I2C, E> Icm20948<I2C>
+where
+    I2C: I2c<Error = E>,
+{
+    /// Starts the FIFO with the configured contents (accel + gyro, and the temperature
+    /// and magnetometer bytes if [`Config::fifo`](crate::Config::fifo) asks for them):
+    /// selects them in `FIFO_EN_1`/`FIFO_EN_2`, resets the FIFO, clears a stale overflow
+    /// flag, then sets `USER_CTRL.FIFO_EN`. Sample indices restart at 0.
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`] if the configuration has no FIFO; [`Error::I2c`] on a bus
+    /// error.
+    pub fn enable_fifo(&mut self) -> Result<(), Error<E>> {
+        let Some(contents) = self.config.fifo else {
+            return Err(Error::InvalidConfig(ConfigError::FifoDisabled));
+        };
+        let en1 = if contents.magnetometer {
+            BitFlags::SLV_0_FIFO_EN
+        } else {
+            0
+        };
+        let en2 = BitFlags::ACCEL_FIFO_EN
+            | BitFlags::GYRO_XYZ_FIFO_EN
+            | if contents.temperature {
+                BitFlags::TEMP_FIFO_EN
+            } else {
+                0
+            };
+        self.fifo.enabled = false;
+        if en1 != self.regs.fifo_en_1 {
+            self.write_reg(Register::FIFO_EN_1, en1)?;
+            self.regs.fifo_en_1 = en1;
+        }
+        if en2 != self.regs.fifo_en_2 {
+            self.write_reg(Register::FIFO_EN_2, en2)?;
+            self.regs.fifo_en_2 = en2;
+        }
+        self.pulse_fifo_reset()?;
+        self.read_reg(Register::INT_STATUS_2)?;
+        let user_ctrl = self.regs.user_ctrl | BitFlags::FIFO_EN;
+        self.write_reg(Register::USER_CTRL, user_ctrl)?;
+        self.regs.user_ctrl = user_ctrl;
+        self.fifo = FifoState {
+            enabled: true,
+            ..FifoState::OFF
+        };
+        Ok(())
+    }
+
+    /// Stops the FIFO (`USER_CTRL.FIFO_EN = 0`, nothing selected in `FIFO_EN_1/2`).
+    ///
+    /// # Errors
+    /// [`Error::I2c`] on a bus error.
+    pub fn disable_fifo(&mut self) -> Result<(), Error<E>> {
+        self.fifo.enabled = false;
+        let user_ctrl = self.regs.user_ctrl & !BitFlags::FIFO_EN;
+        self.write_reg(Register::USER_CTRL, user_ctrl)?;
+        self.regs.user_ctrl = user_ctrl;
+        if self.regs.fifo_en_1 != 0 {
+            self.write_reg(Register::FIFO_EN_1, 0)?;
+            self.regs.fifo_en_1 = 0;
+        }
+        if self.regs.fifo_en_2 != 0 {
+            self.write_reg(Register::FIFO_EN_2, 0)?;
+            self.regs.fifo_en_2 = 0;
+        }
+        Ok(())
+    }
+
+    /// Empties the FIFO; a new capture starts and sample indices restart at 0.
+    ///
+    /// # Errors
+    /// [`Error::I2c`] on a bus error.
+    pub fn reset_fifo(&mut self) -> Result<(), Error<E>> {
+        self.pulse_fifo_reset()?;
+        self.fifo.next_index = 0;
+        self.fifo.pending_packets = 0;
+        Ok(())
+    }
+
+    /// Bytes in the FIFO (`FIFO_COUNTH/L`, read as one burst so the count is latched).
+    ///
+    /// # Errors
+    /// [`Error::I2c`] on a bus error.
+    pub fn fifo_count(&mut self) -> Result<u16, Error<E>> {
+        let mut b = [0; 2];
+        self.read_regs(Register::FIFO_COUNTH, &mut b)?;
+        Ok(u16::from_be_bytes([b[0] & 0x1F, b[1]]))
+    }
+
+    /// Reads every whole packet in the FIFO that fits `buf` (bursts from `FIFO_R_W`, as few
+    /// as [`max_burst_len`](Self::max_burst_len) allows: normally two transactions in all,
+    /// the count and the data). Decode them with [`fifo_decoder`](Self::fifo_decoder), or
+    /// use [`read_fifo_samples`](Self::read_fifo_samples).
+    ///
+    /// A partial packet is left in the FIFO for the next read, so packets are never
+    /// misaligned. If the count leaves no room for another packet, `INT_STATUS_2` is read;
+    /// on overflow the stored packets are delivered, the FIFO is reset, and the lost samples
+    /// are counted: pass `since_last_read_s`, the time since the previous `read_fifo`, to
+    /// have them estimated from the corrected output data rate (see
+    /// [`FifoRead::lost_samples`]).
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`] if the FIFO is not enabled or `buf` cannot hold one packet;
+    /// [`Error::I2c`] on a bus error (the FIFO keeps what was not read).
+    pub fn read_fifo(
+        &mut self,
+        buf: &mut [u8],
+        since_last_read_s: Option<f32>,
+    ) -> Result<FifoRead, Error<E>> {
+        let layout = match self.config.fifo_layout() {
+            Some(layout) if self.fifo.enabled => layout,
+            _ => return Err(Error::InvalidConfig(ConfigError::FifoDisabled)),
+        };
+        let packet = layout.packet_len();
+        if buf.len() < packet {
+            return Err(Error::InvalidConfig(ConfigError::BufferTooSmall(packet)));
+        }
+        if self.max_burst_len < packet {
+            return Err(Error::InvalidConfig(ConfigError::BurstTooShort(packet)));
+        }
+
+        let count = usize::from(self.fifo_count()?);
+        let overflow = count + packet > FIFO_SIZE_BYTES
+            && self.read_reg(Register::INT_STATUS_2)? & BitFlags::FIFO_OVERFLOW != 0;
+        let whole = count / packet;
+        let packets = whole.min(buf.len() / packet);
+        let bytes = packets * packet;
+        let chunk = self.max_burst_len / packet * packet;
+        for part in buf[..bytes].chunks_mut(chunk) {
+            self.read_regs(Register::FIFO_R_W, part)?;
+        }
+
+        let first_index = self.fifo.next_index;
+        let mut read = FifoRead {
+            packets,
+            bytes,
+            first_index,
+            ..FifoRead::default()
+        };
+        if overflow {
+            self.pulse_fifo_reset()?;
+            let lower = (whole - packets + 1) as u64;
+            let estimate = match since_last_read_s {
+                Some(t) if t.is_finite() && t > 0.0 => {
+                    let produced = crate::round_i64(f64::from(t) * f64::from(self.odr_hz())) as u64;
+                    (produced + self.fifo.pending_packets as u64).saturating_sub(packets as u64)
+                }
+                _ => 0,
+            };
+            let lost = lower.max(estimate);
+            read.overflow = true;
+            read.lost_samples = u32::try_from(lost).unwrap_or(u32::MAX);
+            self.fifo.pending_packets = 0;
+            self.fifo.next_index = first_index + packets as u64 + lost;
+        } else {
+            read.pending_packets = whole - packets;
+            self.fifo.pending_packets = read.pending_packets;
+            self.fifo.next_index = first_index + packets as u64;
+        }
+        Ok(read)
+    }
+
+    /// [`read_fifo`](Self::read_fifo), then decodes the packets into `out`; reads no more
+    /// packets than `out` has slots. Returns what was read; `out[..read.packets]` holds the
+    /// samples.
+    ///
+    /// # Errors
+    /// As [`read_fifo`](Self::read_fifo).
+    pub fn read_fifo_samples(
+        &mut self,
+        buf: &mut [u8],
+        out: &mut [Sample],
+        since_last_read_s: Option<f32>,
+    ) -> Result<FifoRead, Error<E>> {
+        let packet = self.fifo_decoder().layout().packet_len();
+        let cap = buf.len().min(out.len().saturating_mul(packet));
+        let read = self.read_fifo(&mut buf[..cap], since_last_read_s)?;
+        self.fifo_decoder()
+            .decode_into(&buf[..read.bytes], read.first_index, out);
+        Ok(read)
+    }
+
+    /// `FIFO_RST`: assert, then release.
+    fn pulse_fifo_reset(&mut self) -> Result<(), Error<E>> {
+        self.write_reg(Register::FIFO_RST, BitFlags::FIFO_RESET_ALL)?;
+        self.write_reg(Register::FIFO_RST, 0)
+    }
+}

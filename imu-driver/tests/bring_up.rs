@@ -1,0 +1,201 @@
+//! Bring-up: the exact sequence, the waits, the id check, and every error path of `init`.
+
+mod common;
+use common::*;
+
+use embedded_hal::i2c::{ErrorKind, NoAcknowledgeSource};
+use embedded_hal_mock::eh1::delay::{CheckedDelay, NoopDelay, Transaction as DelayTrans};
+use embedded_hal_mock::eh1::i2c::{Mock as I2cMock, Transaction as I2cTrans};
+use imu_driver::{Address, Config, ConfigError, Error, Icm20948, MagMode};
+
+#[test]
+fn new_does_no_io_and_destroy_gives_the_bus_back() {
+    let dev = Icm20948::new(I2cMock::new(&[]), Address::Default);
+    assert_eq!(dev.address(), 0x68);
+    destroy_i2c(dev);
+    for (address, expected) in [(Address::Alternative, 0x69), (Address::Custom(0x42), 0x42)] {
+        let dev = Icm20948::new(I2cMock::new(&[]), address);
+        assert_eq!(dev.address(), expected);
+        destroy_i2c(dev);
+    }
+}
+
+#[test]
+fn default_bring_up_is_the_exact_sequence_with_the_documented_waits() {
+    let mut i2c = I2cMock::new(&default_init(0));
+    let mut delay = CheckedDelay::new(&[
+        DelayTrans::delay_ms(100), // after DEVICE_RESET
+        DelayTrans::delay_ms(35),  // after waking: gyro start-up
+        DelayTrans::delay_us(100), // AK09916 power-down before a new mode
+    ]);
+    let mut dev = Icm20948::new(i2c.clone(), Address::Default);
+    dev.init(&mut delay, &Config::default()).unwrap();
+    delay.done();
+    assert_eq!(dev.config(), &Config::PROJECT_DEFAULT);
+    assert_eq!(dev.nominal_odr_hz(), 225.0);
+    drop(dev);
+    i2c.done();
+}
+
+#[test]
+fn bring_up_talks_to_the_alternative_address() {
+    let seq = [
+        I2cTrans::write(0x69, vec![REG_BANK_SEL, 0x00]),
+        I2cTrans::write_read(0x69, vec![B0::WHO_AM_I], vec![0xEA]),
+        I2cTrans::write(0x69, vec![B0::PWR_MGMT_1, 0x80]).with_error(ErrorKind::Other),
+    ];
+    let mut dev = Icm20948::new(I2cMock::new(&seq), Address::Alternative);
+    assert_eq!(
+        dev.init(&mut NoopDelay::new(), &Config::default()),
+        Err(Error::I2c(ErrorKind::Other))
+    );
+    destroy_i2c(dev);
+}
+
+#[test]
+fn lab_vendor_preset_writes_its_ranges_filters_and_dividers() {
+    let config = Config {
+        magnetometer: MagMode::Off,
+        ..Config::LAB_VENDOR
+    };
+    let mut seq = reset_and_wake();
+    // Gyro: DLPFCFG 6, ±1000 dps (FS_SEL 2), FCHOICE 1 = 0x35; accel: DLPFCFG 6, ±2 g = 0x31.
+    seq.extend(rates(true, 7, 0x35, 7, 0x31));
+    seq.extend([bank(1), rd(B1::TIMEBASE_CORRECTION_PLL, &[0])]);
+    seq.extend([bank(0), wr(B0::FIFO_MODE, &[0x01])]);
+    let (dev, _) = initialized(&config, &seq);
+    assert_eq!(dev.nominal_odr_hz(), 140.625);
+    destroy_i2c(dev);
+}
+
+#[test]
+fn no_fifo_no_odr_align_and_a_12_bit_accel_divider() {
+    let config = Config {
+        magnetometer: MagMode::Off,
+        fifo: None,
+        odr_align: false,
+        accel_divider: 0x0ABC,
+        ..Config::default()
+    };
+    let mut seq = reset_and_wake();
+    seq.extend(rates(false, 4, 0x1B, 0x0ABC, 0x1B));
+    seq.extend([bank(1), rd(B1::TIMEBASE_CORRECTION_PLL, &[0])]);
+    let (dev, _) = initialized(&config, &seq);
+    assert!((dev.config().accel_odr_hz() - 1125.0 / 2749.0).abs() < 1e-6);
+    destroy_i2c(dev);
+}
+
+#[test]
+fn wrong_device_id_is_named_and_nothing_is_reset() {
+    let mut dev = Icm20948::new(
+        I2cMock::new(&[bank(0), rd(B0::WHO_AM_I, &[0x71])]),
+        Address::Default,
+    );
+    let err = dev
+        .init(&mut NoopDelay::new(), &Config::default())
+        .unwrap_err();
+    assert_eq!(err, Error::UnexpectedDeviceId(0x71));
+    let msg = err.to_string();
+    assert!(msg.contains("0x71") && msg.contains("0xEA"), "{msg}");
+    destroy_i2c(dev);
+}
+
+#[test]
+fn nack_on_the_first_access_is_a_bus_error() {
+    let nack = ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address);
+    let mut dev = Icm20948::new(
+        I2cMock::new(&[I2cTrans::write(DEV_ADDR, vec![REG_BANK_SEL, 0]).with_error(nack)]),
+        Address::Default,
+    );
+    let err = dev
+        .init(&mut NoopDelay::new(), &Config::default())
+        .unwrap_err();
+    assert_eq!(err, Error::I2c(nack));
+    destroy_i2c(dev);
+}
+
+#[test]
+fn nack_during_reset_then_a_retry_reselects_the_bank() {
+    let mut seq = vec![
+        bank(0),
+        rd(B0::WHO_AM_I, &[0xEA]),
+        wr(B0::PWR_MGMT_1, &[0x80]).with_error(ErrorKind::Other),
+    ];
+    // The bank is unknown after the failed reset, so the retry selects it again.
+    seq.extend(init_without_mag(0));
+    let mut i2c = I2cMock::new(&seq);
+    let mut dev = Icm20948::new(i2c.clone(), Address::Default);
+    let config = Config {
+        magnetometer: MagMode::Off,
+        ..Config::default()
+    };
+    assert_eq!(
+        dev.init(&mut NoopDelay::new(), &config),
+        Err(Error::I2c(ErrorKind::Other))
+    );
+    dev.init(&mut NoopDelay::new(), &config).unwrap();
+    drop(dev);
+    i2c.done();
+}
+
+#[test]
+fn nack_while_configuring_rates_is_reported() {
+    let mut seq = reset_and_wake();
+    seq.extend([
+        bank(2),
+        wr(B2::ODR_ALIGN_EN, &[0x01]),
+        wr(B2::GYRO_SMPLRT_DIV, &[4]).with_error(ErrorKind::Other),
+    ]);
+    let mut dev = Icm20948::new(I2cMock::new(&seq), Address::Default);
+    let config = Config {
+        magnetometer: MagMode::Off,
+        ..Config::default()
+    };
+    assert_eq!(
+        dev.init(&mut NoopDelay::new(), &config),
+        Err(Error::I2c(ErrorKind::Other))
+    );
+    destroy_i2c(dev);
+}
+
+#[test]
+fn invalid_config_is_rejected_before_any_io() {
+    let mut dev = Icm20948::new(I2cMock::new(&[]), Address::Default);
+    let config = Config {
+        accel_divider: 5000,
+        ..Config::default()
+    };
+    assert_eq!(
+        dev.init(&mut NoopDelay::new(), &config),
+        Err(Error::InvalidConfig(ConfigError::AccelDividerOutOfRange(
+            5000
+        )))
+    );
+    destroy_i2c(dev);
+}
+
+#[test]
+fn works_on_a_shared_bus() {
+    use core::cell::RefCell;
+    use embedded_hal_bus::i2c::RefCellDevice;
+
+    let mut seq = init_without_mag(0);
+    // Another driver on the same bus talks to the LPS22HB at 0x5C in between.
+    seq.push(I2cTrans::write_read(0x5C, vec![0x0F], vec![0xB1]));
+    seq.push(rd(B0::ACCEL_XOUT_H, &[0; 14]));
+    let bus = RefCell::new(I2cMock::new(&seq));
+    {
+        let mut imu = Icm20948::new(RefCellDevice::new(&bus), Address::Default);
+        let mut other = RefCellDevice::new(&bus);
+        let config = Config {
+            magnetometer: MagMode::Off,
+            ..Config::default()
+        };
+        imu.init(&mut NoopDelay::new(), &config).unwrap();
+        let mut id = [0];
+        embedded_hal::i2c::I2c::write_read(&mut other, 0x5C, &[0x0F], &mut id).unwrap();
+        assert_eq!(id, [0xB1]);
+        imu.read_sample().unwrap();
+    }
+    bus.into_inner().done();
+}

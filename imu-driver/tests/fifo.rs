@@ -1,0 +1,321 @@
+//! The FIFO: enabling, counting, burst reads of whole packets, decoding, overflow, resync.
+
+mod common;
+use common::*;
+
+use embedded_hal::i2c::ErrorKind;
+use embedded_hal_mock::eh1::i2c::{Mock as I2cMock, Transaction as I2cTrans};
+use imu_driver::{Config, ConfigError, Error, FifoContents, Icm20948, MagMode, Sample};
+
+/// `enable_fifo` for accel + gyro with the magnetometer master on (`USER_CTRL.I2C_MST_EN`).
+fn enable_default() -> Vec<I2cTrans> {
+    vec![
+        wr(B0::FIFO_EN_2, &[0x1E]), // ACCEL_FIFO_EN | GYRO_{X,Y,Z}_FIFO_EN
+        wr(B0::FIFO_RST, &[0x1F]),
+        wr(B0::FIFO_RST, &[0x00]),
+        rd(B0::INT_STATUS_2, &[0x00]),
+        wr(B0::USER_CTRL, &[0x60]), // FIFO_EN | I2C_MST_EN
+    ]
+}
+
+fn count(n: u16) -> I2cTrans {
+    rd(B0::FIFO_COUNTH, &n.to_be_bytes())
+}
+
+/// `n` accel+gyro packets whose words count up from `first`.
+fn packets(first: i16, n: usize) -> Vec<u8> {
+    let words: Vec<i16> = (0..n * 6).map(|i| first.wrapping_add(i as i16)).collect();
+    be_words(&words)
+}
+
+fn fifo_device() -> (Icm20948<I2cMock>, I2cMock) {
+    let (mut dev, mut i2c) = default_device();
+    i2c.update_expectations(&enable_default());
+    dev.enable_fifo().unwrap();
+    i2c.update_expectations(&[]);
+    (dev, i2c)
+}
+
+#[test]
+fn enable_selects_the_contents_resets_and_starts() {
+    let (dev, _) = fifo_device();
+    destroy_i2c(dev);
+}
+
+#[test]
+fn temperature_and_magnetometer_make_23_byte_packets() {
+    let config = Config {
+        fifo: Some(FifoContents {
+            temperature: true,
+            magnetometer: true,
+        }),
+        ..Config::default()
+    };
+    let (mut dev, mut i2c) = initialized(&config, &default_init(0));
+    let mut packet = be_words(&[1, 2, 3, 4, 5, 6, 333]);
+    packet.extend(mag_bytes(0x01, [7, 8, 9], 0));
+    assert_eq!(packet.len(), 23);
+    let mut two = packet.clone();
+    two.extend(&packet);
+    i2c.update_expectations(&[
+        wr(B0::FIFO_EN_1, &[0x01]), // SLV_0_FIFO_EN
+        wr(B0::FIFO_EN_2, &[0x1F]), // + TEMP_FIFO_EN
+        wr(B0::FIFO_RST, &[0x1F]),
+        wr(B0::FIFO_RST, &[0x00]),
+        rd(B0::INT_STATUS_2, &[0x00]),
+        wr(B0::USER_CTRL, &[0x60]),
+        count(46 + 5),
+        rd(B0::FIFO_R_W, &two),
+    ]);
+    dev.enable_fifo().unwrap();
+    let mut buf = [0; 512];
+    let mut out = [Sample::default(); 8];
+    let read = dev.read_fifo_samples(&mut buf, &mut out, None).unwrap();
+    assert_eq!((read.packets, read.bytes), (2, 46));
+    let s = out[1];
+    assert_eq!(s.index, 1);
+    assert_eq!(s.accel_raw, [1, 2, 3]);
+    assert_eq!(s.gyro_raw, [4, 5, 6]);
+    assert_eq!(s.temp_raw, Some(333));
+    assert_eq!(s.mag.unwrap().raw, [7, 8, 9]);
+    destroy_i2c(dev);
+}
+
+#[test]
+fn whole_packets_are_read_in_one_burst_and_a_partial_one_is_left() {
+    let (mut dev, mut i2c) = fifo_device();
+    i2c.update_expectations(&[
+        count(3 * 12 + 7),
+        rd(B0::FIFO_R_W, &packets(0, 3)),
+        count(2 * 12 + 7),
+        rd(B0::FIFO_R_W, &packets(100, 2)),
+        count(5),
+    ]);
+    let mut buf = [0; 512];
+    let mut out = [Sample::default(); 42];
+    let read = dev.read_fifo_samples(&mut buf, &mut out, None).unwrap();
+    assert_eq!(
+        (read.packets, read.first_index, read.overflow),
+        (3, 0, false)
+    );
+    assert_eq!(out[2].accel_raw, [12, 13, 14]);
+    assert_eq!(out[2].index, 2);
+    let read = dev.read_fifo_samples(&mut buf, &mut out, None).unwrap();
+    assert_eq!((read.packets, read.first_index), (2, 3));
+    assert_eq!(out[0].accel_raw, [100, 101, 102]);
+    assert_eq!(out[1].index, 4);
+    // Less than a packet: no data transaction at all.
+    let read = dev.read_fifo(&mut buf, None).unwrap();
+    assert_eq!((read.packets, read.first_index), (0, 5));
+    destroy_i2c(dev);
+}
+
+#[test]
+fn a_short_maximum_burst_splits_the_read_into_whole_packets() {
+    let (mut dev, mut i2c) = fifo_device();
+    dev.set_max_burst_len(32); // SMBus block limit: 2 packets per burst
+    let data = packets(0, 5);
+    i2c.update_expectations(&[
+        count(60),
+        rd(B0::FIFO_R_W, &data[..24]),
+        rd(B0::FIFO_R_W, &data[24..48]),
+        rd(B0::FIFO_R_W, &data[48..]),
+    ]);
+    let mut buf = [0; 512];
+    let read = dev.read_fifo(&mut buf, None).unwrap();
+    assert_eq!(read.bytes, 60);
+    assert_eq!(&buf[..60], &data[..]);
+    dev.set_max_burst_len(8);
+    assert_eq!(
+        dev.read_fifo(&mut buf, None),
+        Err(Error::InvalidConfig(ConfigError::BurstTooShort(12)))
+    );
+    destroy_i2c(dev);
+}
+
+#[test]
+fn a_small_buffer_leaves_packets_pending_without_loss() {
+    let (mut dev, mut i2c) = fifo_device();
+    i2c.update_expectations(&[
+        count(60),
+        rd(B0::FIFO_R_W, &packets(0, 2)),
+        count(36),
+        rd(B0::FIFO_R_W, &packets(12, 2)),
+    ]);
+    let mut buf = [0; 24];
+    let read = dev.read_fifo(&mut buf, None).unwrap();
+    assert_eq!((read.packets, read.pending_packets), (2, 3));
+    let read = dev.read_fifo(&mut buf, None).unwrap();
+    assert_eq!(
+        (read.packets, read.first_index, read.pending_packets),
+        (2, 2, 1)
+    );
+    destroy_i2c(dev);
+}
+
+#[test]
+fn a_full_fifo_without_the_overflow_flag_is_not_an_overflow() {
+    let (mut dev, mut i2c) = fifo_device();
+    i2c.update_expectations(&[
+        count(504), // 42 packets: no room for another, so the flag is checked
+        rd(B0::INT_STATUS_2, &[0x00]),
+        rd(B0::FIFO_R_W, &packets(0, 42)),
+    ]);
+    let mut buf = [0; 512];
+    let read = dev.read_fifo(&mut buf, None).unwrap();
+    assert_eq!(
+        (read.packets, read.overflow, read.lost_samples),
+        (42, false, 0)
+    );
+    read.check::<ErrorKind>().unwrap();
+    destroy_i2c(dev);
+}
+
+#[test]
+fn overflow_delivers_the_stored_packets_resets_and_counts_the_loss() {
+    let (mut dev, mut i2c) = fifo_device();
+    i2c.update_expectations(&[
+        count(512), // 42 packets and 8 bytes of a partial one
+        rd(B0::INT_STATUS_2, &[0x01]),
+        rd(B0::FIFO_R_W, &packets(0, 42)),
+        wr(B0::FIFO_RST, &[0x1F]),
+        wr(B0::FIFO_RST, &[0x00]),
+        count(24),
+        rd(B0::FIFO_R_W, &packets(500, 2)),
+    ]);
+    let mut buf = [0; 512];
+    let mut out = [Sample::default(); 42];
+    // 0.3 s since the last read at 225 Hz: 67.5 → 68 samples produced, 42 delivered.
+    let read = dev
+        .read_fifo_samples(&mut buf, &mut out, Some(0.3))
+        .unwrap();
+    assert_eq!((read.packets, read.first_index), (42, 0));
+    assert!(read.overflow);
+    assert_eq!(read.lost_samples, 26);
+    assert_eq!(
+        read.check::<ErrorKind>(),
+        Err(Error::FifoOverflow { lost_samples: 26 })
+    );
+    assert_eq!(out[41].accel_raw, [246, 247, 248]);
+    // After the reset the FIFO restarts on a packet boundary; indices skip the lost ones.
+    let read = dev
+        .read_fifo_samples(&mut buf, &mut out, Some(0.01))
+        .unwrap();
+    assert_eq!(
+        (read.packets, read.first_index, read.overflow),
+        (2, 68, false)
+    );
+    assert_eq!(out[0].accel_raw, [500, 501, 502]);
+    assert_eq!(out[0].index, 68);
+    destroy_i2c(dev);
+}
+
+#[test]
+fn overflow_without_a_time_reports_a_lower_bound() {
+    let (mut dev, mut i2c) = fifo_device();
+    i2c.update_expectations(&[
+        count(512),
+        rd(B0::INT_STATUS_2, &[0x01]),
+        rd(B0::FIFO_R_W, &packets(0, 10)),
+        wr(B0::FIFO_RST, &[0x1F]),
+        wr(B0::FIFO_RST, &[0x00]),
+    ]);
+    // Room for 10 packets only: 32 whole ones are discarded by the reset, plus at least
+    // the one the full FIFO refused.
+    let mut buf = [0; 120];
+    let read = dev.read_fifo(&mut buf, None).unwrap();
+    assert_eq!(
+        (read.packets, read.overflow, read.lost_samples),
+        (10, true, 33)
+    );
+    destroy_i2c(dev);
+}
+
+#[test]
+fn the_count_is_13_bits_and_any_count_is_survived() {
+    let (mut dev, mut i2c) = fifo_device();
+    i2c.update_expectations(&[
+        rd(B0::FIFO_COUNTH, &[0xE0, 0x18]), // reserved bits set: 24 bytes
+        rd(B0::FIFO_COUNTH, &[0xFF, 0xFF]), // 8191: more than the FIFO can hold
+        rd(B0::INT_STATUS_2, &[0x00]),
+        rd(B0::FIFO_R_W, &packets(0, 2)),
+    ]);
+    assert_eq!(dev.fifo_count().unwrap(), 24);
+    let mut buf = [0; 24];
+    let read = dev.read_fifo(&mut buf, None).unwrap();
+    assert_eq!(read.packets, 2);
+    destroy_i2c(dev);
+}
+
+#[test]
+fn a_bus_error_during_the_data_read_keeps_the_index() {
+    let (mut dev, mut i2c) = fifo_device();
+    i2c.update_expectations(&[
+        count(24),
+        rd(B0::FIFO_R_W, &packets(0, 2)).with_error(ErrorKind::Other),
+        count(24),
+        rd(B0::FIFO_R_W, &packets(0, 2)),
+    ]);
+    let mut buf = [0; 512];
+    assert_eq!(
+        dev.read_fifo(&mut buf, None),
+        Err(Error::I2c(ErrorKind::Other))
+    );
+    assert_eq!(dev.read_fifo(&mut buf, None).unwrap().first_index, 0);
+    destroy_i2c(dev);
+}
+
+#[test]
+fn misuse_is_an_error_without_io() {
+    let (mut dev, _i2c) = default_device();
+    let mut buf = [0; 512];
+    assert_eq!(
+        dev.read_fifo(&mut buf, None),
+        Err(Error::InvalidConfig(ConfigError::FifoDisabled))
+    );
+    destroy_i2c(dev);
+
+    let (mut dev, _i2c) = fifo_device();
+    assert_eq!(
+        dev.read_fifo(&mut buf[..11], None),
+        Err(Error::InvalidConfig(ConfigError::BufferTooSmall(12)))
+    );
+    destroy_i2c(dev);
+
+    let config = Config {
+        fifo: None,
+        magnetometer: MagMode::Off,
+        ..Config::default()
+    };
+    let mut seq = reset_and_wake();
+    seq.extend(rates(true, 4, 0x1B, 4, 0x1B));
+    seq.extend([bank(1), rd(B1::TIMEBASE_CORRECTION_PLL, &[0])]);
+    let (mut dev, _i2c) = initialized(&config, &seq);
+    assert_eq!(
+        dev.enable_fifo(),
+        Err(Error::InvalidConfig(ConfigError::FifoDisabled))
+    );
+    destroy_i2c(dev);
+}
+
+#[test]
+fn reset_restarts_the_indices_and_disable_stops_the_fifo() {
+    let (mut dev, mut i2c) = fifo_device();
+    i2c.update_expectations(&[
+        count(12),
+        rd(B0::FIFO_R_W, &packets(0, 1)),
+        wr(B0::FIFO_RST, &[0x1F]),
+        wr(B0::FIFO_RST, &[0x00]),
+        count(12),
+        rd(B0::FIFO_R_W, &packets(0, 1)),
+        wr(B0::USER_CTRL, &[0x20]),
+        wr(B0::FIFO_EN_2, &[0x00]),
+    ]);
+    let mut buf = [0; 512];
+    dev.read_fifo(&mut buf, None).unwrap();
+    dev.reset_fifo().unwrap();
+    assert_eq!(dev.read_fifo(&mut buf, None).unwrap().first_index, 0);
+    dev.disable_fifo().unwrap();
+    assert!(dev.read_fifo(&mut buf, None).is_err());
+    destroy_i2c(dev);
+}
