@@ -1,0 +1,637 @@
+//! The lab's motions as named scenarios, and free-form scenarios from a segment file.
+//!
+//! [`list`] names every scenario with a one-line description (what `reckon sim --list`
+//! prints); [`build`] turns a name and [`Options`] into a [`Trajectory`] with a
+//! [`GroundTruth`] summary for the trace's sidecar.
+//!
+//! ```
+//! use host_sim::scenario::{self, Options, Speed};
+//!
+//! let s = scenario::build("there-and-back", &Options { speed: Speed::Fast, ..Options::default() })
+//!     .unwrap();
+//! assert_eq!(s.truth.path.as_deref(), Some("there_and_back"));
+//! assert_eq!(s.truth.distance_m, Some(1.8288));
+//! assert!(s.trajectory.state(s.trajectory.duration_s()).position_m.norm() < 1e-12);
+//! ```
+//!
+//! # Segment files
+//!
+//! A free-form scenario is a text file, one segment per line, `#` starts a comment:
+//!
+//! ```text
+//! start 0 0 0 attitude 0 0 0   # optional first line: position m (ENU), roll pitch yaw deg
+//! hold 2                       # stay still 2 s
+//! move 1.8288 0 0 in 7         # straight line to the point (m, ENU) in 7 s
+//! rotate 0 45 0 in 2           # turn to the attitude roll pitch yaw (deg, ZYX) in 2 s
+//! move 0 0 0 rotate 0 0 90 in 6 ramp 1.5   # both at once; ramps of 1.5 s (default T/4)
+//! ```
+
+use std::f64::consts::PI;
+use std::fmt;
+use std::path::Path;
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use crate::motion::{Trajectory, TrajectoryBuilder};
+use crate::trace::GroundTruth;
+
+/// One foot, m.
+pub const FOOT_M: f64 = 0.3048;
+/// Six feet, m (the lab's leg length).
+pub const SIX_FEET_M: f64 = 1.8288;
+
+/// How fast the board is moved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Speed {
+    /// Walking pace: translation peaks at 0.3 m/s (about 7 s per 6 ft leg), turns at 30 °/s.
+    #[default]
+    Slow,
+    /// Brisk: translation peaks at 1 m/s (about 2.6 s per 6 ft leg), turns at 90 °/s.
+    Fast,
+}
+
+impl Speed {
+    /// Peak translation speed, m/s, and ramp time, s (peak accel = 2·v/T_r: 0.6 or 2.5 m/s²).
+    #[must_use]
+    pub fn translation(self) -> (f64, f64) {
+        match self {
+            Self::Slow => (0.3, 1.0),
+            Self::Fast => (1.0, 0.8),
+        }
+    }
+
+    /// Peak turn rate, rad/s, and ramp time, s.
+    #[must_use]
+    pub fn rotation(self) -> (f64, f64) {
+        match self {
+            Self::Slow => (30f64.to_radians(), 1.5),
+            Self::Fast => (90f64.to_radians(), 0.75),
+        }
+    }
+
+    /// `slow` or `fast`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Slow => "slow",
+            Self::Fast => "fast",
+        }
+    }
+}
+
+impl std::str::FromStr for Speed {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "slow" => Ok(Self::Slow),
+            "fast" => Ok(Self::Fast),
+            _ => Err(format!("unknown speed {s:?}: expected `slow` or `fast`")),
+        }
+    }
+}
+
+/// Options common to the scenarios; each scenario uses the ones that apply to it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Total duration, s. For `stationary` and `rotate-in-place` the length of the run
+    /// (defaults 60 s and the turn plus holds); for the others a final hold pads the
+    /// scenario to this length (an error if shorter than the motion itself).
+    pub duration_s: Option<f64>,
+    /// How fast the board is moved.
+    pub speed: Speed,
+    /// Repetitions: back-and-forths for `rounds` (default 5), laps for `figure-eight`
+    /// (default 1), turns for `rotate-in-place` (default 1).
+    pub rounds: Option<u32>,
+    /// Leg length, m, for `there-and-back` (default 6 ft), `rounds` (1 ft) and `square`
+    /// (6 ft side).
+    pub distance_m: Option<f64>,
+    /// Hold at the start and end, s (default 2 s; `tilt-steps` also holds this long
+    /// between steps, default 3 s there).
+    pub hold_s: Option<f64>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            duration_s: None,
+            speed: Speed::Slow,
+            rounds: None,
+            distance_m: None,
+            hold_s: None,
+        }
+    }
+}
+
+/// A named scenario and what it does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Info {
+    /// The name `reckon sim` takes.
+    pub name: &'static str,
+    /// One line.
+    pub description: &'static str,
+}
+
+/// Every named scenario, in the order `reckon sim --list` shows them.
+#[must_use]
+pub fn list() -> &'static [Info] {
+    const LIST: &[Info] = &[
+        Info {
+            name: "stationary",
+            description: "lying flat and still (default 60 s; --duration any length)",
+        },
+        Info {
+            name: "tilt-steps",
+            description: "0 -> 45 -> 90 -> 0 deg about x, then about y, holding 3 s between (the lab's Part I)",
+        },
+        Info {
+            name: "there-and-back",
+            description: "6 ft (1.8288 m) along x, stop 2 s, back; --speed slow (0.3 m/s, ~7 s a leg) or fast (1 m/s, ~2.6 s)",
+        },
+        Info {
+            name: "rounds",
+            description: "1 ft back and forth along x --rounds N times (default 5), pausing 0.5 s at each end",
+        },
+        Info {
+            name: "square",
+            description: "6 ft x 6 ft square in the x-y plane, stopping 2 s at each corner (the lab's Part III)",
+        },
+        Info {
+            name: "figure-eight",
+            description: "a 6 ft x 3 ft figure-eight in the x-y plane, --rounds laps (default 1), no stops",
+        },
+        Info {
+            name: "rotate-in-place",
+            description: "a slow 360 deg yaw turn on the spot (--rounds turns; --speed fast for 90 deg/s)",
+        },
+        Info {
+            name: "FILE",
+            description: "any other name is read as a segment file (hold / move / rotate lines)",
+        },
+    ];
+    LIST
+}
+
+/// A built scenario: the trajectory and what the sidecar says about it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Name (a named scenario, or the segment file's stem).
+    pub name: String,
+    /// The motion.
+    pub trajectory: Trajectory,
+    /// The sidecar's ground-truth summary.
+    pub truth: GroundTruth,
+}
+
+/// Why a scenario could not be built.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ScenarioError(pub String);
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+fn truth(path: &str, distance_m: Option<f64>, t: &Trajectory) -> GroundTruth {
+    let end = t.state(t.duration_s());
+    let start = t.state(0.0);
+    GroundTruth {
+        path: Some(path.to_owned()),
+        distance_m,
+        returns_to_start: Some((end.position_m - start.position_m).norm() < 1e-9),
+        distance_travelled_m: Some(t.path_length_m()),
+        tilt_deg: None,
+        confidence: Some("simulated".into()),
+        extra: serde_json::Map::new(),
+    }
+}
+
+fn pad(b: TrajectoryBuilder, opts: &Options, name: &str) -> Result<Trajectory, ScenarioError> {
+    match opts.duration_s {
+        Some(d) if d + 1e-9 < b.duration_s() => Err(ScenarioError(format!(
+            "scenario {name} lasts {:.1} s, longer than --duration {d} s",
+            b.duration_s()
+        ))),
+        Some(d) => {
+            let rest = d - b.duration_s();
+            Ok(b.hold(rest).build())
+        }
+        None => Ok(b.build()),
+    }
+}
+
+/// Builds a named scenario, or reads `name` as a segment file if it is not one.
+///
+/// # Errors
+/// Unknown name that is not a readable segment file, a bad option, or a segment file
+/// error (naming file and line).
+pub fn build(name: &str, opts: &Options) -> Result<Scenario, ScenarioError> {
+    if let Some(d) = opts.duration_s
+        && !(d.is_finite() && d >= 0.0)
+    {
+        return Err(ScenarioError(format!("--duration {d} must be >= 0 s")));
+    }
+    let hold = opts.hold_s.unwrap_or(2.0);
+    let (v, vr) = opts.speed.translation();
+    let (w, wr) = opts.speed.rotation();
+    let b = Trajectory::builder();
+    let x = Vector3::x();
+    let y = Vector3::y();
+    let (path, distance, traj) = match name {
+        "stationary" => {
+            let t = b.hold(opts.duration_s.unwrap_or(60.0)).build();
+            ("stationary", Some(0.0), t)
+        }
+        "tilt-steps" => {
+            let hold = opts.hold_s.unwrap_or(3.0);
+            let mut b = b.hold(hold);
+            for axis in [x, y] {
+                for step in [45.0f64, 45.0, -90.0] {
+                    b = b.rotate_at(axis, step.to_radians(), w, wr).hold(hold);
+                }
+            }
+            ("tilt", None, pad(b, opts, name)?)
+        }
+        "there-and-back" => {
+            let d = opts.distance_m.unwrap_or(SIX_FEET_M);
+            let b = b
+                .hold(hold)
+                .move_by_at(x * d, v, vr)
+                .hold(2.0)
+                .move_by_at(-x * d, v, vr)
+                .hold(hold);
+            ("there_and_back", Some(d), pad(b, opts, name)?)
+        }
+        "rounds" => {
+            let d = opts.distance_m.unwrap_or(FOOT_M);
+            let mut b = b.hold(hold);
+            for _ in 0..opts.rounds.unwrap_or(5) {
+                b = b
+                    .move_by_at(x * d, v, vr)
+                    .hold(0.5)
+                    .move_by_at(-x * d, v, vr)
+                    .hold(0.5);
+            }
+            let b = b.hold((hold - 0.5).max(0.0));
+            ("repeated_there_and_back", Some(d), pad(b, opts, name)?)
+        }
+        "square" => {
+            let d = opts.distance_m.unwrap_or(SIX_FEET_M);
+            let mut b = b.hold(hold);
+            for dir in [x, y, -x, -y] {
+                b = b.move_by_at(dir * d, v, vr).hold(2.0);
+            }
+            let b = b.hold((hold - 2.0).max(0.0));
+            ("square", Some(d), pad(b, opts, name)?)
+        }
+        "figure-eight" => {
+            let laps = opts.rounds.unwrap_or(1).max(1);
+            // Speed at the crossing is φ'·√(A² + B²); pick φ' for the requested peak speed.
+            let (a, wdt) = (3.0 * FOOT_M, 3.0 * FOOT_M);
+            let rate = v / a.hypot(wdt);
+            let angle = 2.0 * PI * f64::from(laps);
+            let ramp = 2.0 * vr;
+            let dur = angle / rate + ramp;
+            let b = b
+                .hold(hold)
+                .figure_eight(a, wdt, laps, dur, ramp)
+                .hold(hold);
+            ("figure_eight", Some(2.0 * a), pad(b, opts, name)?)
+        }
+        "rotate-in-place" => {
+            let turns = opts.rounds.unwrap_or(1).max(1);
+            let mut b = b
+                .hold(hold)
+                .rotate_at(Vector3::z(), 2.0 * PI * f64::from(turns), w, wr);
+            let left = opts.duration_s.map(|d| d - b.duration_s());
+            b = b.hold(left.unwrap_or(hold).max(hold));
+            let t = pad(
+                b,
+                &Options {
+                    duration_s: None,
+                    ..opts.clone()
+                },
+                name,
+            )?;
+            ("rotate_in_place", Some(0.0), t)
+        }
+        _ => return from_file(Path::new(name), opts),
+    };
+    let mut gt = truth(path, distance, &traj);
+    if path == "tilt" {
+        gt.tilt_deg = Some(90.0);
+    }
+    Ok(Scenario {
+        name: name.to_owned(),
+        trajectory: traj,
+        truth: gt,
+    })
+}
+
+fn from_file(path: &Path, opts: &Options) -> Result<Scenario, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        let names: Vec<&str> = list()
+            .iter()
+            .map(|i| i.name)
+            .filter(|n| *n != "FILE")
+            .collect();
+        ScenarioError(format!(
+            "{}: not a named scenario ({}) and not a readable segment file: {e}",
+            path.display(),
+            names.join(", ")
+        ))
+    })?;
+    let b = parse_segments(&text)
+        .map_err(|(line, msg)| ScenarioError(format!("{}:{line}: {msg}", path.display())))?;
+    let name = path
+        .file_stem()
+        .map_or_else(|| "segments".into(), |s| s.to_string_lossy().into_owned());
+    let traj = pad(b, opts, &name)?;
+    let gt = truth("segments", None, &traj);
+    Ok(Scenario {
+        name,
+        trajectory: traj,
+        truth: gt,
+    })
+}
+
+fn euler_deg(r: f64, p: f64, y: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_euler_angles(r.to_radians(), p.to_radians(), y.to_radians())
+}
+
+/// Parses a segment file's text into a builder. Errors carry the 1-based line.
+///
+/// # Errors
+/// A line that is not `start`, `hold`, `move` or `rotate` with the right numbers.
+pub fn parse_segments(text: &str) -> Result<TrajectoryBuilder, (usize, String)> {
+    let mut b = Trajectory::builder();
+    let mut any = false;
+    for (i, raw) in text.lines().enumerate() {
+        let line_no = i + 1;
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let err = |m: String| (line_no, m);
+        let num = |w: Option<&&str>, what: &str| -> Result<f64, (usize, String)> {
+            parse_num(w.copied(), what).map_err(err)
+        };
+        let three = |at: usize, what: &str| -> Result<[f64; 3], (usize, String)> {
+            Ok([
+                num(words.get(at), what)?,
+                num(words.get(at + 1), what)?,
+                num(words.get(at + 2), what)?,
+            ])
+        };
+        match words[0] {
+            "start" => {
+                if any {
+                    return Err(err("`start` must come before every other segment".into()));
+                }
+                let p = three(1, "start position (m)")?;
+                let mut q = UnitQuaternion::identity();
+                if let Some(&kw) = words.get(4) {
+                    if kw != "attitude" {
+                        return Err(err(format!("expected `attitude`, found {kw:?}")));
+                    }
+                    let e = three(5, "start attitude (deg)")?;
+                    q = euler_deg(e[0], e[1], e[2]);
+                }
+                b = TrajectoryBuilder::new(Vector3::from(p), q);
+            }
+            "hold" => {
+                let d = num(words.get(1), "hold duration (s)")?;
+                if d < 0.0 {
+                    return Err(err(format!("hold duration {d} s is negative")));
+                }
+                b = b.hold(d);
+            }
+            "move" | "rotate" => b = parse_motion(b, &words, line_no)?,
+            other => {
+                return Err(err(format!(
+                    "unknown segment {other:?}: expected start, hold, move or rotate"
+                )));
+            }
+        }
+        any = true;
+    }
+    if b.duration_s() <= 0.0 {
+        return Err((text.lines().count().max(1), "no segments".into()));
+    }
+    Ok(b)
+}
+
+/// A `move`/`rotate` line: targets, `in SECONDS`, optional `ramp SECONDS`.
+fn parse_motion(
+    b: TrajectoryBuilder,
+    words: &[&str],
+    line_no: usize,
+) -> Result<TrajectoryBuilder, (usize, String)> {
+    let err = |m: String| (line_no, m);
+    let num = |at: usize, what: &str| -> Result<f64, (usize, String)> {
+        parse_num(words.get(at).copied(), what).map_err(err)
+    };
+    let three = |at: usize, what: &str| -> Result<[f64; 3], (usize, String)> {
+        Ok([num(at, what)?, num(at + 1, what)?, num(at + 2, what)?])
+    };
+    let mut target_p = b.position_m();
+    let mut target_q = b.attitude();
+    let mut duration = None;
+    let mut ramp = None;
+    let mut k = 0;
+    while k < words.len() {
+        match words[k] {
+            "move" => {
+                target_p = Vector3::from(three(k + 1, "move target (m)")?);
+                k += 4;
+            }
+            "rotate" => {
+                let e = three(k + 1, "rotate attitude (deg)")?;
+                target_q = euler_deg(e[0], e[1], e[2]);
+                k += 4;
+            }
+            "in" => {
+                duration = Some(num(k + 1, "duration (s)")?);
+                k += 2;
+            }
+            "ramp" => {
+                ramp = Some(num(k + 1, "ramp (s)")?);
+                k += 2;
+            }
+            other => return Err(err(format!("unexpected {other:?}"))),
+        }
+    }
+    let d = duration.ok_or_else(|| err("missing `in SECONDS`".into()))?;
+    if d <= 0.0 {
+        return Err(err(format!("duration {d} s must be positive")));
+    }
+    let r = ramp.unwrap_or(d / 4.0);
+    if r <= 0.0 || r > d / 2.0 {
+        return Err(err(format!("ramp {r} s must be in (0, {}] s", d / 2.0)));
+    }
+    Ok(b.move_and_rotate_to(target_p, target_q, d, r))
+}
+
+fn parse_num(w: Option<&str>, what: &str) -> Result<f64, String> {
+    let w = w.ok_or_else(|| format!("missing {what}"))?;
+    let v: f64 = w
+        .parse()
+        .map_err(|_| format!("{what}: {w:?} is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{what}: {w:?} is not finite"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_named_scenario_builds_and_stays_human() {
+        for info in list().iter().filter(|i| i.name != "FILE") {
+            for speed in [Speed::Slow, Speed::Fast] {
+                let s = build(
+                    info.name,
+                    &Options {
+                        speed,
+                        ..Options::default()
+                    },
+                )
+                .unwrap();
+                let t = &s.trajectory;
+                assert!(t.duration_s() > 5.0, "{}", info.name);
+                let n = (t.duration_s() * 200.0) as usize;
+                let max_a = (0..n)
+                    .map(|k| t.state(k as f64 / 200.0).accel_mps2.norm())
+                    .fold(0.0, f64::max);
+                assert!(max_a <= 0.3 * 9.80665, "{}: {max_a} m/s²", info.name);
+                assert_eq!(s.truth.confidence.as_deref(), Some("simulated"));
+            }
+        }
+    }
+
+    #[test]
+    fn there_and_back_legs_match_the_issue() {
+        let slow = build("there-and-back", &Options::default()).unwrap();
+        let fast = build(
+            "there-and-back",
+            &Options {
+                speed: Speed::Fast,
+                ..Options::default()
+            },
+        )
+        .unwrap();
+        // 2 s + leg + 2 s + leg + 2 s.
+        let leg_slow = (slow.trajectory.duration_s() - 6.0) / 2.0;
+        let leg_fast = (fast.trajectory.duration_s() - 6.0) / 2.0;
+        assert!((6.5..7.5).contains(&leg_slow), "{leg_slow}");
+        assert!((2.3..2.8).contains(&leg_fast), "{leg_fast}");
+        let peak = |s: &Scenario| {
+            (0..4000)
+                .map(|k| s.trajectory.state(k as f64 * 0.01).velocity_mps.norm())
+                .fold(0.0, f64::max)
+        };
+        assert!((peak(&slow) - 0.3).abs() < 1e-9);
+        assert!((peak(&fast) - 1.0).abs() < 1e-9);
+        let mid = slow.trajectory.state(2.0 + leg_slow + 1.0);
+        assert!((mid.position_m.x - 1.8288).abs() < 1e-12);
+        assert_eq!(slow.truth.returns_to_start, Some(true));
+        assert!((slow.truth.distance_travelled_m.unwrap() - 2.0 * 1.8288).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tilt_steps_reach_45_and_90_degrees() {
+        let s = build("tilt-steps", &Options::default()).unwrap();
+        let t = &s.trajectory;
+        let mut rolls = vec![];
+        let mut k = 0.0;
+        while k < t.duration_s() {
+            let st = t.state(k);
+            if st.gyro_rad_s.norm() == 0.0 {
+                let (r, p, _) = st.q_nb.euler_angles();
+                rolls.push((r.to_degrees().round(), p.to_degrees().round()));
+            }
+            k += 0.5;
+        }
+        rolls.dedup();
+        assert_eq!(
+            rolls,
+            vec![
+                (0.0, 0.0),
+                (45.0, 0.0),
+                (90.0, 0.0),
+                (0.0, 0.0),
+                (0.0, 45.0),
+                (0.0, 90.0),
+                (0.0, 0.0)
+            ]
+        );
+    }
+
+    #[test]
+    fn duration_pads_or_complains() {
+        let o = Options {
+            duration_s: Some(100.0),
+            ..Options::default()
+        };
+        assert_eq!(build("square", &o).unwrap().trajectory.duration_s(), 100.0);
+        let o = Options {
+            duration_s: Some(3.0),
+            ..Options::default()
+        };
+        let e = build("square", &o).unwrap_err();
+        assert!(e.0.contains("longer than --duration 3"), "{e}");
+        assert_eq!(
+            build("stationary", &o).unwrap().trajectory.duration_s(),
+            3.0
+        );
+    }
+
+    #[test]
+    fn segment_files_parse_and_errors_name_the_line() {
+        let b = parse_segments(
+            "# demo\nstart 1 2 0 attitude 0 0 90\nhold 1\nmove 2 2 0 in 4\nrotate 0 0 0 in 2 ramp 0.5\n",
+        )
+        .unwrap();
+        let t = b.build();
+        assert_eq!(t.duration_s(), 7.0);
+        let end = t.state(7.0);
+        assert!((end.position_m - Vector3::new(2.0, 2.0, 0.0)).norm() < 1e-12);
+        assert!(end.q_nb.angle() < 1e-12);
+        assert_eq!(t.state(0.0).position_m, Vector3::new(1.0, 2.0, 0.0));
+
+        let e = parse_segments("hold 1\nmove 1 0 in 3\n").unwrap_err();
+        assert_eq!(e.0, 2);
+        assert!(
+            e.1.contains("not a number") || e.1.contains("missing"),
+            "{}",
+            e.1
+        );
+        let e = parse_segments("hold 1\n\njump 3\n").unwrap_err();
+        assert_eq!(
+            e,
+            (
+                3,
+                "unknown segment \"jump\": expected start, hold, move or rotate".into()
+            )
+        );
+        let e = parse_segments("move 1 0 0\n").unwrap_err();
+        assert!(e.1.contains("missing `in SECONDS`"));
+
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("walk.txt");
+        std::fs::write(&p, "hold 1\nhold x\n").unwrap();
+        let e = build(p.to_str().unwrap(), &Options::default()).unwrap_err();
+        assert!(
+            e.0.ends_with("walk.txt:2: hold duration (s): \"x\" is not a number"),
+            "{e}"
+        );
+        let e = build("no-such-scenario", &Options::default()).unwrap_err();
+        assert!(e.0.contains("not a named scenario"), "{e}");
+    }
+}
