@@ -1,0 +1,424 @@
+//! The IMU noise parameters read off an Allan-deviation curve (IEEE Std 952-1997 Annex C).
+//!
+//! For rate samples in unit `u` (rad/s, m/s²) at τ in seconds:
+//! - **white noise `N`** (angle / velocity random walk), u/√Hz: the −1/2-slope line
+//!   σ = N/√τ fitted over the white-noise region, read at τ = 1 s;
+//! - **bias instability `B`**, u: the flat minimum `σ_min` of the curve **divided by 0.664**
+//!   (√(2 ln 2/π), the flicker-noise floor factor), so `B` is the flicker coefficient, not
+//!   the raw minimum. Tools disagree here by up to 1.5×: Kalibr-style tools and many
+//!   datasheets quote `σ_min` itself, which is 0.664·B;
+//! - **random walk `K`** (rate / acceleration random walk), u/s/√Hz = u/√s: the +1/2-slope
+//!   line σ = K·√(τ/3) fitted over the random-walk region, read at τ = 3 s, or `None` when
+//!   the curve has no such region (short captures usually have none).
+//!
+//! # How the regions are found
+//! 1. The curve is thinned to about one point per octave (a point is kept when its τ is at
+//!    least 1.9× the last kept one), and the log-log slope of each segment between kept
+//!    points is taken.
+//! 2. The **white-noise region** is the longest run of segments with slope in
+//!    −1/2 ± [`SLOPE_TOLERANCE`] (the earliest if several are as long). Low-pass filtered
+//!    samples (the ICM-20948's DLPF) bend the first taus away from −1/2; that part is not in
+//!    the run. `N` is the EDF-weighted mean of ln(σ·√τ) over every point of the curve in
+//!    the run's τ range.
+//! 3. The **flat minimum** is the lowest point at or after the white region's start;
+//!    `B` = `σ_min`/0.664. The flat range reported extends from it while segments have
+//!    |slope| ≤ 1/4. If the minimum is the last point, the curve is still falling:
+//!    `B` is then an upper bound and the fit is flagged [`Quality::NO_MINIMUM`].
+//! 4. The **random-walk region** is the longest run, after the minimum, of segments with
+//!    slope in +1/2 ± [`SLOPE_TOLERANCE`] whose last point lies significantly above the
+//!    floor (its 1-σ lower confidence bound is above `σ_min`); `K` is the EDF-weighted mean of
+//!    ln(σ·√(3/τ)) over it.
+//! 5. A region that is missing sets a [`Quality`] flag. `N` then falls back to the highest
+//!    −1/2 line touching the curve (max σ√τ before the minimum) and `K` to `None`;
+//!    [`NoiseFit::random_walk_bound`] is always the strongest random walk the curve allows,
+//!    min σ·√(3/τ), which filters that need a number can use.
+
+use libm::{exp, log, sqrt};
+
+use super::ci;
+
+/// Slopes within this distance of −1/2 (+1/2) count as white noise (random walk).
+pub const SLOPE_TOLERANCE: f64 = 0.2;
+/// The flicker floor factor: `σ_min` = 0.664·B.
+pub const FLOOR_FACTOR: f64 = 0.664;
+/// Thinned points kept at most (τ spans 1.9^64 then, far beyond any capture).
+const MAX_THINNED: usize = 64;
+
+/// One point of the curve to fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct FitPoint {
+    /// τ, s.
+    pub tau_s: f64,
+    /// Allan deviation at τ, unit `u`.
+    pub dev: f64,
+    /// Equivalent degrees of freedom (the fit's weight).
+    pub edf: f64,
+}
+
+/// Why a fit is not fully trustworthy; empty means "ok".
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Quality(u8);
+
+impl Quality {
+    /// Everything was found.
+    pub const OK: Self = Self(0);
+    /// No run of −1/2 slopes: `N` is the upper bound max σ√τ.
+    pub const NO_WHITE_NOISE_REGION: Self = Self(1);
+    /// The curve is still falling at the longest τ: `B` is an upper bound.
+    pub const NO_MINIMUM: Self = Self(2);
+    /// No run of +1/2 slopes after the minimum: `K` is `None`.
+    pub const NO_RANDOM_WALK_REGION: Self = Self(4);
+    /// Fewer than three points an octave apart.
+    pub const TOO_FEW_POINTS: Self = Self(8);
+
+    const NAMES: [(Self, &'static str); 4] = [
+        (Self::TOO_FEW_POINTS, "too_few_points"),
+        (Self::NO_WHITE_NOISE_REGION, "no_white_noise_region"),
+        (Self::NO_MINIMUM, "no_minimum"),
+        (Self::NO_RANDOM_WALK_REGION, "no_random_walk_region"),
+    ];
+
+    /// No flag set.
+    #[must_use]
+    pub const fn is_ok(self) -> bool {
+        self.0 == 0
+    }
+
+    /// Whether every flag of `other` is set.
+    #[must_use]
+    pub const fn contains(self, other: Self) -> bool {
+        self.0 & other.0 == other.0
+    }
+
+    /// The flags set, as short snake-case reasons (`"no_random_walk_region"`, ...).
+    pub fn reasons(self) -> impl Iterator<Item = &'static str> {
+        Self::NAMES
+            .into_iter()
+            .filter(move |(flag, _)| self.contains(*flag))
+            .map(|(_, name)| name)
+    }
+}
+
+impl core::ops::BitOr for Quality {
+    type Output = Self;
+    fn bitor(self, rhs: Self) -> Self {
+        Self(self.0 | rhs.0)
+    }
+}
+
+impl core::ops::BitOrAssign for Quality {
+    fn bitor_assign(&mut self, rhs: Self) {
+        self.0 |= rhs.0;
+    }
+}
+
+/// The noise parameters of one axis and where on the curve they were read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct NoiseFit {
+    /// White noise density `N`, u/√Hz (σ of the −1/2 line at τ = 1 s).
+    pub white_noise: f64,
+    /// τ range (s) of the white-noise fit, `None` if there is no such region.
+    pub white_noise_tau_s: Option<(f64, f64)>,
+    /// Bias instability `B` = `σ_min` / 0.664, u.
+    pub bias_instability: f64,
+    /// The minimum `σ_min` itself, u.
+    pub floor: f64,
+    /// τ of the minimum, s.
+    pub floor_tau_s: f64,
+    /// τ range (s) of the flat region around the minimum.
+    pub flat_tau_s: (f64, f64),
+    /// Random walk `K`, u/√s (σ of the +1/2 line at τ = 3 s), `None` without a region.
+    pub random_walk: Option<f64>,
+    /// τ range (s) of the random-walk fit.
+    pub random_walk_tau_s: Option<(f64, f64)>,
+    /// The largest random walk consistent with the curve, min σ·√(3/τ), u/√s.
+    pub random_walk_bound: f64,
+    /// What was not found.
+    pub quality: Quality,
+}
+
+impl NoiseFit {
+    /// τ (s) where the white-noise line meets the floor, (N/`σ_min`)².
+    #[must_use]
+    pub fn white_to_flat_tau_s(&self) -> f64 {
+        let r = self.white_noise / self.floor;
+        r * r
+    }
+
+    /// τ (s) where the floor meets the random-walk line, 3(`σ_min`/K)².
+    #[must_use]
+    pub fn flat_to_random_walk_tau_s(&self) -> Option<f64> {
+        self.random_walk.map(|k| {
+            let r = self.floor / k;
+            3.0 * r * r
+        })
+    }
+}
+
+/// Fits the noise parameters to a curve given by increasing τ, or `None` if it has no point
+/// with a positive deviation.
+#[must_use]
+pub fn fit(curve: &[FitPoint]) -> Option<NoiseFit> {
+    let t = Thinned::new(curve)?;
+    let mut quality = Quality::OK;
+    if t.len < 3 {
+        quality |= Quality::TOO_FEW_POINTS;
+    }
+
+    // White-noise region, then the minimum at or after its start.
+    let white = longest_run(0, t.segments(), |s| {
+        (t.slope(s) + 0.5).abs() <= SLOPE_TOLERANCE
+    });
+    let search_from = white.map_or(0, |(a, _)| t.kept[a]);
+    let i_min = (search_from..curve.len())
+        .filter(|&i| valid(&curve[i]))
+        .min_by(|&i, &j| curve[i].dev.total_cmp(&curve[j].dev))?;
+    let floor = curve[i_min].dev;
+    let floor_tau_s = curve[i_min].tau_s;
+    if (i_min + 1..curve.len()).all(|i| !valid(&curve[i])) {
+        quality |= Quality::NO_MINIMUM;
+    }
+    // The first thinned point at or after the minimum.
+    let seg_min = t.kept[..t.len]
+        .iter()
+        .position(|&k| k >= i_min)
+        .unwrap_or(t.len - 1);
+
+    let (white_noise, white_noise_tau_s) = if let Some(run) = white {
+        let range = t.tau_range(run);
+        let n = weighted_log_mean(curve, range, |p| p.dev * sqrt(p.tau_s));
+        (n, Some(range))
+    } else {
+        quality |= Quality::NO_WHITE_NOISE_REGION;
+        let n = curve[..=i_min]
+            .iter()
+            .filter(|p| valid(p))
+            .map(|p| p.dev * sqrt(p.tau_s))
+            .fold(0.0, f64::max);
+        (n, None)
+    };
+
+    let (random_walk, random_walk_tau_s) = if let Some(run) = t.random_walk_run(seg_min, floor) {
+        let range = t.tau_range(run);
+        let k = weighted_log_mean(curve, range, |p| p.dev * sqrt(3.0 / p.tau_s));
+        (Some(k), Some(range))
+    } else {
+        quality |= Quality::NO_RANDOM_WALK_REGION;
+        (None, None)
+    };
+    let random_walk_bound = curve
+        .iter()
+        .filter(|p| valid(p))
+        .map(|p| p.dev * sqrt(3.0 / p.tau_s))
+        .fold(f64::INFINITY, f64::min);
+
+    let (lo, hi) = t.flat_range(seg_min);
+    Some(NoiseFit {
+        white_noise,
+        white_noise_tau_s,
+        bias_instability: floor / FLOOR_FACTOR,
+        floor,
+        floor_tau_s,
+        flat_tau_s: (lo.min(floor_tau_s), hi.max(floor_tau_s)),
+        random_walk,
+        random_walk_tau_s,
+        random_walk_bound,
+        quality,
+    })
+}
+
+fn valid(p: &FitPoint) -> bool {
+    p.dev > 0.0 && p.dev.is_finite() && p.tau_s > 0.0
+}
+
+/// The curve thinned to about one point per octave: indices into it, and the log-log
+/// slopes of the segments between them.
+struct Thinned<'a> {
+    curve: &'a [FitPoint],
+    kept: [usize; MAX_THINNED],
+    len: usize,
+}
+
+impl<'a> Thinned<'a> {
+    fn new(curve: &'a [FitPoint]) -> Option<Self> {
+        let mut t = Self {
+            curve,
+            kept: [0; MAX_THINNED],
+            len: 0,
+        };
+        for (i, p) in curve.iter().enumerate() {
+            if !valid(p) || t.len == MAX_THINNED {
+                continue;
+            }
+            if t.len == 0 || p.tau_s >= 1.9 * curve[t.kept[t.len - 1]].tau_s {
+                t.kept[t.len] = i;
+                t.len += 1;
+            }
+        }
+        (t.len > 0).then_some(t)
+    }
+
+    fn segments(&self) -> usize {
+        self.len - 1
+    }
+
+    fn point(&self, k: usize) -> &FitPoint {
+        &self.curve[self.kept[k]]
+    }
+
+    fn slope(&self, seg: usize) -> f64 {
+        let (a, b) = (self.point(seg), self.point(seg + 1));
+        (log(b.dev) - log(a.dev)) / (log(b.tau_s) - log(a.tau_s))
+    }
+
+    /// τ range covered by the segments `first..=last`.
+    fn tau_range(&self, (first, last): (usize, usize)) -> (f64, f64) {
+        (self.point(first).tau_s, self.point(last + 1).tau_s)
+    }
+
+    /// τ range around thinned point `k` over which segments stay within |slope| ≤ 1/4.
+    fn flat_range(&self, k: usize) -> (f64, f64) {
+        let flat = |s: usize| self.slope(s).abs() <= 0.25;
+        let mut lo = k;
+        while lo > 0 && flat(lo - 1) {
+            lo -= 1;
+        }
+        let mut hi = k;
+        while hi < self.segments() && flat(hi) {
+            hi += 1;
+        }
+        (self.point(lo).tau_s, self.point(hi).tau_s)
+    }
+
+    /// The longest run of +1/2 segments from thinned point `from` on whose last point is
+    /// clearly (1-σ lower bound) above `floor`.
+    fn random_walk_run(&self, from: usize, floor: f64) -> Option<(usize, usize)> {
+        let rw = |s: usize| (self.slope(s) - 0.5).abs() <= SLOPE_TOLERANCE;
+        let rises = |k: usize| {
+            let p = self.point(k);
+            p.edf > 0.0 && ci::interval(p.dev, p.edf, ci::ONE_SIGMA).0 > floor
+        };
+        let mut best: Option<(usize, usize)> = None;
+        let mut s = from;
+        while s < self.segments() {
+            if !rw(s) {
+                s += 1;
+                continue;
+            }
+            let start = s;
+            while s < self.segments() && rw(s) {
+                s += 1;
+            }
+            // Segments start..s end at points start+1..=s; keep up to the last that rises.
+            let mut end = s;
+            while end > start && !rises(end) {
+                end -= 1;
+            }
+            if end > start && best.is_none_or(|(a, b)| end - start > b + 1 - a) {
+                best = Some((start, end - 1));
+            }
+        }
+        best
+    }
+}
+
+/// The longest run of consecutive indices in `from..to` satisfying `pred`, as
+/// (first, last) (the earliest of equally long runs).
+fn longest_run(from: usize, to: usize, pred: impl Fn(usize) -> bool) -> Option<(usize, usize)> {
+    let mut best: Option<(usize, usize)> = None;
+    let mut i = from;
+    while i < to {
+        if pred(i) {
+            let start = i;
+            while i < to && pred(i) {
+                i += 1;
+            }
+            if best.is_none_or(|(a, b)| i - start > b + 1 - a) {
+                best = Some((start, i - 1));
+            }
+        } else {
+            i += 1;
+        }
+    }
+    best
+}
+
+/// exp of the EDF-weighted mean of ln f(p) over the points with τ in `range`.
+fn weighted_log_mean(
+    curve: &[FitPoint],
+    (lo, hi): (f64, f64),
+    f: impl Fn(&FitPoint) -> f64,
+) -> f64 {
+    let (mut sw, mut s) = (0.0, 0.0);
+    for p in curve
+        .iter()
+        .filter(|p| p.tau_s >= lo && p.tau_s <= hi && p.dev > 0.0)
+    {
+        let w = if p.edf > 0.0 { p.edf } else { 1.0 };
+        sw += w;
+        s += w * log(f(p));
+    }
+    exp(s / sw)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An ideal curve σ² = N²/τ + (0.664B)² + K²τ/3 at octave taus with generous EDF.
+    fn ideal(n: f64, b: f64, k: f64) -> [FitPoint; 24] {
+        core::array::from_fn(|i| {
+            let tau = 0.01 * f64::from(1_u32 << i);
+            let floor = FLOOR_FACTOR * b;
+            // The flicker floor is approached smoothly, like the real 0.664·B curve.
+            let flicker = floor * floor * (1.0 - exp(-tau / 5.0));
+            FitPoint {
+                tau_s: tau,
+                dev: sqrt(n * n / tau + flicker + k * k * tau / 3.0),
+                edf: 1e6 / f64::from(1_u32 << i),
+            }
+        })
+    }
+
+    #[test]
+    fn recovers_white_noise_and_random_walk_from_an_ideal_curve() {
+        let (n, b, k) = (1e-4, 2e-5, 1e-6);
+        let curve = ideal(n, b, k);
+        let fit = fit(&curve).unwrap();
+        assert!(fit.quality.is_ok(), "{fit:?}");
+        assert!((fit.white_noise / n - 1.0).abs() < 0.05, "{fit:?}");
+        let k_fit = fit.random_walk.unwrap();
+        assert!((k_fit / k - 1.0).abs() < 0.25, "{fit:?}");
+        // The floor is at least the flicker floor, and not much more.
+        assert!(
+            fit.bias_instability > b && fit.bias_instability < 1.6 * b,
+            "{fit:?}"
+        );
+        assert!(fit.random_walk_bound <= k_fit * 1.001 && fit.random_walk_bound >= k);
+        assert!(fit.white_to_flat_tau_s() > 1.0);
+        assert!(fit.flat_to_random_walk_tau_s().unwrap() > fit.white_to_flat_tau_s());
+    }
+
+    #[test]
+    fn short_curve_has_no_random_walk() {
+        let curve = ideal(1e-3, 2e-5, 1e-7);
+        let fit = fit(&curve[..10]).unwrap();
+        assert!(fit.random_walk.is_none());
+        assert!(fit.quality.contains(Quality::NO_RANDOM_WALK_REGION));
+        assert!(fit.quality.contains(Quality::NO_MINIMUM));
+        assert_eq!(
+            fit.quality
+                .reasons()
+                .collect::<heapless::Vec<_, 4>>()
+                .as_slice(),
+            ["no_minimum", "no_random_walk_region"]
+        );
+        assert!((fit.white_noise / 1e-3 - 1.0).abs() < 0.05);
+        assert!(super::fit(&[]).is_none());
+    }
+}
