@@ -1,1 +1,672 @@
-//! The default dead-reckoning estimator: AHRS, gravity removal, Kalman filter and zero-velocity updates.
+//! The default dead-reckoning estimator: orientation, gravity removal, a Kalman filter per
+//! navigation axis and zero-velocity updates.
+//!
+//! For each sample (body angular rate ω, specific force f, time t):
+//! 1. exact duplicates of the previous sample's six values are dropped (a poller faster than
+//!    the sensor read the same registers twice; runs longer than
+//!    [`DeadReckoningSettings::max_duplicates`] are kept); time counts between the samples kept;
+//! 2. the zero-velocity detector ([`crate::zupt`]) decides whether the board is still and
+//!    learns the gyro bias and the accelerometer's own reading of gravity while it is;
+//! 3. the orientation source ([`Attitude`]) integrates ω less that bias, and is levelled by
+//!    the accelerometer only while the board is still (during a move, the accelerometer's
+//!    linear acceleration would tilt it);
+//! 4. the specific force is rotated into ENU, `a = q_nb·f − [0, 0, g]`, and averaged with the
+//!    previous sample's (trapezoidal integration, which matters at 10 Hz);
+//! 5. three independent Kalman filters, one per ENU axis with state `[p, v, b]` (position m,
+//!    velocity m/s, acceleration bias m/s²), predict with `a` as a known input:
+//!    `F = [[1, dt, −dt²/2], [0, 1, −dt], [0, 0, 1]]`, `B = [dt²/2, dt, 0]ᵀ`;
+//! 6. when the detector's window and the orientation agree that the board is unaccelerated,
+//!    and the filter's velocity is consistent with zero (chi-square gate on the joint NIS),
+//!    each axis is updated with the measurement `v = 0`. An IMU cannot tell a still board
+//!    from one gliding at constant velocity; the gate is what keeps a glide from being
+//!    stopped, and a slowly growing velocity uncertainty while refused is what lets a real
+//!    stop after some drift be accepted.
+//!
+//! # Why per axis, and why the bias lives in ENU
+//! With the orientation taken from the attitude source, the axes only couple through the
+//! accelerometer bias, which is fixed in the body frame. Levelling the attitude with a biased
+//! accelerometer at rest folds the horizontal bias into the tilt (the levelled board then
+//! reads zero horizontal acceleration at rest, at any heading), so what is left to estimate
+//! is a bias in ENU: the vertical offset, and the slow horizontal error that tilt drift
+//! (gyro angle random walk times g) adds during a move. Three 3-state filters cost about a
+//! ninth of one 9-state filter, and each can be smoothed on its own.
+//!
+//! # Tuning from noise parameters
+//! `Q` comes from [`ImuNoise`] (a `reckon allan --json` result, or
+//! [`ImuNoise::DATASHEET`]) through [`process_noise::position_velocity_bias`]: white
+//! acceleration noise `N_a` (the largest body axis), and a bias random walk
+//! `K = √(K_a² + (g·N_g)²)` horizontally (tilt random walk from the gyro's angle random walk
+//! `N_g` leaks gravity) and `K = K_a` vertically. The initial bias variance is
+//! `B_a² + σ_level²` (bias instability and the levelling window's noise). The zero-velocity
+//! pseudo-measurement has standard deviation [`DeadReckoningSettings::zupt_sigma_mps`].
+//!
+//! # Frames
+//! Body frame as printed on the HAT; navigation frame ENU with its origin where navigation
+//! started. Without a magnetometer-aided attitude source the heading is relative: x is the
+//! horizontal projection of the body x axis at start (the built-in [`LevelledGyro`]).
+//!
+//! # Start-up
+//! Navigation starts once the detector has learned gravity and the gyro bias from a still
+//! period ([`crate::zupt::ZuptSettings::learn_after_s`]), which is how every recording begins;
+//! if the board is never still, it starts after [`DeadReckoningSettings::startup_timeout_s`]
+//! levelled on the latest sample. Until then the estimate stays at the origin.
+//!
+//! ```
+//! use fusion_core::dead_reckoning::{DeadReckoning, DeadReckoningSettings};
+//!
+//! let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
+//! let dt_ns = 5_000_000; // 200 Hz
+//! for k in 0..1200_i64 {
+//!     let t = k as f32 * 0.005;
+//!     // Still 2 s, then 1 s at +0.4 m/s² and 1 s at −0.4 m/s² along x, then still.
+//!     let ax = if (2.0..3.0).contains(&t) { 0.4 } else if (3.0..4.0).contains(&t) { -0.4 } else { 0.0 };
+//!     dr.update(k * dt_ns, [0.0; 3], [ax, 0.0, 9.80665]).unwrap();
+//! }
+//! let e = dr.estimate();
+//! assert!((e.position_m[0] - 0.4).abs() < 0.01, "{:?}", e.position_m);
+//! assert!(e.still);
+//! ```
+
+use nalgebra::{Matrix1, Matrix1x3, Matrix3, UnitQuaternion, Vector1, Vector3};
+
+use crate::kalman::{KalmanError, KalmanFilter};
+use crate::noise::ImuNoise;
+use crate::process_noise;
+use crate::smoother::{StepRecord, rts_smooth};
+use crate::zupt::{Zupt, ZuptSettings, ZuptState};
+
+/// Why an estimator refused a sample. The estimator is unchanged when one is returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum EstimatorError {
+    /// A value of the sample is NaN or infinite.
+    NonFinite,
+    /// The sample's time is before the previous sample's.
+    TimeBackwards {
+        /// Previous sample's time, ns.
+        previous_ns: i64,
+        /// This sample's time, ns.
+        t_ns: i64,
+    },
+    /// The Kalman filter refused a step.
+    Filter(KalmanError),
+}
+
+impl From<KalmanError> for EstimatorError {
+    fn from(e: KalmanError) -> Self {
+        Self::Filter(e)
+    }
+}
+
+impl core::fmt::Display for EstimatorError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::NonFinite => f.write_str("sample has a NaN or infinite value"),
+            Self::TimeBackwards { previous_ns, t_ns } => {
+                write!(f, "time goes backwards: {t_ns} ns after {previous_ns} ns")
+            }
+            Self::Filter(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl core::error::Error for EstimatorError {}
+
+/// An orientation source for dead reckoning.
+///
+/// The estimator hands it the angular rate with the learned gyro bias removed and says
+/// whether the board is still; a good source trusts the accelerometer only then.
+pub trait Attitude {
+    /// Sets the orientation from a still accelerometer reading (m/s², body frame): roll and
+    /// pitch from gravity, heading as the source defines it.
+    fn level(&mut self, accel_mps2: [f32; 3]);
+    /// Advances by `dt_s` with the bias-corrected angular rate (rad/s) and the specific force
+    /// (m/s²), both body frame. `still` is the zero-velocity detector's decision.
+    fn update(&mut self, gyro_rad_s: [f32; 3], accel_mps2: [f32; 3], dt_s: f32, still: bool);
+    /// The orientation `q_nb`, rotating body vectors into ENU.
+    fn q_nb(&self) -> UnitQuaternion<f32>;
+}
+
+/// The built-in orientation source: the gyroscope integrated, levelled by the accelerometer
+/// while the board is still (roll and pitch only; the heading is the integrated one, starting
+/// at 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LevelledGyro {
+    q_nb: UnitQuaternion<f32>,
+    /// Rate at which a still accelerometer pulls the tilt, 1/s.
+    pub still_gain_per_s: f32,
+}
+
+impl Default for LevelledGyro {
+    /// Level, heading 0, tilt time constant 2 s while unaccelerated.
+    fn default() -> Self {
+        Self {
+            q_nb: UnitQuaternion::identity(),
+            still_gain_per_s: 0.5,
+        }
+    }
+}
+
+impl Attitude for LevelledGyro {
+    fn level(&mut self, accel_mps2: [f32; 3]) {
+        let a = Vector3::from(accel_mps2);
+        if let Some(q) = UnitQuaternion::rotation_between(&a, &Vector3::z()) {
+            self.q_nb = q;
+        }
+    }
+
+    fn update(&mut self, gyro_rad_s: [f32; 3], accel_mps2: [f32; 3], dt_s: f32, still: bool) {
+        self.q_nb *= UnitQuaternion::from_scaled_axis(Vector3::from(gyro_rad_s) * dt_s);
+        if still {
+            // Rotate (in ENU, about a horizontal axis) the measured up toward +z.
+            let up = self.q_nb * Vector3::from(accel_mps2);
+            let norm = up.norm();
+            if norm > 0.0 {
+                let err = (up / norm).cross(&Vector3::z());
+                let k = (self.still_gain_per_s * dt_s).min(1.0);
+                self.q_nb = UnitQuaternion::from_scaled_axis(err * k) * self.q_nb;
+            }
+        }
+        self.q_nb.renormalize();
+    }
+
+    fn q_nb(&self) -> UnitQuaternion<f32> {
+        self.q_nb
+    }
+}
+
+/// Settings of the default estimator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct DeadReckoningSettings {
+    /// Sensor noise the filter is tuned from (SI units).
+    pub noise: ImuNoise,
+    /// The zero-velocity detector.
+    pub zupt: ZuptSettings,
+    /// Standard deviation of the zero-velocity pseudo-measurement, m/s. Default 0.01 m/s.
+    pub zupt_sigma_mps: f32,
+    /// Start navigating after this long even if the board was never still, s. Default 3 s.
+    pub startup_timeout_s: f32,
+    /// A specific force that, rotated into ENU with gravity and the estimated bias removed,
+    /// exceeds this means the board accelerates whatever the detector's window says, m/s².
+    /// Default 0.1 m/s² (5× the accelerometer's noise per sample; a 0.6° tilt error).
+    pub moving_accel_mps2: f32,
+    /// Gate on the normalised innovation squared of the zero-velocity measurement (3 degrees
+    /// of freedom). Default 16.27, the 99.9% chi-square quantile.
+    pub zupt_gate: f32,
+    /// While unaccelerated but refused by the gate, the velocity variance grows by this
+    /// random walk, m/s/√s. Default 0.02 m/s/√s: a 0.3 m/s glide is still refused after 10 s,
+    /// a true stop after 0.1 m/s of drift is accepted within a second.
+    pub coast_velocity_walk_mps: f32,
+    /// Up to this many exact repeats of a sample in a row are dropped as a poller reading the
+    /// sensor faster than it updates (the lab's pollers repeat a sample at most twice); a
+    /// longer run is a signal that really is constant (a saturated axis, a noise-free
+    /// simulation) and is processed. Default 3.
+    pub max_duplicates: u32,
+    /// Standard deviation of the levelling error folded into the initial bias, m/s².
+    /// Default 0.005 m/s² (the noise of a 0.2 s window mean, with margin).
+    pub level_sigma_mps2: f32,
+}
+
+impl Default for DeadReckoningSettings {
+    fn default() -> Self {
+        Self {
+            noise: ImuNoise::DATASHEET,
+            zupt: ZuptSettings::default(),
+            zupt_sigma_mps: 0.01,
+            startup_timeout_s: 3.0,
+            moving_accel_mps2: 0.1,
+            zupt_gate: 16.27,
+            coast_velocity_walk_mps: 0.02,
+            max_duplicates: 3,
+            level_sigma_mps2: 0.005,
+        }
+    }
+}
+
+impl DeadReckoningSettings {
+    /// The default settings with noise parameters `noise` (e.g. from `reckon allan --json`).
+    #[must_use]
+    pub fn with_noise(noise: ImuNoise) -> Self {
+        Self {
+            noise,
+            ..Self::default()
+        }
+    }
+
+    /// White acceleration noise density used in `Q`, m/s²/√Hz.
+    #[must_use]
+    pub fn accel_density(&self) -> f32 {
+        max3(self.noise.accel.noise_density)
+    }
+
+    /// Bias random-walk density per ENU axis, m/s³/√Hz: tilt random walk leaks gravity into
+    /// the horizontal axes.
+    #[must_use]
+    pub fn bias_random_walk(&self) -> [f32; 3] {
+        let k_a = max3(self.noise.accel.random_walk);
+        let tilt = crate::noise::G_MPS2 * max3(self.noise.gyro.noise_density);
+        let h = libm::hypotf(k_a, tilt);
+        [h, h, k_a]
+    }
+
+    /// Initial bias variance, (m/s²)².
+    #[must_use]
+    pub fn initial_bias_variance(&self) -> f32 {
+        let b = max3(self.noise.accel.bias_instability);
+        b * b + self.level_sigma_mps2 * self.level_sigma_mps2
+    }
+}
+
+fn max3(v: [f32; 3]) -> f32 {
+    v[0].max(v[1]).max(v[2])
+}
+
+/// What the estimator did with a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Status {
+    /// Waiting for a still start (the estimate stays at the origin).
+    #[default]
+    Startup,
+    /// Navigating.
+    Navigating,
+    /// An exact duplicate of the previous sample: dropped.
+    Duplicate,
+}
+
+/// The estimate after a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Estimate {
+    /// Time of the sample, ns.
+    pub t_ns: i64,
+    /// Position, m, ENU, from where navigation started.
+    pub position_m: [f32; 3],
+    /// Velocity, m/s, ENU.
+    pub velocity_mps: [f32; 3],
+    /// Estimated acceleration bias in ENU, m/s².
+    pub accel_bias_mps2: [f32; 3],
+    /// Orientation `q_nb` as `[w, x, y, z]`.
+    pub q_nb: [f32; 4],
+    /// A zero-velocity update was applied.
+    pub still: bool,
+    /// Neither accelerating nor rotating (the detector's window and the orientation agree);
+    /// the attitude was levelled. Still, or gliding at constant velocity.
+    pub unaccelerated: bool,
+    /// What happened to this sample.
+    pub status: Status,
+}
+
+/// The filter records of one navigation step, for smoothing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// Time from the previous step, s.
+    pub dt_s: f32,
+    /// One record per ENU axis.
+    pub axes: [StepRecord<f32, 3>; 3],
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Last {
+    t_ns: i64,
+    gyro: [f32; 3],
+    accel: [f32; 3],
+}
+
+/// The default dead-reckoning estimator over an orientation source `A`.
+#[derive(Debug, Clone)]
+pub struct DeadReckoning<A: Attitude = LevelledGyro> {
+    settings: DeadReckoningSettings,
+    attitude: A,
+    zupt: Zupt,
+    axes: [KalmanFilter<f32, 3>; 3],
+    last: Option<Last>,
+    first_ns: Option<i64>,
+    navigating: bool,
+    a_nav_prev: Vector3<f32>,
+    gravity_mps2: f32,
+    step: Option<Step>,
+    estimate: Estimate,
+    duplicates: u64,
+    /// Exact repeats of the last distinct sample in a row.
+    repeats: u32,
+}
+
+/// `F` of the `[p, v, b]` model for one step of `dt_s`.
+#[must_use]
+pub fn transition(dt_s: f32) -> Matrix3<f32> {
+    Matrix3::new(
+        1.0,
+        dt_s,
+        -0.5 * dt_s * dt_s,
+        0.0,
+        1.0,
+        -dt_s,
+        0.0,
+        0.0,
+        1.0,
+    )
+}
+
+impl DeadReckoning<LevelledGyro> {
+    /// An estimator with the built-in [`LevelledGyro`] orientation.
+    #[must_use]
+    pub fn new(settings: DeadReckoningSettings) -> Self {
+        Self::with_attitude(settings, LevelledGyro::default())
+    }
+}
+
+impl<A: Attitude> DeadReckoning<A> {
+    /// An estimator over the orientation source `attitude`.
+    #[must_use]
+    pub fn with_attitude(settings: DeadReckoningSettings, attitude: A) -> Self {
+        let kf = KalmanFilter::new(Vector3::zeros(), Matrix3::zeros()).expect("finite constants");
+        Self {
+            settings,
+            attitude,
+            zupt: Zupt::new(settings.zupt),
+            axes: [kf; 3],
+            last: None,
+            first_ns: None,
+            navigating: false,
+            a_nav_prev: Vector3::zeros(),
+            gravity_mps2: crate::noise::G_MPS2,
+            step: None,
+            estimate: Estimate {
+                q_nb: [1.0, 0.0, 0.0, 0.0],
+                ..Estimate::default()
+            },
+            duplicates: 0,
+            repeats: 0,
+        }
+    }
+
+    /// The settings.
+    #[must_use]
+    pub fn settings(&self) -> &DeadReckoningSettings {
+        &self.settings
+    }
+
+    /// The orientation source.
+    #[must_use]
+    pub fn attitude(&self) -> &A {
+        &self.attitude
+    }
+
+    /// The latest estimate.
+    #[must_use]
+    pub fn estimate(&self) -> Estimate {
+        self.estimate
+    }
+
+    /// The zero-velocity detector.
+    #[must_use]
+    pub fn zupt(&self) -> &Zupt {
+        &self.zupt
+    }
+
+    /// Samples dropped as exact duplicates so far.
+    #[must_use]
+    pub fn duplicates_dropped(&self) -> u64 {
+        self.duplicates
+    }
+
+    /// The filter records of the latest sample, if it was a navigation step (for
+    /// [`smooth_axis`]).
+    #[must_use]
+    pub fn last_step(&self) -> Option<&Step> {
+        self.step.as_ref()
+    }
+
+    /// The per-axis filters' covariances (ENU x, y, z; state `[p, v, b]`).
+    #[must_use]
+    pub fn covariances(&self) -> [Matrix3<f32>; 3] {
+        [0, 1, 2].map(|i| *self.axes[i].covariance())
+    }
+
+    /// Feeds one sample: time (ns), body angular rate (rad/s), body specific force (m/s²).
+    ///
+    /// # Errors
+    /// [`EstimatorError::NonFinite`] for a NaN or infinite value and
+    /// [`EstimatorError::TimeBackwards`] for a timestamp before the previous sample's (the
+    /// estimator is unchanged after either); [`EstimatorError::Filter`] if a filter step would
+    /// not be finite (the filters are unchanged).
+    pub fn update(
+        &mut self,
+        t_ns: i64,
+        gyro_rad_s: [f32; 3],
+        accel_mps2: [f32; 3],
+    ) -> Result<Estimate, EstimatorError> {
+        if !gyro_rad_s.iter().chain(&accel_mps2).all(|v| v.is_finite()) {
+            return Err(EstimatorError::NonFinite);
+        }
+        self.step = None;
+        if let Some(last) = self.last {
+            if t_ns < last.t_ns {
+                return Err(EstimatorError::TimeBackwards {
+                    previous_ns: last.t_ns,
+                    t_ns,
+                });
+            }
+            let repeat = last.gyro == gyro_rad_s && last.accel == accel_mps2;
+            self.repeats = if repeat { self.repeats + 1 } else { 0 };
+            if repeat && self.repeats <= self.settings.max_duplicates {
+                self.duplicates += 1;
+                self.estimate.status = Status::Duplicate;
+                self.estimate.t_ns = t_ns;
+                return Ok(self.estimate);
+            }
+        }
+        let dt_s = self.last.map_or(0.0, |l| (t_ns - l.t_ns) as f32 * 1e-9);
+        let first = *self.first_ns.get_or_insert(t_ns);
+        let zupt = self.zupt.update(t_ns, gyro_rad_s, accel_mps2);
+        let result = if self.navigating {
+            self.navigate(t_ns, dt_s, gyro_rad_s, accel_mps2, zupt)
+        } else {
+            let waited_s = (t_ns - first) as f32 * 1e-9;
+            if self.zupt.learned() || waited_s >= self.settings.startup_timeout_s {
+                self.start(accel_mps2);
+            }
+            Ok(())
+        };
+        // The filters are untouched when they refuse a step (they only do so for results
+        // that would not be finite); the detector and the attitude have seen the sample.
+        result?;
+        if !self.navigating {
+            self.estimate.status = Status::Startup;
+        }
+        self.last = Some(Last {
+            t_ns,
+            gyro: gyro_rad_s,
+            accel: accel_mps2,
+        });
+        self.estimate.t_ns = t_ns;
+        Ok(self.estimate)
+    }
+
+    fn start(&mut self, accel_mps2: [f32; 3]) {
+        let level_on = if self.zupt.learned() {
+            self.gravity_mps2 = self.zupt.gravity_mps2();
+            self.zupt.mean_accel_mps2()
+        } else {
+            self.gravity_mps2 = Vector3::from(accel_mps2).norm();
+            accel_mps2
+        };
+        self.attitude.level(level_on);
+        let p0 = Matrix3::from_diagonal(&Vector3::new(
+            0.0,
+            self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps,
+            self.settings.initial_bias_variance(),
+        ));
+        for kf in &mut self.axes {
+            *kf = KalmanFilter::new(Vector3::zeros(), p0).expect("finite settings");
+        }
+        self.a_nav_prev = self.nav_accel(accel_mps2);
+        self.navigating = true;
+        let q = self.attitude.q_nb();
+        self.estimate.q_nb = [q.w, q.i, q.j, q.k];
+        self.estimate.status = Status::Navigating;
+    }
+
+    fn nav_accel(&self, accel_mps2: [f32; 3]) -> Vector3<f32> {
+        self.attitude.q_nb() * Vector3::from(accel_mps2) - Vector3::new(0.0, 0.0, self.gravity_mps2)
+    }
+
+    fn navigate(
+        &mut self,
+        t_ns: i64,
+        dt_s: f32,
+        gyro_rad_s: [f32; 3],
+        accel_mps2: [f32; 3],
+        zupt: ZuptState,
+    ) -> Result<(), EstimatorError> {
+        let bias = self.zupt.gyro_bias_rad_s();
+        let w = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
+        // The window cannot see a slow push; the orientation can: is the specific force,
+        // rotated into ENU, gravity and bias removed, about zero?
+        let b_nav = Vector3::from([0, 1, 2].map(|i| self.axes[i].state()[2]));
+        let residual = self.nav_accel(accel_mps2) - b_nav;
+        let unaccelerated = zupt.still && residual.norm() < self.settings.moving_accel_mps2;
+        self.attitude.update(w, accel_mps2, dt_s, unaccelerated);
+        let a_nav = self.nav_accel(accel_mps2);
+        let u = (a_nav + self.a_nav_prev) * 0.5;
+        let f = transition(dt_s);
+        let b = Vector3::new(0.5 * dt_s * dt_s, dt_s, 0.0);
+        let n_a = self.settings.accel_density();
+        let k_b = self.settings.bias_random_walk();
+        let h = Matrix1x3::new(0.0, 1.0, 0.0);
+        let r = Matrix1::new(self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps);
+        let zero = Vector1::new(0.0);
+        let mut axes = self.axes;
+        for (i, kf) in axes.iter_mut().enumerate() {
+            let q = process_noise::position_velocity_bias(dt_s, n_a, k_b[i]);
+            kf.predict_with_input(&f, &b, &Vector1::new(u[i]), &q)?;
+        }
+        // Zero velocity only if the filter agrees (a board gliding at constant speed reads
+        // like a still one): joint NIS of the three axes against the gate.
+        let mut zero_velocity = false;
+        if unaccelerated {
+            let mut nis = 0.0;
+            for kf in &axes {
+                nis += kf.innovation(&zero, &h, &r)?.nis;
+            }
+            if nis < self.settings.zupt_gate {
+                zero_velocity = true;
+            } else {
+                // Unaccelerated but the filter thinks it moves: it may be gliding, or stopped
+                // after drifting. Let the velocity uncertainty grow so that a stop that lasts
+                // is eventually believed.
+                let walk = self.settings.coast_velocity_walk_mps;
+                let extra = Matrix3::from_diagonal(&Vector3::new(0.0, walk * walk * dt_s, 0.0));
+                for kf in &mut axes {
+                    kf.predict(&Matrix3::identity(), &extra)?;
+                }
+            }
+        }
+        let mut records = [StepRecord::new(
+            Vector3::zeros(),
+            Matrix3::zeros(),
+            Vector3::zeros(),
+            Matrix3::zeros(),
+        ); 3];
+        for (kf, record) in axes.iter_mut().zip(&mut records) {
+            let (x_pred, p_pred) = (*kf.state(), *kf.covariance());
+            if zero_velocity {
+                kf.update(&zero, &h, &r)?;
+            }
+            *record = StepRecord::new(x_pred, p_pred, *kf.state(), *kf.covariance());
+        }
+        self.axes = axes;
+        self.a_nav_prev = a_nav;
+        self.step = Some(Step {
+            dt_s,
+            axes: records,
+        });
+        let q = self.attitude.q_nb();
+        self.estimate = Estimate {
+            t_ns,
+            position_m: [0, 1, 2].map(|i| self.axes[i].state()[0]),
+            velocity_mps: [0, 1, 2].map(|i| self.axes[i].state()[1]),
+            accel_bias_mps2: [0, 1, 2].map(|i| self.axes[i].state()[2]),
+            q_nb: [q.w, q.i, q.j, q.k],
+            still: zero_velocity,
+            unaccelerated,
+            status: Status::Navigating,
+        };
+        Ok(())
+    }
+}
+
+/// Smooths one axis of a recorded run in place: `steps[k]` and `dt_s[k]` are the axis's
+/// record and time step from [`DeadReckoning::last_step`] for every navigation step, in order.
+///
+/// # Errors
+/// As [`rts_smooth`].
+pub fn smooth_axis(steps: &mut [StepRecord<f32, 3>], dt_s: &[f32]) -> Result<(), KalmanError> {
+    debug_assert_eq!(steps.len(), dt_s.len());
+    rts_smooth(steps, |k| transition(dt_s.get(k).copied().unwrap_or(0.0)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn duplicates_are_dropped_and_time_spans_them() {
+        let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
+        dr.update(0, [0.0; 3], [0.0, 0.0, 9.8]).unwrap();
+        let e = dr.update(1_000_000, [0.0; 3], [0.0, 0.0, 9.8]).unwrap();
+        assert_eq!(e.status, Status::Duplicate);
+        assert_eq!(dr.duplicates_dropped(), 1);
+        assert!(dr.last_step().is_none());
+        // A constant signal is not a fast poller: after 3 repeats, samples count again.
+        for k in 2..5 {
+            let e = dr.update(k * 1_000_000, [0.0; 3], [0.0, 0.0, 9.8]).unwrap();
+            assert_eq!(
+                e.status,
+                if k < 4 {
+                    Status::Duplicate
+                } else {
+                    Status::Startup
+                }
+            );
+        }
+        assert_eq!(dr.duplicates_dropped(), 3);
+    }
+
+    #[test]
+    fn bad_samples_are_errors() {
+        let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
+        dr.update(10, [0.0; 3], [0.0, 0.0, 9.8]).unwrap();
+        assert_eq!(
+            dr.update(20, [0.0, f32::INFINITY, 0.0], [0.0; 3]),
+            Err(EstimatorError::NonFinite)
+        );
+        assert!(matches!(
+            dr.update(5, [0.0; 3], [0.0, 0.0, 9.7]),
+            Err(EstimatorError::TimeBackwards { .. })
+        ));
+    }
+
+    #[test]
+    fn startup_waits_for_a_still_period_or_times_out() {
+        let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
+        for k in 0..50 {
+            let e = dr
+                .update(k * 10_000_000, [0.0; 3], [0.0, 0.01 * (k % 2) as f32, 9.8])
+                .unwrap();
+            assert_eq!(e.status, Status::Startup, "{k}");
+        }
+        let mut moving = DeadReckoning::new(DeadReckoningSettings::default());
+        let mut last = Status::Startup;
+        for k in 0..400_i64 {
+            let a = if k % 2 == 0 { 1.0 } else { -1.0 };
+            last = moving
+                .update(k * 10_000_000, [0.0; 3], [a, 0.0, 9.8])
+                .unwrap()
+                .status;
+        }
+        assert_eq!(last, Status::Navigating);
+    }
+}

@@ -1,1 +1,444 @@
-//! Zero-velocity detection.
+//! Zero-velocity detection: a SHOE-style detector with thresholds in physical units.
+//!
+//! The stance hypothesis optimal estimator (SHOE, Skog et al., "Zero-velocity detection — an
+//! algorithm evaluation", IEEE TBME 2010) declares the board still when, over a short window
+//! of samples, the specific force stays on one direction with the magnitude of gravity and the
+//! angular rate stays at zero:
+//!
+//! ```text
+//! T = (1/n) Σ ‖aₖ − g·ā/‖ā‖‖² / σ_a²  +  (1/n) Σ ‖ωₖ − b_ω‖² / σ_ω²   <   1
+//! ```
+//!
+//! Here `σ_a` ([`ZuptSettings::accel_mps2`], m/s²) and `σ_ω` ([`ZuptSettings::gyro_rad_s`],
+//! rad/s) are the RMS accelerometer deviation and RMS angular rate that, each on its own, put
+//! the board at the threshold; `T` is reported so callers can see the margin. The window is a
+//! duration ([`ZuptSettings::window_s`]), so the detector behaves the same at 10 Hz and at
+//! 1 kHz (up to `W` samples are held; at higher rates the window is the last `W` samples).
+//!
+//! Two quantities the formula needs are learned rather than assumed, because a real
+//! accelerometer's magnitude at rest is rarely 9.80665 m/s² (scale and offset errors of 1–2%)
+//! and a real gyroscope's zero-rate offset reaches several °/s: once the window has been
+//! *steady* (accelerometer and gyroscope variances under the thresholds) for
+//! [`ZuptSettings::learn_after_s`], the window's mean |a| becomes the gravity reference and its
+//! mean ω the gyro bias; after that, every still sample refines both (a running mean over up
+//! to the last 10 s of still time). Until then the detector reports [`Zupt::learned`] = false
+//! and never says still.
+//!
+//! What an IMU cannot tell apart: a board at rest and one gliding at constant velocity read
+//! the same, and a constant acceleration along the window looks, to the window alone, like a
+//! slightly tilted rest. "Still" here means *unaccelerated and not rotating*; the estimator
+//! ([`crate::dead_reckoning`]) decides whether that means zero velocity (its velocity
+//! estimate must agree) and checks the acceleration against its own orientation.
+//!
+//! Sums are kept relative to a recentred reference and recomputed from the window every `W`
+//! samples, so a sample costs O(1) and rounding does not accumulate in `f32`.
+//!
+//! ```
+//! use fusion_core::zupt::{Zupt, ZuptSettings};
+//!
+//! let mut zupt: Zupt = Zupt::new(ZuptSettings::default());
+//! let mut t_ns = 0;
+//! for _ in 0..200 {
+//!     // 1 s still at 200 Hz, gyro offset 0.05 rad/s, accelerometer reads 9.9 m/s².
+//!     zupt.update(t_ns, [0.0, 0.0, 0.05], [0.0, 0.0, 9.9]);
+//!     t_ns += 5_000_000;
+//! }
+//! assert!(zupt.state().still);
+//! assert!((zupt.gyro_bias_rad_s()[2] - 0.05).abs() < 1e-6);
+//! let moving = zupt.update(t_ns, [0.0, 0.0, 0.05], [0.8, 0.0, 9.9]);
+//! assert!(!moving.still);
+//! ```
+
+use nalgebra::Vector3;
+
+/// The gravity reference and the gyro bias average over at most this much still time, s.
+const BIAS_MEMORY_S: f32 = 10.0;
+
+/// Settings of the zero-velocity detector, physical units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ZuptSettings {
+    /// Window length, s. Default 0.2 s: shorter than a stop, longer than a hand's tremor.
+    pub window_s: f32,
+    /// RMS deviation of the specific force from gravity that alone reaches the threshold,
+    /// m/s². Default 0.06 m/s²: well above the ICM-20948's noise (≈ 0.02 m/s² RMS at 225 Hz
+    /// with the 50 Hz filter) and below a push by hand (0.1–1 m/s²).
+    pub accel_mps2: f32,
+    /// RMS angular rate (bias removed) that alone reaches the threshold, rad/s. Default
+    /// 0.02 rad/s (1.1 °/s): ten times the gyro noise, below the wobble of a moved board.
+    pub gyro_rad_s: f32,
+    /// A window steady this long updates the gravity reference and the gyro bias, s.
+    /// Default 0.5 s.
+    pub learn_after_s: f32,
+}
+
+impl Default for ZuptSettings {
+    fn default() -> Self {
+        Self {
+            window_s: 0.2,
+            accel_mps2: 0.06,
+            gyro_rad_s: 0.02,
+            learn_after_s: 0.5,
+        }
+    }
+}
+
+/// What the detector says about the latest window.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ZuptState {
+    /// The board is still (zero velocity).
+    pub still: bool,
+    /// The SHOE statistic `T` (still below 1); 0 before anything is learned.
+    pub statistic: f32,
+    /// RMS deviation of the specific force from the learned gravity along its mean
+    /// direction, m/s².
+    pub accel_rms_mps2: f32,
+    /// RMS angular rate after removing the learned bias, rad/s.
+    pub gyro_rms_rad_s: f32,
+    /// Samples in the window.
+    pub samples: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Entry {
+    t_ns: i64,
+    a: [f32; 3],
+    w: [f32; 3],
+}
+
+/// Centred running sums over the window.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Sums {
+    a: Vector3<f32>,
+    a2: f32,
+    w: Vector3<f32>,
+    w2: f32,
+}
+
+/// A zero-velocity detector over a window of up to `W` samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Zupt<const W: usize = 256> {
+    settings: ZuptSettings,
+    ring: [Entry; W],
+    /// Index of the oldest entry.
+    head: usize,
+    len: usize,
+    pushes_since_refresh: usize,
+    centre_a: Vector3<f32>,
+    centre_w: Vector3<f32>,
+    sums: Sums,
+    steady_since_ns: Option<i64>,
+    last_ns: Option<i64>,
+    learned: bool,
+    /// Still time the references average over, s.
+    learned_s: f32,
+    gravity_mps2: f32,
+    gyro_bias: Vector3<f32>,
+    state: ZuptState,
+}
+
+impl<const W: usize> Zupt<W> {
+    /// A detector that has seen nothing yet.
+    #[must_use]
+    pub fn new(settings: ZuptSettings) -> Self {
+        assert!(W >= 2, "the window needs room for two samples");
+        Self {
+            settings,
+            ring: [Entry::default(); W],
+            head: 0,
+            len: 0,
+            pushes_since_refresh: 0,
+            centre_a: Vector3::zeros(),
+            centre_w: Vector3::zeros(),
+            sums: Sums::default(),
+            steady_since_ns: None,
+            last_ns: None,
+            learned: false,
+            learned_s: 0.0,
+            gravity_mps2: crate::noise::G_MPS2,
+            gyro_bias: Vector3::zeros(),
+            state: ZuptState::default(),
+        }
+    }
+
+    /// The settings.
+    #[must_use]
+    pub fn settings(&self) -> &ZuptSettings {
+        &self.settings
+    }
+
+    /// The latest decision.
+    #[must_use]
+    pub fn state(&self) -> ZuptState {
+        self.state
+    }
+
+    /// True once a steady period has set the gravity reference and the gyro bias.
+    #[must_use]
+    pub fn learned(&self) -> bool {
+        self.learned
+    }
+
+    /// The learned magnitude of gravity as this accelerometer reads it, m/s².
+    #[must_use]
+    pub fn gravity_mps2(&self) -> f32 {
+        self.gravity_mps2
+    }
+
+    /// The learned gyroscope bias, rad/s, body frame.
+    #[must_use]
+    pub fn gyro_bias_rad_s(&self) -> [f32; 3] {
+        self.gyro_bias.into()
+    }
+
+    /// Mean specific force over the window, m/s², body frame.
+    #[must_use]
+    pub fn mean_accel_mps2(&self) -> [f32; 3] {
+        self.mean_a().into()
+    }
+
+    fn n(&self) -> f32 {
+        self.len.max(1) as f32
+    }
+
+    fn mean_a(&self) -> Vector3<f32> {
+        self.centre_a + self.sums.a / self.n()
+    }
+
+    fn mean_w(&self) -> Vector3<f32> {
+        self.centre_w + self.sums.w / self.n()
+    }
+
+    fn entry(&self, i: usize) -> &Entry {
+        &self.ring[(self.head + i) % W]
+    }
+
+    fn add(&mut self, e: &Entry, sign: f32) {
+        let a = Vector3::from(e.a) - self.centre_a;
+        let w = Vector3::from(e.w) - self.centre_w;
+        self.sums.a += a * sign;
+        self.sums.a2 += a.norm_squared() * sign;
+        self.sums.w += w * sign;
+        self.sums.w2 += w.norm_squared() * sign;
+    }
+
+    /// Recentres on the window mean and recomputes the sums exactly.
+    fn refresh(&mut self) {
+        self.centre_a = self.mean_a();
+        self.centre_w = self.mean_w();
+        self.sums = Sums::default();
+        for i in 0..self.len {
+            let e = *self.entry(i);
+            self.add(&e, 1.0);
+        }
+        self.pushes_since_refresh = 0;
+    }
+
+    /// Feeds one sample: time (ns), body angular rate (rad/s), body specific force (m/s²).
+    /// Samples must come in time order; the caller drops duplicates and non-finite values.
+    pub fn update(&mut self, t_ns: i64, gyro_rad_s: [f32; 3], accel_mps2: [f32; 3]) -> ZuptState {
+        let dt_s = self.last_ns.map_or(0.0, |l| (t_ns - l) as f32 * 1e-9);
+        self.last_ns = Some(t_ns);
+        let e = Entry {
+            t_ns,
+            a: accel_mps2,
+            w: gyro_rad_s,
+        };
+        if self.len == 0 {
+            self.centre_a = Vector3::from(accel_mps2);
+            self.centre_w = Vector3::from(gyro_rad_s);
+        }
+        if self.len == W {
+            let old = *self.entry(0);
+            self.add(&old, -1.0);
+            self.head = (self.head + 1) % W;
+            self.len -= 1;
+        }
+        self.ring[(self.head + self.len) % W] = e;
+        self.len += 1;
+        self.add(&e, 1.0);
+        let window_ns = (self.settings.window_s * 1e9) as i64;
+        while self.len > 1 && t_ns - self.entry(0).t_ns > window_ns {
+            let old = *self.entry(0);
+            self.add(&old, -1.0);
+            self.head = (self.head + 1) % W;
+            self.len -= 1;
+        }
+        self.pushes_since_refresh += 1;
+        if self.pushes_since_refresh >= W {
+            self.refresh();
+        }
+        self.decide(
+            t_ns,
+            dt_s,
+            Vector3::from(gyro_rad_s),
+            Vector3::from(accel_mps2).norm(),
+        )
+    }
+
+    fn decide(
+        &mut self,
+        t_ns: i64,
+        dt_s: f32,
+        w_now: Vector3<f32>,
+        accel_now_norm: f32,
+    ) -> ZuptState {
+        let n = self.n();
+        let s = &self.settings;
+        let mean_da = self.sums.a / n;
+        let mean_dw = self.sums.w / n;
+        // Variances about the window means (centred sums keep them accurate in f32).
+        let var_a = (self.sums.a2 / n - mean_da.norm_squared()).max(0.0);
+        let var_w = (self.sums.w2 / n - mean_dw.norm_squared()).max(0.0);
+        let mean_a = self.mean_a();
+        let mean_w = self.mean_w();
+        let steady = var_a < s.accel_mps2 * s.accel_mps2 && var_w < s.gyro_rad_s * s.gyro_rad_s;
+        if !steady {
+            self.steady_since_ns = None;
+        } else if !self.learned {
+            let since = *self.steady_since_ns.get_or_insert(t_ns - self.window_ns());
+            if (t_ns - since) as f32 * 1e-9 >= s.learn_after_s {
+                self.gravity_mps2 = mean_a.norm();
+                self.gyro_bias = mean_w;
+                self.learned_s = s.window_s;
+                self.learned = true;
+            }
+        }
+        // SHOE: variance plus the squared offsets of the means from the references.
+        let offset = mean_a.norm() - self.gravity_mps2;
+        let accel_ms = var_a + offset * offset;
+        let gyro_ms = var_w + (mean_w - self.gyro_bias).norm_squared();
+        let statistic =
+            accel_ms / (s.accel_mps2 * s.accel_mps2) + gyro_ms / (s.gyro_rad_s * s.gyro_rad_s);
+        let still = self.learned && statistic < 1.0;
+        if still {
+            // Average over all the still time seen (up to the last 10 s): a 2 s start-up
+            // hold gives a 2 s mean, not a window's.
+            self.learned_s = (self.learned_s + dt_s).min(BIAS_MEMORY_S);
+            let alpha = (dt_s / self.learned_s).clamp(0.0, 1.0);
+            self.gravity_mps2 += alpha * (accel_now_norm - self.gravity_mps2);
+            self.gyro_bias += (w_now - self.gyro_bias) * alpha;
+        }
+        self.state = ZuptState {
+            still,
+            statistic: if self.learned { statistic } else { 0.0 },
+            accel_rms_mps2: libm::sqrtf(accel_ms),
+            gyro_rms_rad_s: libm::sqrtf(gyro_ms),
+            samples: self.len,
+        };
+        self.state
+    }
+
+    fn window_ns(&self) -> i64 {
+        self.entry(self.len - 1).t_ns - self.entry(0).t_ns
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic noise in [-1, 1).
+    fn noise(k: u64) -> f32 {
+        let x = k
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((x >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
+    }
+
+    fn feed<const W: usize>(
+        z: &mut Zupt<W>,
+        rate_hz: f64,
+        seconds: f64,
+        f: impl Fn(f64, u64) -> ([f32; 3], [f32; 3]),
+    ) -> usize {
+        let n = (rate_hz * seconds) as u64;
+        let t0 = z.last_ns.unwrap_or(0);
+        let mut still = 0;
+        for k in 1..=n {
+            let t = k as f64 / rate_hz;
+            let (w, a) = f(t, k);
+            if z.update(t0 + (t * 1e9) as i64, w, a).still {
+                still += 1;
+            }
+        }
+        still
+    }
+
+    #[test]
+    fn still_board_with_biases_is_still_at_any_rate() {
+        for rate in [10.0, 100.0, 225.0, 1000.0] {
+            let mut z: Zupt = Zupt::new(ZuptSettings::default());
+            let still = feed(&mut z, rate, 3.0, |_, k| {
+                let n = 0.02 * noise(k);
+                (
+                    [0.08 + 0.002 * n, -0.03, 0.01],
+                    [0.3 + n, -0.2 - n, 9.95 + n],
+                )
+            });
+            let n = (rate * 3.0) as usize;
+            assert!(z.learned(), "{rate} Hz");
+            assert!(still > n * 3 / 4, "{rate} Hz: {still} of {n}");
+            assert!(
+                (z.gravity_mps2() - 9.9571).abs() < 0.01,
+                "{}",
+                z.gravity_mps2()
+            );
+            assert!((z.gyro_bias_rad_s()[0] - 0.08).abs() < 1e-3);
+        }
+    }
+
+    #[test]
+    fn motion_is_not_still() {
+        let mut z: Zupt = Zupt::new(ZuptSettings::default());
+        feed(&mut z, 225.0, 1.0, |_, _| ([0.0; 3], [0.0, 0.0, 9.81]));
+        // A brisk push: raised-cosine acceleration up to 2 m/s² and back in 0.5 s each way.
+        let push = |t: f64| 1.0 - (2.0 * core::f64::consts::PI * t).cos();
+        let still = feed(&mut z, 225.0, 1.0, |t, _| {
+            let a = push(t) * if t < 0.5 { 1.0 } else { -1.0 };
+            ([0.0; 3], [a as f32, 0.0, 9.81])
+        });
+        // Only the first and last instants of the ramps (|a| < 0.05 m/s²) can look still.
+        assert!(still < 25, "{still}");
+        // The blind spot: a slow push (0.6 m/s² peak over 1 s) keeps the window's variance
+        // and |a| within the thresholds for a good part of it; the estimator's own
+        // orientation check is what catches it.
+        let still = feed(&mut z, 225.0, 1.0, |t, _| {
+            let a = 0.3 * (1.0 - (2.0 * core::f64::consts::PI * t).cos());
+            ([0.0; 3], [a as f32, 0.0, 9.81])
+        });
+        assert!(still > 40, "{still}");
+        // Turning on the spot at 3 °/s is motion too, and does not become the bias.
+        let still = feed(&mut z, 225.0, 2.0, |_, _| {
+            ([0.0, 0.0, 0.05], [0.0, 0.0, 9.81])
+        });
+        assert_eq!(still, 0);
+        assert!(z.gyro_bias_rad_s()[2].abs() < 1e-6);
+        // And still again afterwards.
+        let still = feed(&mut z, 225.0, 1.0, |_, _| ([0.0; 3], [0.0, 0.0, 9.81]));
+        assert!(still > 150, "{still}");
+    }
+
+    #[test]
+    fn nothing_is_still_before_learning() {
+        let mut z: Zupt = Zupt::new(ZuptSettings::default());
+        let still = feed(&mut z, 100.0, 0.4, |_, _| ([0.0; 3], [0.0, 0.0, 9.81]));
+        assert_eq!(still, 0);
+        assert!(!z.learned());
+    }
+
+    #[test]
+    fn long_runs_do_not_accumulate_rounding() {
+        let mut z: Zupt<64> = Zupt::new(ZuptSettings::default());
+        feed(&mut z, 1000.0, 600.0, |_, k| {
+            let n = 0.02 * noise(k);
+            ([n * 0.01, 0.0, 0.0], [n, 0.1, 9.8 + n])
+        });
+        let s = z.state();
+        assert!(s.still);
+        // The same uniform noise (σ = 0.02/√3) on x and z: RMS deviation ≈ 0.0163 m/s².
+        assert!((s.accel_rms_mps2 - 0.0163).abs() < 0.003, "{s:?}");
+    }
+}
