@@ -15,5 +15,7 @@ pub mod config;
 pub mod estimate;
 pub mod io;
 pub mod legacy;
+pub mod plots;
 pub mod provenance;
+pub mod score;
 pub mod stream;
