@@ -15,6 +15,7 @@ pub mod config;
 pub mod estimate;
 pub mod io;
 pub mod legacy;
+pub mod pipeline;
 pub mod plots;
 pub mod provenance;
 pub mod score;
