@@ -1,13 +1,212 @@
 //! `reckon run`: read the IMU (or a simulated one) through the FIFO, fuse, dead-reckon and stream estimates.
 
+use std::io::{self, IsTerminal, Write};
+use std::os::unix::fs::FileTypeExt;
+use std::time::Duration;
+
+use anyhow::Context;
+
+use crate::config::Config;
+use crate::io::{StopFlag, open_output};
+use crate::pipeline::device::DeviceArgs;
+use crate::pipeline::fusion::{Decimator, Fusion, FusionSettings};
+use crate::pipeline::{Flow, LoopSummary, drive};
+use crate::stream::{EstimateWriter, Format};
+
 /// Arguments of `reckon run`.
 #[derive(Debug, Clone, clap::Args)]
-pub struct RunArgs {}
+#[command(after_help = "\
+Examples:
+  reckon run                                       # the HAT's IMU, text to stdout
+  reckon run --sim there-and-back --format csv     # no hardware: the simulator
+  reckon run --out /dev/serial0 --baud 115200 --format binary --rate 100
+  reckon run --sim walk --duration 10s --format jsonl > walk.jsonl   # as fast as possible
+  reckon --config /etc/reckon/reckon.toml run      # settings from a file (flags override)
+
+Ctrl-C or SIGTERM stops cleanly and prints a summary (samples, lost, duplicated) on stderr.
+A simulated run is paced in real time unless --duration is given and the output is a file
+or pipe (or --pace fast).")]
+#[expect(
+    clippy::doc_markdown,
+    reason = "the doc comments are the --help text, where backticks would show"
+)]
+pub struct RunArgs {
+    /// Where the samples come from.
+    #[command(flatten)]
+    pub device: DeviceArgs,
+    /// `-` for stdout, a serial port (e.g. /dev/serial0), or a new file [config: run.out].
+    #[arg(long, value_name = "PATH")]
+    pub out: Option<String>,
+    /// Baud rate of a serial --out [config: run.baud; default 115200].
+    #[arg(long)]
+    pub baud: Option<u32>,
+    /// Stream format [config: run.format; default text].
+    #[arg(long, value_enum)]
+    pub format: Option<Format>,
+    /// Estimates per second, Hz [config: run.rate_hz; default 100].
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f64>,
+    /// Stop after this much sensor time (e.g. 30s, 5m); default: until Ctrl-C.
+    #[arg(long, value_parser = crate::cli::parse_duration)]
+    pub duration: Option<Duration>,
+    /// Use the magnetometer for heading (calibrate it first).
+    #[arg(long)]
+    pub mag: bool,
+    /// Overwrite --out if it is an existing file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// The settings of one run, after the config file and the flags.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSettings {
+    /// Output.
+    pub out: String,
+    /// Serial baud rate.
+    pub baud: u32,
+    /// Stream format.
+    pub format: Format,
+    /// Estimates per second.
+    pub rate_hz: f64,
+}
+
+impl RunArgs {
+    /// Flags over the config file over the defaults.
+    ///
+    /// # Errors
+    /// The rate is not positive.
+    pub fn settings(&self, config: &Config) -> anyhow::Result<RunSettings> {
+        let s = RunSettings {
+            out: self
+                .out
+                .clone()
+                .or_else(|| config.run.out.clone())
+                .unwrap_or_else(|| "-".into()),
+            baud: self.baud.or(config.run.baud).unwrap_or(115_200),
+            format: self.format.or(config.run.format).unwrap_or_default(),
+            rate_hz: self.rate.or(config.run.rate_hz).unwrap_or(100.0),
+        };
+        if !(s.rate_hz.is_finite() && s.rate_hz > 0.0) {
+            anyhow::bail!("--rate must be a positive number of Hz, not {}", s.rate_hz);
+        }
+        Ok(s)
+    }
+}
+
+/// Highest estimate rate a serial line carries in `format`, Hz (8N1: 10 bits a byte).
+#[must_use]
+pub fn max_rate_hz(format: Format, baud: u32) -> f64 {
+    f64::from(baud) / 10.0 / format.typical_bytes_per_estimate() as f64
+}
+
+/// What `run` did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSummary {
+    /// The loop's totals.
+    pub loop_summary: LoopSummary,
+    /// Estimates written.
+    pub estimates: u64,
+}
+
+/// Runs the estimators over `source` and writes estimates to `out` until `stop`, the end of
+/// `duration` or a closed output. The library entry point of `reckon run`.
+///
+/// # Errors
+/// The device fails repeatedly, or writing fails (other than the reader going away).
+pub fn stream(
+    source: &mut dyn crate::pipeline::ImuSource,
+    out: &mut EstimateWriter<Box<dyn Write + Send>>,
+    rate_hz: f64,
+    use_mag: bool,
+    duration: Option<Duration>,
+    stop: &StopFlag,
+) -> anyhow::Result<RunSummary> {
+    let mut fusion = Fusion::new(FusionSettings {
+        use_mag,
+        simulated: source.info().simulated,
+    });
+    let mut decimator = Decimator::new(rate_hz);
+    let mut seq = 0u32;
+    let mut seen = crate::pipeline::Counters::default();
+    let loop_summary = drive(source, stop, duration, |batch, counters| {
+        fusion.note(
+            counters.lost > seen.lost,
+            counters.duplicated > seen.duplicated,
+        );
+        seen = *counters;
+        for r in batch {
+            fusion.update(r);
+            if decimator.due(r.sample.t_ns) {
+                let mut e = fusion.take();
+                e.seq = seq;
+                e.samples = counters.samples as u32;
+                e.lost = counters.lost as u32;
+                e.duplicated = counters.duplicated as u32;
+                seq = seq.wrapping_add(1);
+                match out.write(&e).and_then(|()| out.flush()) {
+                    Ok(()) => {}
+                    // The reader went away (`reckon run | head`): stop quietly.
+                    Err(e) if e.kind() == io::ErrorKind::BrokenPipe => return Ok(Flow::Stop),
+                    Err(e) => return Err(e).context("writing an estimate"),
+                }
+            }
+        }
+        Ok(Flow::Continue)
+    })?;
+    Ok(RunSummary {
+        loop_summary,
+        estimates: u64::from(seq),
+    })
+}
 
 /// Runs `reckon run`.
 ///
 /// # Errors
-/// Always, until the command is implemented.
-pub fn run(_args: &RunArgs, _config: &crate::config::Config) -> anyhow::Result<()> {
-    anyhow::bail!("`reckon run` is not implemented yet")
+/// The device is missing, the output cannot be opened, or the run fails.
+pub fn run(args: &RunArgs, config: &Config) -> anyhow::Result<()> {
+    let s = args.settings(config)?;
+    let watched = if s.out == "-" {
+        io::stdout().is_terminal()
+    } else {
+        std::fs::metadata(&s.out).is_ok_and(|m| m.file_type().is_char_device())
+    };
+    let serial = s.out != "-" && watched;
+    if serial {
+        let max = max_rate_hz(s.format, s.baud);
+        if s.rate_hz > max {
+            eprintln!(
+                "reckon: warning: {:?} at {} baud carries at most {max:.0} estimates/s; \
+                 asked for {} (estimates will queue up)",
+                s.format, s.baud, s.rate_hz
+            );
+        }
+    }
+    let stop = StopFlag::from_signals()?;
+    let mut source = args.device.open(config, watched, args.duration)?;
+    let info = source.info().clone();
+    let writer = open_output(&s.out, s.baud, args.force)?;
+    tracing::info!(
+        "{}: {:.3} Hz (nominal {:.3} Hz, TIMEBASE_CORRECTION_PLL {}), {:?} estimates at {} Hz to {}",
+        info.description,
+        info.odr_hz,
+        info.nominal_odr_hz,
+        info.timebase_correction,
+        s.format,
+        s.rate_hz,
+        s.out
+    );
+    let mut out = EstimateWriter::new(writer, s.format);
+    let summary = stream(
+        source.as_mut(),
+        &mut out,
+        s.rate_hz,
+        args.mag,
+        args.duration,
+        &stop,
+    )?;
+    eprintln!(
+        "reckon run: {}: {} estimates; {}",
+        info.description, summary.estimates, summary.loop_summary
+    );
+    Ok(())
 }

@@ -1,8 +1,9 @@
 //! Opening the sensor: the Pi's I2C bus through `linux-embedded-hal`, or the simulator.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use super::source::{DeviceSettings, FifoSource, MonotonicClock, OpenError};
+use super::source::{DeviceSettings, FifoSource, ImuSource, MonotonicClock, OpenError};
+use crate::config::{Config, Preset};
 
 /// The real ICM-20948 on a Linux I2C bus.
 #[cfg(target_os = "linux")]
@@ -36,4 +37,156 @@ pub fn open_hardware(bus: &Path, settings: &DeviceSettings) -> Result<HardwareSo
         &name,
         false,
     )
+}
+
+/// How a simulated run is paced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Pace {
+    /// Real time when someone is watching (no `--duration`, or the output is a terminal or
+    /// serial port); as fast as possible otherwise (a file or pipe with `--duration`).
+    #[default]
+    Auto,
+    /// One simulated second per second.
+    Realtime,
+    /// As fast as the host computes.
+    Fast,
+}
+
+/// Where samples come from: flags shared by `run`, `tilt` and `record`.
+#[derive(Debug, Clone, Default, clap::Args)]
+#[expect(
+    clippy::doc_markdown,
+    reason = "the doc comments are the --help text, where backticks would show"
+)]
+pub struct DeviceArgs {
+    /// I2C bus of the ICM-20948 [config: device.i2c; default /dev/i2c-1].
+    #[arg(long, value_name = "PATH")]
+    pub i2c: Option<PathBuf>,
+    /// I2C address, e.g. 0x68 or 0x69 [config: device.address; default 0x68].
+    #[arg(long, value_parser = parse_address)]
+    pub address: Option<u8>,
+    /// Use the simulated ICM-20948 moved through this scenario instead of hardware
+    /// (`reckon sim --list` names them).
+    #[arg(long, value_name = "SCENARIO")]
+    pub sim: Option<String>,
+    /// Seed of the simulated sensor's errors and noise.
+    #[arg(long, default_value_t = 1, requires = "sim")]
+    pub seed: u64,
+    /// Pacing of a simulated run.
+    #[arg(long, value_enum, default_value_t = Pace::Auto)]
+    pub pace: Pace,
+    /// Sensor settings [config: device.preset; default `default`].
+    #[arg(long, value_enum)]
+    pub preset: Option<Preset>,
+    /// Output data rate asked of the IMU, Hz [config: device.odr_hz; default 225 (lab: 140.6)].
+    #[arg(long, value_name = "HZ")]
+    pub odr: Option<f64>,
+}
+
+/// Parses `0x68`, `68h` or `104`.
+///
+/// # Errors
+/// Not a 7-bit address.
+pub fn parse_address(text: &str) -> Result<u8, String> {
+    let t = text.trim().to_ascii_lowercase();
+    let value = if let Some(hex) = t.strip_prefix("0x") {
+        u8::from_str_radix(hex, 16)
+    } else if let Some(hex) = t.strip_suffix('h') {
+        u8::from_str_radix(hex, 16)
+    } else {
+        t.parse()
+    };
+    match value {
+        Ok(a) if a < 0x80 => Ok(a),
+        _ => Err(format!("{text:?} is not a 7-bit I2C address (e.g. 0x68)")),
+    }
+}
+
+impl DeviceArgs {
+    /// The settings from these flags over `config`.
+    #[must_use]
+    pub fn settings(&self, config: &Config) -> DeviceSettings {
+        DeviceSettings {
+            address: self.address.or(config.device.address).unwrap_or(0x68),
+            preset: self.preset.or(config.device.preset).unwrap_or_default(),
+            odr_hz: self.odr.or(config.device.odr_hz),
+        }
+    }
+
+    /// The I2C bus from these flags over `config`.
+    #[must_use]
+    pub fn bus(&self, config: &Config) -> PathBuf {
+        self.i2c
+            .clone()
+            .or_else(|| config.device.i2c.clone())
+            .unwrap_or_else(|| PathBuf::from("/dev/i2c-1"))
+    }
+
+    /// Opens the source these flags name. `watched`: the output goes to a terminal or
+    /// serial port (for [`Pace::Auto`]); `duration`: the run's length, if any.
+    ///
+    /// # Errors
+    /// The device or scenario cannot be opened.
+    pub fn open(
+        &self,
+        config: &Config,
+        watched: bool,
+        duration: Option<std::time::Duration>,
+    ) -> anyhow::Result<Box<dyn ImuSource>> {
+        let settings = self.settings(config);
+        if let Some(scenario) = &self.sim {
+            let realtime = match self.pace {
+                Pace::Realtime => true,
+                Pace::Fast => false,
+                Pace::Auto => watched || duration.is_none(),
+            };
+            return Ok(Box::new(open_sim(
+                scenario, self.seed, &settings, realtime, duration,
+            )?));
+        }
+        #[cfg(target_os = "linux")]
+        {
+            Ok(Box::new(open_hardware(&self.bus(config), &settings)?))
+        }
+        #[cfg(not(target_os = "linux"))]
+        {
+            anyhow::bail!("real hardware needs Linux (/dev/i2c-*); use --sim SCENARIO")
+        }
+    }
+}
+
+/// The simulated ICM-20948 moved through `scenario`.
+///
+/// # Errors
+/// Not available yet.
+fn open_sim(
+    scenario: &str,
+    _seed: u64,
+    _settings: &DeviceSettings,
+    _realtime: bool,
+    _duration: Option<std::time::Duration>,
+) -> Result<FifoSource<NoBus, NoDelay, MonotonicClock>, OpenError> {
+    Err(OpenError(format!(
+        "--sim {scenario}: the register-level simulator is not in this build yet"
+    )))
+}
+
+/// Placeholder types until the simulator lands.
+pub struct NoBus;
+/// Placeholder types until the simulator lands.
+pub struct NoDelay;
+impl embedded_hal::i2c::ErrorType for NoBus {
+    type Error = embedded_hal::i2c::ErrorKind;
+}
+impl embedded_hal::i2c::I2c for NoBus {
+    fn transaction(
+        &mut self,
+        _: u8,
+        _: &mut [embedded_hal::i2c::Operation<'_>],
+    ) -> Result<(), Self::Error> {
+        Err(embedded_hal::i2c::ErrorKind::Other)
+    }
+}
+impl embedded_hal::delay::DelayNs for NoDelay {
+    fn delay_ns(&mut self, _: u32) {}
 }

@@ -4,6 +4,7 @@
 //! after a duration.
 
 pub mod device;
+pub mod fusion;
 pub mod source;
 
 use std::time::{Duration, Instant};
