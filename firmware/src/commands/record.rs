@@ -1,13 +1,323 @@
 //! `reckon record`: record a trace (canonical CSV + JSON sidecar) from the IMU or the simulator.
 
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant, SystemTime};
+
+use anyhow::Context;
+use host_sim::trace::{Columns, GroundTruth, Sidecar, TraceWriter};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::{Value, json};
+
+use crate::config::Config;
+use crate::io::StopFlag;
+use crate::pipeline::device::DeviceArgs;
+use crate::pipeline::{Flow, ImuSource, LoopSummary, SourceInfo, drive};
+use crate::provenance::{TracePaths, common_fields, rfc3339_utc};
+
 /// Arguments of `reckon record`.
 #[derive(Debug, Clone, clap::Args)]
-pub struct RecordArgs {}
+#[command(after_help = "\
+Examples:
+  reckon record --out still-10min --duration 10m --note \"on the lab bench, 24 °C\"
+  reckon record --out walk --note \"6 ft there and back along x\" --truth walk-truth.json
+  reckon record --sim there-and-back --out tab --duration 20s
+
+Writes NAME.csv (canonical trace, flushed to disk every second: a kill or power loss loses
+at most the last second) and NAME.json (device settings, ODR and corrected ODR, PLL
+correction, temperature, software, host, start time, note, ground truth). A simulated
+recording also gets NAME.truth.csv. An existing trace is never overwritten unless --force.
+
+--truth FILE is a JSON object of what is known of the motion, e.g.
+  {\"path\": \"there_and_back\", \"distance_m\": 1.8288, \"returns_to_start\": true}")]
+pub struct RecordArgs {
+    /// Where the samples come from.
+    #[command(flatten)]
+    pub device: DeviceArgs,
+    /// The trace to write: NAME.csv and NAME.json.
+    #[arg(long, value_name = "NAME")]
+    pub out: PathBuf,
+    /// Stop after this much sensor time (e.g. 30s, 10m); default: until Ctrl-C.
+    #[arg(long, value_parser = crate::cli::parse_duration)]
+    pub duration: Option<Duration>,
+    /// What was done during the recording, kept in the sidecar.
+    #[arg(long)]
+    pub note: Option<String>,
+    /// Ground truth for the sidecar: a JSON file (see below).
+    #[arg(long, value_name = "FILE")]
+    pub truth: Option<PathBuf>,
+    /// Overwrite NAME.* if they exist.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// A file whose `flush` reaches the disk (`fdatasync`), so a power loss loses only what was
+/// written since.
+pub struct DurableFile {
+    inner: BufWriter<File>,
+}
+
+impl DurableFile {
+    /// Creates `path`, failing if it exists.
+    ///
+    /// # Errors
+    /// The file exists or cannot be created.
+    pub fn create_new(path: &Path) -> io::Result<Self> {
+        Ok(Self {
+            inner: BufWriter::with_capacity(1 << 16, File::create_new(path)?),
+        })
+    }
+}
+
+impl Write for DurableFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.inner.write(buf)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()?;
+        self.inner.get_ref().sync_data()
+    }
+}
+
+/// What a recording did.
+#[derive(Debug, Clone)]
+pub struct RecordSummary {
+    /// The loop's totals.
+    pub loop_summary: LoopSummary,
+    /// Die temperature at the first and last sample, and the mean, °C.
+    pub temperature_c: Option<(f64, f64, f64)>,
+}
+
+/// Reads the ground-truth JSON of `--truth`.
+///
+/// # Errors
+/// The file cannot be read or is not a JSON object of ground-truth fields.
+pub fn read_truth_json(path: &Path) -> anyhow::Result<GroundTruth> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}:{}: {e}", path.display(), e.line()))
+}
+
+/// Records `source` into `paths` until `stop` or `duration`, flushing every second.
+///
+/// # Errors
+/// The files exist or cannot be written, or the device fails.
+pub fn record(
+    source: &mut dyn ImuSource,
+    paths: &TracePaths,
+    sidecar: &mut Sidecar,
+    duration: Option<Duration>,
+    stop: &StopFlag,
+    progress: &ProgressBar,
+) -> anyhow::Result<RecordSummary> {
+    let file = DurableFile::create_new(&paths.csv)
+        .with_context(|| format!("cannot create {}", paths.csv.display()))?;
+    // The optional columns are those the first sample has; a later sample missing one
+    // repeats the previous value (the magnetometer is sampled and held anyway).
+    let mut file = Some(file);
+    let mut writer: Option<TraceWriter<DurableFile>> = None;
+    let mut held = host_sim::trace::ImuSample::default();
+    // A sidecar from the start, so a killed recording still says what it is.
+    sidecar
+        .extra
+        .insert("status".into(), Value::String("recording".into()));
+    sidecar.write_atomic(&paths.sidecar)?;
+
+    let io_err = |e: io::Error| anyhow::anyhow!("writing {}: {e}", paths.csv.display());
+    let mut last_flush = Instant::now();
+    let mut temps = (None::<f64>, None::<f64>, 0.0, 0u64);
+    let loop_summary = drive(source, stop, duration, |batch, counters| {
+        for r in batch {
+            let mut s = r.sample;
+            if writer.is_none() {
+                let columns = Columns {
+                    mag: s.mag_ut.is_some(),
+                    temp: s.temp_c.is_some(),
+                };
+                let f = file
+                    .take()
+                    .ok_or_else(|| anyhow::anyhow!("trace file gone"))?;
+                writer = Some(TraceWriter::new(f, columns).map_err(io_err)?);
+            }
+            let Some(w) = writer.as_mut() else {
+                continue;
+            };
+            s.mag_ut = s.mag_ut.or(held.mag_ut);
+            s.temp_c = s.temp_c.or(held.temp_c);
+            held = s;
+            w.write(&s).map_err(io_err)?;
+            if let Some(t) = s.temp_c {
+                temps.0.get_or_insert(t);
+                temps.1 = Some(t);
+                temps.2 += t;
+                temps.3 += 1;
+            }
+        }
+        if let Some(w) = writer.as_mut()
+            && last_flush.elapsed() >= Duration::from_secs(1)
+        {
+            w.flush().map_err(io_err)?;
+            last_flush = Instant::now();
+        }
+        if let Some(last) = batch.last() {
+            progress.set_position(last.sample.t_ns.max(0) as u64 / 1_000_000);
+            progress.set_message(format!(
+                "{} samples, {} lost, {} duplicated",
+                counters.samples, counters.lost, counters.duplicated
+            ));
+        }
+        Ok(Flow::Continue)
+    })?;
+    match writer {
+        Some(w) => {
+            w.into_inner().map_err(io_err)?;
+        }
+        // No sample at all: still a valid (empty) trace.
+        None => {
+            if let Some(f) = file {
+                TraceWriter::new(f, Columns::default())
+                    .and_then(TraceWriter::into_inner)
+                    .map_err(io_err)?;
+            }
+        }
+    }
+    let temperature_c = match temps {
+        (Some(a), Some(b), sum, n) if n > 0 => Some((a, b, sum / n as f64)),
+        _ => None,
+    };
+    Ok(RecordSummary {
+        loop_summary,
+        temperature_c,
+    })
+}
+
+/// The sidecar of a recording before it starts.
+#[must_use]
+pub fn initial_sidecar(
+    paths: &TracePaths,
+    info: &SourceInfo,
+    scenario: Option<&str>,
+    note: Option<&str>,
+    truth: Option<GroundTruth>,
+) -> Sidecar {
+    let mut extra = common_fields("record");
+    extra.insert(
+        "start_time".into(),
+        Value::String(rfc3339_utc(SystemTime::now())),
+    );
+    extra.insert(
+        "device".into(),
+        json!({
+            "source": info.description,
+            "simulated": info.simulated,
+            "config": info.device_config,
+        }),
+    );
+    extra.insert(
+        "output_data_rate_hz".into(),
+        json!({
+            "nominal": info.nominal_odr_hz,
+            "corrected": info.odr_hz,
+            "timebase_correction_pll": info.timebase_correction,
+            "timebase_correction_fraction": f64::from(info.timebase_correction) * f64::from(imu_driver::TIMEBASE_FRACTION_PER_LSB),
+        }),
+    );
+    extra.insert(
+        "timestamps".into(),
+        json!({
+            "kind": "sensor_clock",
+            "source": "FIFO sample number × corrected sample period (lost samples keep their slot)",
+        }),
+    );
+    if let Some(n) = note {
+        extra.insert("note".into(), Value::String(n.to_owned()));
+    }
+    Sidecar {
+        name: Some(paths.name()),
+        scenario: scenario.map(str::to_owned),
+        rate_hz: Some(info.odr_hz),
+        gravity_restored: Some(false),
+        ground_truth: truth,
+        extra,
+    }
+}
 
 /// Runs `reckon record`.
 ///
 /// # Errors
-/// Always, until the command is implemented.
-pub fn run(_args: &RecordArgs, _config: &crate::config::Config) -> anyhow::Result<()> {
-    anyhow::bail!("`reckon record` is not implemented yet")
+/// The trace exists (without --force), the device is missing, or writing fails.
+pub fn run(args: &RecordArgs, config: &Config) -> anyhow::Result<()> {
+    let paths = TracePaths::new(&args.out);
+    paths.claim(args.force)?;
+    let truth = args.truth.as_deref().map(read_truth_json).transpose()?;
+    let stop = StopFlag::from_signals()?;
+    let mut source = args.device.open(config, false, args.duration)?;
+    let info = source.info().clone();
+    let mut sidecar = initial_sidecar(
+        &paths,
+        &info,
+        args.device.sim.as_deref(),
+        args.note.as_deref(),
+        truth,
+    );
+    let progress = match args.duration {
+        Some(d) => ProgressBar::new(d.as_millis() as u64).with_style(
+            ProgressStyle::with_template(
+                "{spinner} recording {prefix} [{bar:30}] {percent:>3}% ({elapsed}) {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        ),
+        None => ProgressBar::new_spinner().with_style(
+            ProgressStyle::with_template(
+                "{spinner} recording {prefix} ({elapsed}) {msg}  Ctrl-C stops",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+        ),
+    }
+    .with_prefix(paths.csv.display().to_string());
+    let summary = record(
+        source.as_mut(),
+        &paths,
+        &mut sidecar,
+        args.duration,
+        &stop,
+        &progress,
+    );
+    progress.finish_and_clear();
+    let summary = summary?;
+    let c = summary.loop_summary.counters;
+    sidecar
+        .extra
+        .insert("status".into(), Value::String("complete".into()));
+    sidecar
+        .extra
+        .insert("sample_count".into(), c.samples.into());
+    sidecar.extra.insert("lost_samples".into(), c.lost.into());
+    sidecar
+        .extra
+        .insert("duplicated_samples".into(), c.duplicated.into());
+    sidecar
+        .extra
+        .insert("read_errors".into(), c.read_errors.into());
+    sidecar.extra.insert(
+        "duration_s".into(),
+        summary.loop_summary.sensor_time_s.into(),
+    );
+    if let Some((first, last, mean)) = summary.temperature_c {
+        sidecar.extra.insert(
+            "temperature_c".into(),
+            json!({"start": first, "end": last, "mean": mean}),
+        );
+    }
+    sidecar.write_atomic(&paths.sidecar)?;
+    eprintln!(
+        "reckon record: {} + {}: {}",
+        paths.csv.display(),
+        paths.sidecar.display(),
+        summary.loop_summary
+    );
+    Ok(())
 }
