@@ -154,6 +154,20 @@ mod tests {
     }
 
     #[test]
+    fn the_shipped_example_parses() {
+        let text = include_str!("../systemd/reckon.toml");
+        let c = Config::parse(text, Path::new("reckon.toml")).unwrap();
+        assert_eq!(c.device.i2c.as_deref(), Some(Path::new("/dev/i2c-1")));
+        assert_eq!(c.run.out.as_deref(), Some("/dev/serial0"));
+        assert_eq!(c.run.format, Some(Format::Binary));
+        // The unit starts `run` with this file.
+        let unit = include_str!("../systemd/reckon.service");
+        assert!(
+            unit.contains("ExecStart=/usr/local/bin/reckon --config /etc/reckon/reckon.toml run")
+        );
+    }
+
+    #[test]
     fn errors_name_file_and_line() {
         let e = Config::parse(
             "[run]\nbaud = 9600\nfromat = \"csv\"\n",
