@@ -105,3 +105,24 @@ impl<W: Write> EstimateWriter<W> {
         self.out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn binary_carries_100_hz_at_115200_baud() {
+        assert_eq!(Format::Binary.typical_bytes_per_estimate(), 91);
+        // 8N1: 10 bits a byte.
+        let per_s: f64 = 115_200.0 / 10.0 / 91.0;
+        assert!(per_s >= 100.0 && (per_s - 126.59).abs() < 0.01, "{per_s}");
+        let mut w = EstimateWriter::new(Vec::new(), Format::Binary);
+        w.write(&text::typical_estimate()).unwrap();
+        assert_eq!(w.into_inner().len(), 91);
+        for f in [Format::Text, Format::Csv, Format::Jsonl] {
+            let n = f.typical_bytes_per_estimate();
+            eprintln!("{f:?}: {n} bytes");
+            assert!(n > 91, "{f:?} {n}");
+        }
+    }
+}
