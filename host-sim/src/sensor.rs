@@ -1,7 +1,7 @@
 //! The simulated sensing element: turns the true motion into the counts an ICM-20948's data
 //! registers hold, sample by sample, on the chip's own (imperfect) clock.
 //!
-//! Both the quick path ([`crate::quick`]) and the register model (`crate::device`) drive
+//! Both the quick path ([`crate::quick`]) and the register model ([`crate::device`]) drive
 //! this one generator, so they produce the same numbers for the same seed and settings.
 //!
 //! Per internal step (1125 Hz with the DLPF on; 9 kHz gyro / 4.5 kHz accel bypassed), for
@@ -61,6 +61,8 @@ pub struct PartErrors {
     pub clock_error: f64,
     /// What TIMEBASE_CORRECTION_PLL reads (0.079 % per LSB).
     pub timebase_correction: i8,
+    /// The factory trim XA/YA/ZA_OFFS reset to (15-bit), already part of the bias.
+    pub accel_offset_trim: [i16; 3],
 }
 
 impl PartErrors {
@@ -281,6 +283,8 @@ pub struct Tick {
     pub accel: bool,
     /// A sample-rate tick: the FIFO takes a packet and the aux I2C master runs.
     pub sample: bool,
+    /// The chip-clock tick number since the clock started (9 kHz ticks).
+    pub index: u64,
 }
 
 /// The simulated sensing element of one ICM-20948 + AK09916 moved along a trajectory.
@@ -330,6 +334,7 @@ impl SensorSim {
             ClockError::Fixed(e) => e,
         };
         let timebase_correction = (clock_error / TBC_PER_LSB).round().clamp(-128.0, 127.0) as i8;
+        let accel_offset_trim = [0; 3].map(|_: i16| part_rng.random_range(-3000..=3000i16));
         let part = PartErrors {
             gyro_bias_rad_s: gb.into(),
             accel_bias_mps2: ab.into(),
@@ -341,6 +346,7 @@ impl SensorSim {
             soft_iron: rows(&soft),
             clock_error,
             timebase_correction,
+            accel_offset_trim,
         };
         let mut mag_rng = ChaCha8Rng::seed_from_u64(seed);
         mag_rng.set_stream(10);
@@ -469,6 +475,7 @@ impl SensorSim {
                 self.accel.step(state.specific_force_b(), temp, dt);
             }
             let ev = Tick {
+                index: k,
                 gyro: self.cfg.gyro_on && k.is_multiple_of(g_odr),
                 accel: self.cfg.accel_on && k.is_multiple_of(a_odr),
                 sample: if self.cfg.gyro_on {
@@ -481,6 +488,19 @@ impl SensorSim {
                 return Some((t, ev));
             }
         }
+    }
+
+    /// Real time of chip tick `k`, s, if running.
+    #[must_use]
+    pub fn tick_time_s(&self, k: u64) -> Option<f64> {
+        self.start_s.map(|t0| t0 + k as f64 * self.tick_period_s)
+    }
+
+    /// Chip ticks between sample-rate ticks.
+    #[must_use]
+    pub fn sample_period_ticks(&self) -> u64 {
+        let (_, g_odr, _, a_odr) = self.periods();
+        if self.cfg.gyro_on { g_odr } else { a_odr }
     }
 
     /// The true state at real time `t_s`.
