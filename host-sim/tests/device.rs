@@ -60,9 +60,18 @@ fn auto_increment_repeated_start_and_merged_writes() {
     h.write(ICM, &[XG_OFFS_USRH, 0x12, 0x34, 0x56]).unwrap();
     assert_eq!(rd(&mut h, XG_OFFS_USRH, 4), [0x12, 0x34, 0x56, 0x00]);
     // Adjacent writes are one segment: [reg] then [data] is the same as [reg, data].
-    h.transaction(ICM, &mut [Operation::Write(&[XG_OFFS_USRH + 3]), Operation::Write(&[0x78, 0x9A])])
-        .unwrap();
-    assert_eq!(rd(&mut h, XG_OFFS_USRH, 6), [0x12, 0x34, 0x56, 0x78, 0x9A, 0x00]);
+    h.transaction(
+        ICM,
+        &mut [
+            Operation::Write(&[XG_OFFS_USRH + 3]),
+            Operation::Write(&[0x78, 0x9A]),
+        ],
+    )
+    .unwrap();
+    assert_eq!(
+        rd(&mut h, XG_OFFS_USRH, 6),
+        [0x12, 0x34, 0x56, 0x78, 0x9A, 0x00]
+    );
     // A read without a register write continues from the pointer.
     let mut b = [0; 2];
     h.write(ICM, &[XG_OFFS_USRH + 1]).unwrap();
@@ -74,7 +83,11 @@ fn auto_increment_repeated_start_and_merged_writes() {
     let (mut x, mut y) = ([0; 1], [0; 2]);
     h.transaction(
         ICM,
-        &mut [Operation::Write(&[XG_OFFS_USRH]), Operation::Read(&mut x), Operation::Read(&mut y)],
+        &mut [
+            Operation::Write(&[XG_OFFS_USRH]),
+            Operation::Read(&mut x),
+            Operation::Read(&mut y),
+        ],
     )
     .unwrap();
     assert_eq!((x, y), ([0x12], [0x34, 0x56]));
@@ -111,7 +124,11 @@ fn asleep_at_power_up_then_data_after_the_start_up_time() {
     assert_eq!(rd(&mut h, ACCEL_XOUT_H, 6), [0; 6], "asleep: no data");
     wr(&mut h, PWR_MGMT_1, 0x01);
     sleep_ms(&h, 30);
-    assert_eq!(rd(&mut h, ACCEL_XOUT_H, 6), [0; 6], "gyro start-up is 35 ms");
+    assert_eq!(
+        rd(&mut h, ACCEL_XOUT_H, 6),
+        [0; 6],
+        "gyro start-up is 35 ms"
+    );
     sleep_ms(&h, 6);
     // Reset config: ±2 g → 16384 LSB/g.
     assert_eq!(i16s(&rd(&mut h, ACCEL_XOUT_H, 6)), [0, 0, 16384]);
@@ -131,7 +148,12 @@ fn scale_factors_match_the_datasheet() {
     // Turning about z at a constant 100 °/s in the middle of the run, lying flat.
     let t = Trajectory::builder()
         .hold(0.5)
-        .rotate_at(Vector3::z(), 20f64.to_radians() * 100.0, 100f64.to_radians(), 0.2)
+        .rotate_at(
+            Vector3::z(),
+            20f64.to_radians() * 100.0,
+            100f64.to_radians(),
+            0.2,
+        )
         .build();
     let mut h = host_sim::device::SenseHat::new(t, &SensorErrors::ideal(), 1);
     wake(&mut h);
@@ -147,7 +169,11 @@ fn scale_factors_match_the_datasheet() {
         let accel_lsb_g = [16384.0, 8192.0, 4096.0, 2048.0][usize::from(fs)];
         let gyro_lsb_dps = [131.0, 65.5, 32.8, 16.4][usize::from(fs)];
         assert_eq!(f64::from(v[2]), accel_lsb_g, "accel FS {fs}");
-        assert_eq!(f64::from(v[5]), (100.0f64 * gyro_lsb_dps).round(), "gyro FS {fs}");
+        assert_eq!(
+            f64::from(v[5]),
+            (100.0f64 * gyro_lsb_dps).round(),
+            "gyro FS {fs}"
+        );
         assert_eq!(&v[3..5], [0, 0]);
     }
 }
@@ -169,7 +195,10 @@ fn odr_follows_the_divider_formula_and_the_clock_error() {
         h.catch_up();
         let (n, _) = h.fifo_samples();
         let want = 0.1 * 1125.0 / (1.0 + f64::from(div)) * (1.0 + clock);
-        assert!((n as f64 - want).abs() <= 1.0, "div {div}: {n} samples in 100 ms, want {want}");
+        assert!(
+            (n as f64 - want).abs() <= 1.0,
+            "div {div}: {n} samples in 100 ms, want {want}"
+        );
         assert_eq!(fifo_count(&mut h), (12 * n as usize).min(512));
         bank(&mut h, 1);
         let tbc = rd1(&mut h, TIMEBASE_CORRECTION_PLL) as i8;
@@ -190,7 +219,10 @@ fn fifo_packet_layout_is_accel_gyro_temp_then_slave_bytes() {
     assert_eq!(n % 23, 0, "{n}");
     let p = rd(&mut h, FIFO_R_W, 23);
     // Accel (big-endian) 0, 0, +1 g at ±2 g; gyro 0; temp 1335.
-    assert_eq!(&p[..14], [0, 0, 0, 0, 0x40, 0, 0, 0, 0, 0, 0, 0, 0x05, 0x37]);
+    assert_eq!(
+        &p[..14],
+        [0, 0, 0, 0, 0x40, 0, 0, 0, 0, 0, 0, 0, 0x05, 0x37]
+    );
     // Then EXT_SLV_SENS_DATA_00..08, the AK09916's ST1, HX..HZ (little-endian), TMPS, ST2.
     let ext = rd(&mut h, EXT_SLV_SENS_DATA_00, 9);
     assert_eq!(&p[14..], &ext[..]);
@@ -207,6 +239,12 @@ fn fifo_packet_layout_is_accel_gyro_temp_then_slave_bytes() {
     assert_eq!(fifo_count(&mut h), n - 23);
 }
 
+fn fifo_count_after(h: &mut host_sim::device::SenseHat, hi: u8) -> usize {
+    sleep_ms(h, 10); // more packets arrive
+    let lo = rd1(h, 0x71);
+    usize::from(u16::from_be_bytes([hi & 0x1F, lo]))
+}
+
 #[test]
 fn fifo_count_is_latched_by_the_high_byte() {
     let mut h = ideal();
@@ -216,11 +254,6 @@ fn fifo_count_is_latched_by_the_high_byte() {
     let hi = rd1(&mut h, FIFO_COUNTH);
     let latched = fifo_count_after(&mut h, hi);
     assert_eq!(latched % 12, 0);
-    fn fifo_count_after(h: &mut host_sim::device::SenseHat, hi: u8) -> usize {
-        sleep_ms(h, 10); // more packets arrive
-        let lo = rd1(h, 0x71);
-        usize::from(u16::from_be_bytes([hi & 0x1F, lo]))
-    }
     // Count just after a fresh burst read is larger: the latch held the old value.
     assert!(fifo_count(&mut h) > latched);
 }
@@ -251,7 +284,10 @@ fn fifo_overflow_stream_overwrites_oldest_snapshot_drops_newest() {
     sleep_ms(&h, 500);
     assert_eq!(fifo_count(&mut h), 504);
     assert_eq!(rd1(&mut h, INT_STATUS_2), 0x01);
-    assert_eq!(rd(&mut h, FIFO_R_W, 12), [0, 0, 0, 0, 0x40, 0, 0, 0, 0, 0, 0, 0]);
+    assert_eq!(
+        rd(&mut h, FIFO_R_W, 12),
+        [0, 0, 0, 0, 0x40, 0, 0, 0, 0, 0, 0, 0]
+    );
     let (samples, dropped) = h.fifo_samples();
     assert_eq!(samples - dropped, 42);
     // FIFO_RST held: size 0.
@@ -304,7 +340,8 @@ fn offsets_are_added_to_the_output() {
     let t = i16::from_be_bytes([trim[0], trim[1]]) >> 1;
     // +16 offset LSB on accel x = 16/1024 g = 256 counts at ±2 g; L bit 0 kept.
     let v = (((t + 16) << 1) as u16).to_be_bytes();
-    h.write(ICM, &[XA_OFFS_H, v[0], v[1] | (trim[1] & 1)]).unwrap();
+    h.write(ICM, &[XA_OFFS_H, v[0], v[1] | (trim[1] & 1)])
+        .unwrap();
     bank(&mut h, 0);
     sleep_ms(&h, 10);
     let d = i16s(&rd(&mut h, ACCEL_XOUT_H, 12));
@@ -319,7 +356,8 @@ fn aux_master_slv4_and_slv0_reach_the_ak09916() {
     wr(&mut h, USER_CTRL, 0x20);
     bank(&mut h, 3);
     // SLV4 read WIA1.
-    h.write(ICM, &[I2C_SLV4_ADDR, 0x80 | AK, AK_WIA1, 0x80]).unwrap();
+    h.write(ICM, &[I2C_SLV4_ADDR, 0x80 | AK, AK_WIA1, 0x80])
+        .unwrap();
     bank(&mut h, 0);
     sleep_ms(&h, 5);
     assert_eq!(rd1(&mut h, I2C_MST_STATUS), 0x40);
@@ -327,7 +365,8 @@ fn aux_master_slv4_and_slv0_reach_the_ak09916() {
     assert_eq!(rd1(&mut h, I2C_SLV4_DI), 0x48);
     assert_eq!(rd1(&mut h, I2C_SLV4_ADDR + 2) & 0x80, 0, "EN self-clears");
     // A slave that is not there NACKs.
-    h.write(ICM, &[I2C_SLV4_ADDR, 0x80 | 0x0D, AK_WIA1, 0x80]).unwrap();
+    h.write(ICM, &[I2C_SLV4_ADDR, 0x80 | 0x0D, AK_WIA1, 0x80])
+        .unwrap();
     bank(&mut h, 0);
     sleep_ms(&h, 5);
     assert_eq!(rd1(&mut h, I2C_MST_STATUS), 0x50);

@@ -53,7 +53,10 @@ fn reset_file(timebase: i8, trim: [i16; 3]) -> [[u8; 128]; 4] {
     r[0][usize::from(b0::LP_CONFIG)] = 0x40;
     r[0][usize::from(b0::PWR_MGMT_1)] = 0x41;
     r[1][usize::from(b1::TIMEBASE_CORRECTION_PLL)] = timebase as u8;
-    for (reg, t) in [b1::XA_OFFS_H, b1::YA_OFFS_H, b1::ZA_OFFS_H].iter().zip(trim) {
+    for (reg, t) in [b1::XA_OFFS_H, b1::YA_OFFS_H, b1::ZA_OFFS_H]
+        .iter()
+        .zip(trim)
+    {
         let v = (t << 1) as u16;
         r[1][usize::from(*reg)] = (v >> 8) as u8;
         r[1][usize::from(*reg) + 1] = (v & 0xFE) as u8;
@@ -124,6 +127,10 @@ impl Icm {
         self.regs[bank][usize::from(reg)]
     }
 
+    #[expect(
+        clippy::verbose_bit_mask,
+        reason = "the datasheet's 3-bit DISABLE fields"
+    )]
     fn derive_config(&self) -> ChipConfig {
         let g1 = self.r(2, b2::GYRO_CONFIG_1);
         let a1 = self.r(2, b2::ACCEL_CONFIG);
@@ -253,7 +260,7 @@ impl Icm {
                 continue;
             }
             let len = usize::from(ctrl & b3::SLV_LENG);
-            let skip = delay_ctrl & (1 << n) != 0 && self.mst_cycles % (1 + dly) != 0;
+            let skip = delay_ctrl & (1 << n) != 0 && !self.mst_cycles.is_multiple_of(1 + dly);
             let here = (addr & 0x7F) == AK_ADDRESS && self.ak.present;
             if addr & b3::SLV_RNW != 0 {
                 if !skip {

@@ -342,8 +342,38 @@ impl SenseHat {
         }
     }
 
+    /// Flips one random bit in the read data, if there is any.
+    fn flip_a_bit(&mut self, operations: &mut [Operation<'_>]) {
+        let total: usize = operations
+            .iter()
+            .map(|o| match o {
+                Operation::Read(b) => b.len(),
+                Operation::Write(_) => 0,
+            })
+            .sum();
+        if total > 0 {
+            self.flips_left -= 1;
+            let mut at = self.flip_rng.random_range(0..total);
+            let bit = self.flip_rng.random_range(0..8u8);
+            for op in operations.iter_mut() {
+                if let Operation::Read(b) = op {
+                    if at < b.len() {
+                        b[at] ^= 1 << bit;
+                        break;
+                    }
+                    at -= b.len();
+                }
+            }
+        }
+    }
+
     /// The transaction proper, after faults; `Err` for an absent device.
-    fn execute(&mut self, address: u8, ops: &mut [Operation<'_>], now_ns: u64) -> Result<(), ErrorKind> {
+    fn execute(
+        &mut self,
+        address: u8,
+        ops: &mut [Operation<'_>],
+        now_ns: u64,
+    ) -> Result<(), ErrorKind> {
         let nack = ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address);
         let to_icm = address == self.address;
         let to_ak = address == AK_ADDRESS && self.icm.bypass() && self.icm.ak.present;
@@ -398,7 +428,11 @@ impl ErrorType for SenseHat {
 }
 
 impl I2c for SenseHat {
-    fn transaction(&mut self, address: u8, operations: &mut [Operation<'_>]) -> Result<(), ErrorKind> {
+    fn transaction(
+        &mut self,
+        address: u8,
+        operations: &mut [Operation<'_>],
+    ) -> Result<(), ErrorKind> {
         let index = self.stats.transactions;
         self.stats.transactions += 1;
         let mut now_ns = self.clock.now_ns();
@@ -410,7 +444,10 @@ impl I2c for SenseHat {
             self.mag_back_ns = None;
         }
         for fault in self.faults.due(index, now_ns) {
-            self.record(Event::Fault { t_ns: now_ns, fault });
+            self.record(Event::Fault {
+                t_ns: now_ns,
+                fault,
+            });
             self.apply_fault(fault, now_ns);
             self.drain_notes(now_ns);
             now_ns = self.clock.now_ns();
@@ -426,27 +463,7 @@ impl I2c for SenseHat {
         };
         self.drain_notes(now_ns);
         if result.is_ok() && self.flips_left > 0 {
-            let total: usize = operations
-                .iter()
-                .map(|o| match o {
-                    Operation::Read(b) => b.len(),
-                    Operation::Write(_) => 0,
-                })
-                .sum();
-            if total > 0 {
-                self.flips_left -= 1;
-                let mut at = self.flip_rng.random_range(0..total);
-                let bit = self.flip_rng.random_range(0..8u8);
-                for op in operations.iter_mut() {
-                    if let Operation::Read(b) = op {
-                        if at < b.len() {
-                            b[at] ^= 1 << bit;
-                            break;
-                        }
-                        at -= b.len();
-                    }
-                }
-            }
+            self.flip_a_bit(operations);
         }
         // Segment sizes for the wire time, and the counters.
         let mut segments: Vec<usize> = Vec::new();

@@ -2,7 +2,10 @@
 //! (DS-000189 rev 1.3) and the AK09916 facts; deliberately independent of imu-driver, so the
 //! two check each other.
 
-#![allow(dead_code, reason = "the register map is listed whole; the model uses most of it")]
+#![allow(
+    dead_code,
+    reason = "the register map is listed whole; the model uses most of it"
+)]
 
 /// ICM-20948 7-bit address with AD0 = 0 (the Sense HAT (B)).
 pub const ICM_ADDRESS: u8 = 0x68;

@@ -95,7 +95,9 @@ pub fn sleep_ms(h: &SenseHat, ms: u32) {
 }
 
 pub fn i16s(b: &[u8]) -> Vec<i16> {
-    b.chunks(2).map(|c| i16::from_be_bytes([c[0], c[1]])).collect()
+    b.chunks(2)
+        .map(|c| i16::from_be_bytes([c[0], c[1]]))
+        .collect()
 }
 
 /// Wakes the chip (auto clock) and waits for the gyro to start.
@@ -125,11 +127,13 @@ pub fn start_mag(h: &mut SenseHat) {
     wr(h, USER_CTRL, 0x20);
     bank(h, 3);
     wr(h, I2C_MST_CTRL, 0x07);
-    h.write(ICM, &[I2C_SLV4_ADDR, AK, AK_CNTL2, 0x80, 0x08]).unwrap();
+    h.write(ICM, &[I2C_SLV4_ADDR, AK, AK_CNTL2, 0x80, 0x08])
+        .unwrap();
     bank(h, 0);
     sleep_ms(h, 5);
     assert_ne!(rd1(h, I2C_MST_STATUS) & 0x40, 0, "SLV4 done");
     bank(h, 3);
-    h.write(ICM, &[I2C_SLV0_ADDR, 0x80 | AK, AK_ST1, 0x80 | 9]).unwrap();
+    h.write(ICM, &[I2C_SLV0_ADDR, 0x80 | AK, AK_ST1, 0x80 | 9])
+        .unwrap();
     bank(h, 0);
 }
