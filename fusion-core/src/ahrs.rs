@@ -24,8 +24,8 @@
 //!   such as the lab's ≤ 0.3 g hand motions), the accelerometer is ignored and the gyro
 //!   carries the attitude.
 //! - **Magnetic rejection**: the magnetometer is ignored while its heading disagrees by
-//!   more than [`AhrsSettings::mag_rejection_deg`] or the field strength leaves the
-//!   reference by more than [`AhrsSettings::mag_field_tolerance`].
+//!   more than [`AhrsSettings::mag_rejection_deg`] or the horizontal field strength leaves
+//!   the reference by more than [`AhrsSettings::mag_field_tolerance`].
 //! - **Recovery**: rejection that lasts [`AhrsSettings::rejection_timeout_s`] is treated as
 //!   a wrong estimate rather than a disturbance: the sensor is used again until the estimate
 //!   agrees with it ([`AhrsFlags::accel_recovery`], [`AhrsFlags::mag_recovery`]). A leaky
@@ -60,6 +60,11 @@
 //! assert!(ahrs.linear_accel_nav_mps2().norm() < 1e-3);
 //! ```
 
+#![expect(
+    clippy::inline_always,
+    reason = "the update's hot path is kept in one function; its instruction count is measured against Fusion by bench/fusion-c"
+)]
+
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 use crate::convention::{Euler, G_MPS2, heading_from_yaw_rad};
@@ -88,9 +93,10 @@ pub struct AhrsSettings {
     /// Heading disagreement beyond which the magnetometer is ignored, degrees; 0 or ≥ 180
     /// disables rejection. Default 10.
     pub mag_rejection_deg: f32,
-    /// Relative change of the field strength, against the strength seen when the heading was
-    /// initialised, beyond which the magnetometer is ignored as disturbed (dimensionless:
-    /// 0.25 = ±25 %); 0 disables the check. Default 0.25.
+    /// Relative change of the horizontal field strength (the part of the field
+    /// perpendicular to the estimated up), against the strength seen when the heading was
+    /// set, beyond which the magnetometer is ignored as disturbed (dimensionless: 0.25 =
+    /// ±25 %); 0 disables the check. Default 0.25.
     pub mag_field_tolerance: f32,
     /// How long a sensor may be rejected before it is trusted again (recovery), seconds; 0
     /// disables rejection altogether. Default 5.
@@ -148,7 +154,7 @@ pub struct AhrsFlags {
     pub mag_ignored: bool,
     /// The magnetometer was zero or parallel to gravity.
     pub mag_degenerate: bool,
-    /// The field strength was outside [`AhrsSettings::mag_field_tolerance`].
+    /// The horizontal field strength was outside [`AhrsSettings::mag_field_tolerance`].
     pub mag_disturbed: bool,
     /// The magnetometer was used although it disagreed, after a rejection timeout.
     pub mag_recovery: bool,
@@ -167,22 +173,36 @@ struct Rejection {
 
 impl Rejection {
     /// Decides whether a sample with this agreement is used, and updates the counter.
-    #[inline]
+    #[inline(always)]
     fn accept(&mut self, agrees: bool, dt_s: f32, timeout_s: f32) -> bool {
         if agrees {
-            self.counter_s -= 9.0 * dt_s;
-            if self.counter_s <= 0.0 {
-                self.counter_s = 0.0;
-                self.recovering = false;
+            // The usual case, a compare and a branch: nothing to count down.
+            if self.counter_s > 0.0 {
+                self.count_down(dt_s);
             }
+            true
         } else {
-            self.counter_s += dt_s;
-            if self.counter_s >= timeout_s {
-                self.counter_s = timeout_s;
-                self.recovering = true;
-            }
+            self.count_up(dt_s, timeout_s)
         }
-        agrees || self.recovering
+    }
+
+    #[inline(never)]
+    fn count_down(&mut self, dt_s: f32) {
+        self.counter_s -= 9.0 * dt_s;
+        if self.counter_s <= 0.0 {
+            self.counter_s = 0.0;
+            self.recovering = false;
+        }
+    }
+
+    #[inline(never)]
+    fn count_up(&mut self, dt_s: f32, timeout_s: f32) -> bool {
+        self.counter_s += dt_s;
+        if self.counter_s >= timeout_s {
+            self.counter_s = timeout_s;
+            self.recovering = true;
+        }
+        self.recovering
     }
 }
 
@@ -194,17 +214,18 @@ pub struct Ahrs {
     cos_accel_rejection: f32,
     cos_mag_rejection: f32,
     min_accel2: f32,
-    /// Magnetic east in ENU: (cos δ, −sin δ).
-    mag_east_enu: [f32; 2],
-    rejection_enabled: bool,
+    /// Magnetic ENU → true ENU, `Rz(−δ)`; `None` without declination.
+    q_true_mag: Option<UnitQuaternion<f32>>,
 
-    q_nb: UnitQuaternion<f32>,
+    /// The filter state: body → *magnetic* ENU (x magnetic east). `q_nb = q_true_mag · q_nm`.
+    q_nm: UnitQuaternion<f32>,
     gyro_bias_rad_s: Vector3<f32>,
     accel_mps2: Vector3<f32>,
     accel_rejection: Rejection,
     mag_rejection: Rejection,
-    /// Squared bounds of the accepted field strength, µT², from the first usable sample.
-    mag_field2_range_ut2: [f32; 2],
+    /// Squared bounds of the accepted horizontal field strength, µT², from the sample that
+    /// set the heading.
+    mag_h2_range_ut2: [f32; 2],
     flags: AhrsFlags,
 }
 
@@ -217,25 +238,47 @@ fn rejection_cos(angle_deg: f32, enabled: bool) -> f32 {
     }
 }
 
+/// The rows of the rotation matrix of `q` that the filter needs, in the body frame:
+/// ENU east (`Rᵀ x̂`, the first row) and ENU up (`Rᵀ ẑ`, the third row).
+#[inline(always)]
+fn east_and_up(q: &Quaternion<f32>) -> (Vector3<f32>, Vector3<f32>) {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let east = Vector3::new(
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y - w * z),
+        2.0 * (x * z + w * y),
+    );
+    let up = Vector3::new(
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    );
+    (east, up)
+}
+
 impl Ahrs {
     /// A filter waiting for its first accelerometer sample.
     #[must_use]
     pub fn new(settings: AhrsSettings) -> Self {
         let rejection_enabled = settings.rejection_timeout_s > 0.0 && settings.gain_per_s > 0.0;
-        let (sin_d, cos_d) = libm::sincosf(settings.declination_deg.to_radians());
+        let q_true_mag = (settings.declination_deg != 0.0).then(|| {
+            UnitQuaternion::from_axis_angle(
+                &Vector3::z_axis(),
+                -settings.declination_deg.to_radians(),
+            )
+        });
         Self {
             settings,
             cos_accel_rejection: rejection_cos(settings.accel_rejection_deg, rejection_enabled),
             cos_mag_rejection: rejection_cos(settings.mag_rejection_deg, rejection_enabled),
             min_accel2: settings.min_accel_mps2 * settings.min_accel_mps2,
-            mag_east_enu: [cos_d, -sin_d],
-            rejection_enabled,
-            q_nb: UnitQuaternion::identity(),
+            q_true_mag,
+            q_nm: UnitQuaternion::identity(),
             gyro_bias_rad_s: Vector3::zeros(),
             accel_mps2: Vector3::zeros(),
             accel_rejection: Rejection::default(),
             mag_rejection: Rejection::default(),
-            mag_field2_range_ut2: [0.0, f32::MAX],
+            mag_h2_range_ut2: [f32::MIN_POSITIVE, f32::MAX],
             flags: AhrsFlags {
                 initialising: true,
                 heading_unknown: true,
@@ -266,6 +309,7 @@ impl Ahrs {
     /// - `dt_s`: time since the previous update, s.
     ///
     /// Returns the flags (also kept, [`Ahrs::flags`]).
+    #[inline]
     pub fn update(
         &mut self,
         gyro_rad_s: Vector3<f32>,
@@ -273,29 +317,26 @@ impl Ahrs {
         mag_ut: Option<Vector3<f32>>,
         dt_s: f32,
     ) -> AhrsFlags {
-        // One sum catches any NaN or infinity (finite inputs above ~1e37 would overflow it
-        // and take the careful path, which accepts them).
-        let sum = gyro_rad_s.x
-            + gyro_rad_s.y
-            + gyro_rad_s.z
-            + accel_mps2.x
-            + accel_mps2.y
-            + accel_mps2.z
-            + dt_s;
-        let mag_ok = match &mag_ut {
-            Some(m) => (m.x + m.y + m.z).is_finite(),
-            None => true,
-        };
-        if !sum.is_finite() || !mag_ok || dt_s < 0.0 {
-            return self.update_checked(gyro_rad_s, accel_mps2, mag_ut, dt_s);
+        // One sum catches a NaN or infinite gyro or period (finite rates above ~1e37 would
+        // overflow it and take the careful path, which accepts them). The accelerometer and
+        // magnetometer are checked where their norms are computed anyway.
+        let sum = gyro_rad_s.x + gyro_rad_s.y + gyro_rad_s.z + dt_s;
+        if !sum.is_finite()
+            || dt_s < 0.0
+            || self.flags.initialising
+            || self.flags.heading_unknown && mag_ut.is_some()
+        {
+            return self.update_rare(gyro_rad_s, accel_mps2, mag_ut, dt_s);
         }
-        self.step(gyro_rad_s, Some(accel_mps2), mag_ut, dt_s);
+        self.step(&gyro_rad_s, &accel_mps2, mag_ut.as_ref(), dt_s);
         self.flags
     }
 
-    /// The slow path of [`Ahrs::update`]: sorts out which input is not finite.
+    /// The rare cases of [`Ahrs::update`]: a non-finite gyro or period, initialisation,
+    /// and the first magnetometer sample.
     #[cold]
-    fn update_checked(
+    #[inline(never)]
+    fn update_rare(
         &mut self,
         gyro_rad_s: Vector3<f32>,
         accel_mps2: Vector3<f32>,
@@ -307,235 +348,299 @@ impl Ahrs {
             self.flags.non_finite_input = true;
             return self.flags;
         }
-        let accel = finite(&accel_mps2).then_some(accel_mps2);
         let mag = mag_ut.filter(finite);
-        let bad = accel.is_none() || mag_ut.is_some() && mag.is_none();
-        self.step(gyro_rad_s, accel, mag, dt_s);
-        self.flags.non_finite_input = bad;
-        if accel.is_none() {
-            self.flags.accel_ignored = true;
+        if self.flags.initialising {
+            // Nothing to integrate from yet: wait for gravity, then take it as it is.
+            let accel_ok = finite(&accel_mps2);
+            let usable = accel_ok && accel_mps2.norm_squared() >= self.min_accel2;
+            self.flags = AhrsFlags {
+                initialising: !usable,
+                heading_unknown: true,
+                accel_ignored: !usable,
+                accel_degenerate: accel_ok && !usable,
+                mag_ignored: true,
+                non_finite_input: !accel_ok,
+                ..AhrsFlags::default()
+            };
+            if usable {
+                self.accel_mps2 = accel_mps2;
+                if let Some(rp) = crate::tilt::roll_pitch_from_accel(&accel_mps2) {
+                    self.q_nm = rp.to_quaternion();
+                }
+            }
+        } else {
+            // Initialised, first magnetometer sample: an ordinary 6-axis step first.
+            self.step(&gyro_rad_s, &accel_mps2, None, dt_s);
+        }
+        if !self.flags.initialising
+            && let Some(m) = mag
+        {
+            self.initialise_heading(&m);
+        }
+        if mag_ut.is_some() && mag.is_none() {
+            self.flags.non_finite_input = true;
         }
         self.flags
     }
 
-    /// The filter proper; inputs are finite, `dt_s ≥ 0`.
-    #[inline]
+    /// The filter proper; inputs are finite, `dt_s ≥ 0`, the filter is initialised and the
+    /// heading known if `mag_ut` is given.
+    ///
+    /// Written out in scalars: this is the hot path, and plain `f32` arithmetic compiles to
+    /// fewer instructions than the vector types' shuffles (see `bench/fusion-c`).
+    #[inline(always)]
     fn step(
         &mut self,
-        gyro_rad_s: Vector3<f32>,
-        accel_mps2: Option<Vector3<f32>>,
-        mag_ut: Option<Vector3<f32>>,
+        gyro_rad_s: &Vector3<f32>,
+        accel_mps2: &Vector3<f32>,
+        mag_ut: Option<&Vector3<f32>>,
         dt_s: f32,
     ) {
         let mut flags = AhrsFlags {
-            initialising: self.flags.initialising,
             heading_unknown: self.flags.heading_unknown,
             accel_ignored: true,
             mag_ignored: true,
             ..AhrsFlags::default()
         };
-        let q = self.q_nb.quaternion();
+        let q = *self.q_nm.quaternion();
         let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-        // ENU up in the body frame: the third row of the rotation matrix of q_nb.
-        let up = Vector3::new(
+        // Predicted ENU up in the body frame: the third row of the rotation matrix.
+        let up = [
             2.0 * (x * z - w * y),
             2.0 * (y * z + w * x),
             1.0 - 2.0 * (x * x + y * y),
-        );
-        let mut error = Vector3::zeros();
+        ];
+        let mut error = [0.0_f32; 3];
 
-        if let Some(a) = accel_mps2 {
-            self.accel_mps2 = a;
-            let a2 = a.norm_squared();
-            if a2 < self.min_accel2 {
-                flags.accel_degenerate = true;
-            } else if flags.initialising {
-                self.initialise_tilt(&a);
-                flags.initialising = false;
+        let a = [accel_mps2.x, accel_mps2.y, accel_mps2.z];
+        let a2 = dot(&a, &a);
+        // Also false for a NaN or infinite norm.
+        let usable = a2 >= self.min_accel2 && a2 < f32::INFINITY;
+        if usable {
+            self.accel_mps2 = *accel_mps2;
+            let a_hat = scale(&a, 1.0 / libm::sqrtf(a2));
+            let cos_err = dot(&a_hat, &up);
+            let agrees = cos_err >= self.cos_accel_rejection;
+            if self
+                .accel_rejection
+                .accept(agrees, dt_s, self.settings.rejection_timeout_s)
+            {
                 flags.accel_ignored = false;
-                if let Some(m) = mag_ut {
-                    self.mag_step(&m, None, &mut flags, dt_s);
-                }
-                self.flags = flags;
-                return;
-            } else {
-                let a_hat = a * (1.0 / libm::sqrtf(a2));
-                let cos_err = a_hat.dot(&up);
-                let agrees = cos_err >= self.cos_accel_rejection;
-                let accepted = !self.rejection_enabled
-                    || self
-                        .accel_rejection
-                        .accept(agrees, dt_s, self.settings.rejection_timeout_s);
-                if accepted {
-                    flags.accel_ignored = false;
-                    flags.accel_recovery = !agrees;
-                    let e = a_hat.cross(&up);
-                    error = if cos_err < 0.0 {
-                        normalise_or_zero(e)
-                    } else {
-                        e
-                    };
-                }
+                flags.accel_recovery = !agrees;
+                error = residual(&a_hat, &up, cos_err);
+            }
+        } else {
+            self.accel_unusable(accel_mps2, &mut flags);
+        }
+
+        if let Some(m) = mag_ut {
+            // Predicted magnetic east in the body frame: the first row.
+            let east = [
+                1.0 - 2.0 * (y * y + z * z),
+                2.0 * (x * y - w * z),
+                2.0 * (x * z + w * y),
+            ];
+            if let Some(e) = self.mag_error(&[m.x, m.y, m.z], &east, &up, &mut flags, dt_s) {
+                error = [error[0] + e[0], error[1] + e[1], error[2] + e[2]];
             }
         }
 
-        if flags.initialising {
-            // Nothing to anchor to yet; keep the identity and wait for gravity.
-            self.flags = flags;
-            return;
-        }
+        // ḃ = −k_i e (e is zero when no sensor was used, leaving b as it was).
+        let k_i = self.settings.bias_gain_per_s2 * dt_s;
+        let limit = self.settings.gyro_bias_limit_rad_s;
+        let clamp = |c: f32| {
+            if c > limit {
+                limit
+            } else if c < -limit {
+                -limit
+            } else {
+                c
+            }
+        };
+        let b = &mut self.gyro_bias_rad_s;
+        b.x = clamp(b.x - k_i * error[0]);
+        b.y = clamp(b.y - k_i * error[1]);
+        b.z = clamp(b.z - k_i * error[2]);
 
-        if let Some(m) = mag_ut
-            && let Some(e) = self.mag_step(&m, Some(&up), &mut flags, dt_s)
-        {
-            error += e;
-        }
-
-        if self.settings.bias_gain_per_s2 > 0.0 && !(flags.accel_ignored && flags.mag_ignored) {
-            let limit = self.settings.gyro_bias_limit_rad_s;
-            let b = self.gyro_bias_rad_s - error * (self.settings.bias_gain_per_s2 * dt_s);
-            self.gyro_bias_rad_s = b.map(|c| c.clamp(-limit, limit));
-        }
-
-        let rate = gyro_rad_s - self.gyro_bias_rad_s + error * self.settings.gain_per_s;
+        let k_p = self.settings.gain_per_s;
+        let rate = [
+            gyro_rad_s.x - b.x + k_p * error[0],
+            gyro_rad_s.y - b.y + k_p * error[1],
+            gyro_rad_s.z - b.z + k_p * error[2],
+        ];
         self.integrate(&rate, dt_s);
         self.flags = flags;
     }
 
-    /// Magnetometer part of an update. With `up` (the predicted ENU up in the body frame)
-    /// returns the heading error to feed back; without, or while the heading is unknown, it
-    /// sets the heading directly and returns `None`.
-    #[inline]
-    fn mag_step(
+    /// The heading error from a magnetometer sample, or `None` if it is not used; `east`
+    /// and `up` are the predicted magnetic east and up in the body frame.
+    #[inline(always)]
+    fn mag_error(
         &mut self,
-        m: &Vector3<f32>,
-        up: Option<&Vector3<f32>>,
+        m: &[f32; 3],
+        east: &[f32; 3],
+        up: &[f32; 3],
         flags: &mut AhrsFlags,
         dt_s: f32,
-    ) -> Option<Vector3<f32>> {
-        let m2 = m.norm_squared();
-        let q = self.q_nb.quaternion();
-        let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-        let up = match up {
-            Some(u) => *u,
-            None => Vector3::new(
-                2.0 * (x * z - w * y),
-                2.0 * (y * z + w * x),
-                1.0 - 2.0 * (x * x + y * y),
-            ),
-        };
-        // Measured east: the horizontal part of the field turned a quarter turn.
-        let east = m.cross(&up);
-        let east2 = east.norm_squared();
-        // Zero, or within ~0.6° of vertical: no heading in it.
-        if east2 <= 1e-4 * m2 || m2 == 0.0 {
-            flags.mag_degenerate = true;
-            return None;
+    ) -> Option<[f32; 3]> {
+        // Measured east: the horizontal part of the field turned a quarter turn about up;
+        // its length is the horizontal field strength.
+        let measured = cross(m, up);
+        let h2 = dot(&measured, &measured);
+        let [lo, hi] = self.mag_h2_range_ut2;
+        // Also false for NaN: non-finite, zero and vertical fields all go the slow way.
+        if !(h2 >= lo && h2 <= hi) {
+            return self.mag_out_of_range(m, &measured, h2, east, flags, dt_s);
         }
-        let east_hat = east * (1.0 / libm::sqrtf(east2));
-        if flags.heading_unknown {
-            self.initialise_heading(&east_hat);
-            self.set_mag_reference(m2);
-            flags.heading_unknown = false;
-            flags.mag_ignored = false;
+        let measured = scale(&measured, 1.0 / libm::sqrtf(h2));
+        let cos_err = dot(&measured, east);
+        let agrees = cos_err >= self.cos_mag_rejection;
+        if !self
+            .mag_rejection
+            .accept(agrees, dt_s, self.settings.rejection_timeout_s)
+        {
             return None;
-        }
-        let strength_ok = m2 >= self.mag_field2_range_ut2[0] && m2 <= self.mag_field2_range_ut2[1];
-        flags.mag_disturbed = !strength_ok;
-        // Predicted magnetic east in the body frame: Rᵀ (cos δ, −sin δ, 0), from the first
-        // two rows of the rotation matrix of q_nb.
-        let [ce, se] = self.mag_east_enu;
-        let predicted = Vector3::new(
-            ce * (1.0 - 2.0 * (y * y + z * z)) + se * 2.0 * (x * y + w * z),
-            ce * 2.0 * (x * y - w * z) + se * (1.0 - 2.0 * (x * x + z * z)),
-            ce * 2.0 * (x * z + w * y) + se * 2.0 * (y * z - w * x),
-        );
-        let cos_err = east_hat.dot(&predicted);
-        let agrees = strength_ok && cos_err >= self.cos_mag_rejection;
-        let accepted = !self.rejection_enabled
-            || self
-                .mag_rejection
-                .accept(agrees, dt_s, self.settings.rejection_timeout_s);
-        if !accepted {
-            return None;
-        }
-        if !strength_ok {
-            // Trusted again after the timeout: this is the local field now.
-            self.set_mag_reference(m2);
         }
         flags.mag_ignored = false;
         flags.mag_recovery = !agrees;
-        let e = east_hat.cross(&predicted);
-        Some(if cos_err < 0.0 {
-            normalise_or_zero(e)
+        Some(residual(&measured, east, cos_err))
+    }
+
+    /// An accelerometer sample too short (free fall), too long or not finite: not used.
+    #[cold]
+    #[inline(never)]
+    fn accel_unusable(&mut self, accel_mps2: &Vector3<f32>, flags: &mut AhrsFlags) {
+        if accel_mps2.iter().all(|c| c.is_finite()) {
+            self.accel_mps2 = *accel_mps2;
+            flags.accel_degenerate = true;
         } else {
-            e
-        })
+            flags.non_finite_input = true;
+        }
     }
 
-    /// Takes a field strength, µT², as the reference for the disturbance check.
-    fn set_mag_reference(&mut self, m2_ut2: f32) {
+    /// A magnetometer sample whose horizontal strength `h2` (µT²) is outside the accepted
+    /// range: not finite, degenerate (zero or vertical), or disturbed — and then used anyway
+    /// if the rejection has timed out, with its strength as the new reference.
+    #[cold]
+    #[inline(never)]
+    fn mag_out_of_range(
+        &mut self,
+        m: &[f32; 3],
+        measured: &[f32; 3],
+        h2: f32,
+        east: &[f32; 3],
+        flags: &mut AhrsFlags,
+        dt_s: f32,
+    ) -> Option<[f32; 3]> {
+        if !m.iter().all(|c| c.is_finite()) {
+            flags.non_finite_input = true;
+            return None;
+        }
+        let m2 = dot(m, m);
+        // Zero, or within ~0.6° of vertical: no heading in it.
+        if h2 <= 1e-4 * m2 || !h2.is_finite() {
+            flags.mag_degenerate = true;
+            return None;
+        }
+        flags.mag_disturbed = true;
+        if !self
+            .mag_rejection
+            .accept(false, dt_s, self.settings.rejection_timeout_s)
+        {
+            return None;
+        }
+        // Trusted again after the timeout: this is the local field now.
+        self.set_mag_reference(h2);
+        let measured = scale(measured, 1.0 / libm::sqrtf(h2));
+        flags.mag_ignored = false;
+        flags.mag_recovery = true;
+        Some(residual(&measured, east, dot(&measured, east)))
+    }
+
+    /// Takes a horizontal field strength squared, µT², as the reference for the disturbance
+    /// check.
+    fn set_mag_reference(&mut self, h2_ut2: f32) {
         let tol = self.settings.mag_field_tolerance;
-        if tol > 0.0 {
+        self.mag_h2_range_ut2 = if tol > 0.0 {
             let lo = (1.0 - tol).max(0.0);
-            self.mag_field2_range_ut2 = [lo * lo * m2_ut2, (1.0 + tol) * (1.0 + tol) * m2_ut2];
+            [
+                (lo * lo * h2_ut2).max(f32::MIN_POSITIVE),
+                (1.0 + tol) * (1.0 + tol) * h2_ut2,
+            ]
+        } else {
+            [f32::MIN_POSITIVE, f32::MAX]
+        };
+    }
+
+    /// Turns the attitude about up so the field's horizontal part points magnetic north,
+    /// and takes its strength as the reference. Degenerate fields are flagged and skipped.
+    fn initialise_heading(&mut self, m: &Vector3<f32>) {
+        let (_, up) = east_and_up(self.q_nm.quaternion());
+        let measured = m.cross(&up);
+        let m2 = m.norm_squared();
+        let h2 = measured.norm_squared();
+        if h2 <= 1e-4 * m2 || m2 == 0.0 {
+            self.flags.mag_degenerate = true;
+            self.flags.mag_ignored = true;
+            return;
         }
+        let east_nav = self.q_nm * measured;
+        let turn = UnitQuaternion::from_axis_angle(
+            &Vector3::z_axis(),
+            -libm::atan2f(east_nav.y, east_nav.x),
+        );
+        self.q_nm = turn * self.q_nm;
+        self.set_mag_reference(h2);
+        self.flags.heading_unknown = false;
+        self.flags.mag_ignored = false;
+        self.flags.mag_degenerate = false;
     }
 
-    /// Sets roll and pitch from gravity, keeping yaw zero.
-    fn initialise_tilt(&mut self, accel_mps2: &Vector3<f32>) {
-        if let Some(rp) = crate::tilt::roll_pitch_from_accel(accel_mps2) {
-            self.q_nb = rp.to_quaternion();
-        }
-    }
-
-    /// Turns the attitude about ENU up so the measured magnetic east (unit, body frame) lies
-    /// at the declination-corrected east.
-    fn initialise_heading(&mut self, east_hat_body: &Vector3<f32>) {
-        let east_nav = self.q_nb * east_hat_body;
-        let measured = libm::atan2f(east_nav.y, east_nav.x);
-        let wanted = libm::atan2f(self.mag_east_enu[1], self.mag_east_enu[0]);
-        let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), wanted - measured);
-        self.q_nb = turn * self.q_nb;
-    }
-
-    /// `q ← q + ½ q ⊗ (0, ω dt)`, normalised (first order, as Fusion).
-    #[inline]
-    fn integrate(&mut self, rate_rad_s: &Vector3<f32>, dt_s: f32) {
-        let h = rate_rad_s * (0.5 * dt_s);
-        let q = self.q_nb.quaternion();
+    /// `q ← q + ½ q ⊗ (0, ω dt)`, normalised (first order, as Fusion); rad/s and s.
+    #[inline(always)]
+    fn integrate(&mut self, rate_rad_s: &[f32; 3], dt_s: f32) {
+        let h = scale(rate_rad_s, 0.5 * dt_s);
+        let q = self.q_nm.quaternion();
         let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-        let nw = w - x * h.x - y * h.y - z * h.z;
-        let nx = x + w * h.x + y * h.z - z * h.y;
-        let ny = y + w * h.y - x * h.z + z * h.x;
-        let nz = z + w * h.z + x * h.y - y * h.x;
+        let nw = w - x * h[0] - y * h[1] - z * h[2];
+        let nx = x + w * h[0] + y * h[2] - z * h[1];
+        let ny = y + w * h[1] - x * h[2] + z * h[0];
+        let nz = z + w * h[2] + x * h[1] - y * h[0];
         let inv = 1.0 / libm::sqrtf(nw * nw + nx * nx + ny * ny + nz * nz);
-        self.q_nb =
+        self.q_nm =
             UnitQuaternion::new_unchecked(Quaternion::new(nw * inv, nx * inv, ny * inv, nz * inv));
     }
 
-    /// The attitude `q_nb`, body → ENU.
+    /// The attitude `q_nb`, body → ENU (true north if the declination is set).
     #[must_use]
     pub fn quaternion(&self) -> UnitQuaternion<f32> {
-        self.q_nb
+        match &self.q_true_mag {
+            Some(d) => d * self.q_nm,
+            None => self.q_nm,
+        }
     }
 
     /// The attitude body → NED ([`crate::convention::q_nb_enu_to_ned`]).
     #[must_use]
     pub fn quaternion_ned(&self) -> UnitQuaternion<f32> {
-        crate::convention::q_nb_enu_to_ned(&self.q_nb)
+        crate::convention::q_nb_enu_to_ned(&self.quaternion())
     }
 
-    /// Replaces the attitude (e.g. from a known start); the bias estimate is kept.
+    /// Replaces the attitude `q_nb` (e.g. from a known start); the bias estimate is kept
+    /// and the heading counts as known.
     pub fn set_quaternion(&mut self, q_nb: UnitQuaternion<f32>) {
-        self.q_nb = q_nb;
+        self.q_nm = match &self.q_true_mag {
+            Some(d) => d.inverse() * q_nb,
+            None => q_nb,
+        };
         self.flags.initialising = false;
+        self.flags.heading_unknown = false;
     }
 
-    /// Roll, pitch and yaw, rad ([`crate::convention`]).
+    /// Roll, pitch and yaw of `q_nb`, rad ([`crate::convention`]).
     #[must_use]
     pub fn euler(&self) -> Euler {
-        Euler::from_quaternion(&self.q_nb)
+        Euler::from_quaternion(&self.quaternion())
     }
 
     /// Compass heading of body x, rad, clockwise from (true, if the declination is set)
@@ -567,11 +672,11 @@ impl Ahrs {
     /// [`AhrsSettings::gravity_mps2`], rotated into the body.
     #[must_use]
     pub fn gravity_body_mps2(&self) -> Vector3<f32> {
-        self.q_nb
-            .inverse_transform_vector(&Vector3::new(0.0, 0.0, self.settings.gravity_mps2))
+        let (_, up) = east_and_up(self.q_nm.quaternion());
+        up * self.settings.gravity_mps2
     }
 
-    /// The last accelerometer sample used, m/s², body frame.
+    /// The last accelerometer sample given, m/s², body frame.
     #[must_use]
     pub fn accel_mps2(&self) -> Vector3<f32> {
         self.accel_mps2
@@ -587,19 +692,45 @@ impl Ahrs {
     /// gravity on up.
     #[must_use]
     pub fn linear_accel_nav_mps2(&self) -> Vector3<f32> {
-        let mut a = self.q_nb * self.accel_mps2;
+        let mut a = self.quaternion() * self.accel_mps2;
         a.z -= self.settings.gravity_mps2;
         a
     }
 }
 
-/// `v / |v|`, or zero for a zero vector.
-fn normalise_or_zero(v: Vector3<f32>) -> Vector3<f32> {
-    let n2 = v.norm_squared();
+#[inline(always)]
+fn dot(a: &[f32; 3], b: &[f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[inline(always)]
+fn cross(a: &[f32; 3], b: &[f32; 3]) -> [f32; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[inline(always)]
+fn scale(a: &[f32; 3], k: f32) -> [f32; 3] {
+    [a[0] * k, a[1] * k, a[2] * k]
+}
+
+/// The feedback `measured × predicted` of two unit vectors (|e| = sin of the angle between
+/// them); beyond 90° (`cos_err < 0`) stretched to unit length so a large error is
+/// corrected at full rate, as in Fusion.
+#[inline(always)]
+fn residual(measured: &[f32; 3], predicted: &[f32; 3], cos_err: f32) -> [f32; 3] {
+    let e = cross(measured, predicted);
+    if cos_err >= 0.0 {
+        return e;
+    }
+    let n2 = dot(&e, &e);
     if n2 > 0.0 {
-        v * (1.0 / libm::sqrtf(n2))
+        scale(&e, 1.0 / libm::sqrtf(n2))
     } else {
-        v
+        e
     }
 }
 
