@@ -39,7 +39,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
 
-use crate::config::{ChipConfig, MAG_UT_PER_LSB, TEMP_LSB_PER_C, TEMP_ZERO_C};
+use crate::config::{ChipConfig, TEMP_LSB_PER_C, TEMP_ZERO_C};
 use crate::errors::SensorErrors;
 use crate::scenario::{self, Options, Scenario, ScenarioError};
 use crate::sensor::{PartErrors, SensorSim};
@@ -114,21 +114,23 @@ pub struct SimOutput {
     pub part: PartErrors,
 }
 
-/// Converts a register-level sample to SI the way the driver does.
+/// Converts a register-level sample to SI the way the driver does (counts ÷ sensitivity,
+/// computed so that each value is one correctly rounded `f64`).
 #[must_use]
 pub fn to_si(cfg: &ChipConfig, accel: [i16; 3], gyro: [i16; 3]) -> ([f64; 3], [f64; 3]) {
+    let lsb_per_g = crate::config::ACCEL_LSB_PER_G[usize::from(cfg.accel_fs_sel & 3)];
     let g = cfg.gyro_lsb_per_rad_s();
-    let a = cfg.accel_lsb_per_mps2();
     (
-        accel.map(|c| f64::from(c) / a),
+        accel.map(|c| f64::from(c) * crate::trace::G_MPS2 / lsb_per_g),
         gyro.map(|c| f64::from(c) / g),
     )
 }
 
-/// AK09916 counts (its own axes) to µT in the body frame: `(x, −y, −z)`.
+/// AK09916 counts (its own axes) to µT in the body frame: `(x, −y, −z)` · 0.15 µT.
 #[must_use]
 pub fn mag_to_body_ut(ak: [i16; 3]) -> [f64; 3] {
-    let [x, y, z] = ak.map(|c| f64::from(c) * MAG_UT_PER_LSB);
+    // 0.15 = 3/20: multiply then divide so 102 counts read 15.3, not 15.299999999999999.
+    let [x, y, z] = ak.map(|c| f64::from(c) * 3.0 / 20.0);
     [x, -y, -z]
 }
 

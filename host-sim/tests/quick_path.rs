@@ -61,7 +61,7 @@ fn ideal_sensor_reads_exact_counts() {
     assert_eq!(out.imu.len(), 2 * 225 + 1);
     for s in &out.imu {
         assert_eq!(s.gyro_rad_s, [0.0; 3]);
-        assert_eq!(s.accel_mps2, [0.0, 0.0, 8192.0 / (8192.0 / G_MPS2)]);
+        assert_eq!(s.accel_mps2, [0.0, 0.0, G_MPS2]);
         assert_eq!(
             s.temp_c,
             Some(f64::from(((25.0f64 - 21.0) * 333.87).round() as i16) / 333.87 + 21.0)
