@@ -156,8 +156,9 @@ where
     /// sample clock still runs at its reset rate of 1.125 kHz, so the auxiliary transfers
     /// finish quickly), write the rates, ranges and filters, read
     /// `TIMEBASE_CORRECTION_PLL`, configure INT1, and select the FIFO's snapshot mode.
-    /// Registers whose reset value is what `config` asks for are not written. The FIFO
-    /// itself starts with [`enable_fifo`](Self::enable_fifo).
+    /// `ODR_ALIGN_EN` and the INT1 registers are only written when `config` wants them away
+    /// from their reset values. The FIFO itself starts with
+    /// [`enable_fifo`](Self::enable_fifo). `init` ends in bank 0.
     ///
     /// # Errors
     /// [`Error::InvalidConfig`] before any I/O if `config` does not

@@ -47,9 +47,10 @@
 //!
 //! [`Icm20948::new`] takes the bus by value and does no I/O; share the bus with the HAT's
 //! other sensors by passing an `embedded-hal-bus` device. The driver remembers the selected
-//! register bank and only writes `REG_BANK_SEL` when it changes; every public method leaves
-//! bank 0 selected or unknown, so [`read_sample`](Icm20948::read_sample) and
-//! [`read_fifo`](Icm20948::read_fifo) cost no bank switch.
+//! register bank and only writes `REG_BANK_SEL` when it changes. The data and FIFO
+//! registers are in bank 0, where [`init`](Icm20948::init) ends, so
+//! [`read_sample`](Icm20948::read_sample) and [`read_fifo`](Icm20948::read_fifo) cost no
+//! bank switch (after a call that used another bank, the first of them costs one).
 //!
 //! ## Usage
 //!
