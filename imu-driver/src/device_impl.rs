@@ -155,7 +155,8 @@ where
     /// (`PWR_MGMT_1 = 0x01`) and wait [`WAKE_DELAY_MS`], set up the magnetometer (while the
     /// sample clock still runs at its reset rate of 1.125 kHz, so the auxiliary transfers
     /// finish quickly), write the rates, ranges and filters, read
-    /// `TIMEBASE_CORRECTION_PLL`, configure INT1, and select the FIFO's snapshot mode.
+    /// `TIMEBASE_CORRECTION_PLL`, configure INT1, select the FIFO's snapshot mode, and
+    /// wait two sample periods, so the first read is at the new settings.
     /// `ODR_ALIGN_EN` and the INT1 registers are only written when `config` wants them away
     /// from their reset values. The FIFO itself starts with
     /// [`enable_fifo`](Self::enable_fifo). `init` ends in bank 0.
@@ -210,12 +211,38 @@ where
 
         self.config = *config;
         self.polled_reads = 0;
+        self.wait_for_new_samples(delay);
+        Ok(())
+    }
+
+    /// Waits two sample periods at the configured rate, so the data registers hold a
+    /// sample taken with the new settings (they change from the next sample on; the one in
+    /// the registers was taken before).
+    fn wait_for_new_samples<D: DelayNs>(&self, delay: &mut D) {
+        delay.delay_us(2 * self.sample_period_us());
+    }
+
+    /// The configured sample period, µs, rounded up.
+    pub(crate) fn sample_period_us(&self) -> u32 {
+        match self.config.gyro_dlpf {
+            crate::GyroDlpf::Bypass => 112, // 9 kHz
+            _ => (1_000_000 * (1 + u32::from(self.config.gyro_divider))).div_ceil(1125),
+        }
+    }
+
+    /// After a full-scale change: wait for samples at the new scale and, if the FIFO runs,
+    /// empty it of packets at the old one (a new capture starts: indices restart at 0).
+    fn after_range_change<D: DelayNs>(&mut self, delay: &mut D) -> Result<(), Error<E>> {
+        self.wait_for_new_samples(delay);
+        if self.fifo.enabled {
+            self.reset_fifo()?;
+        }
         Ok(())
     }
 
     /// Reads one sample: accel, gyro and temperature, and the magnetometer's ST1..ST2 copy
     /// when it is on, in one burst from `ACCEL_XOUT_H` (14 or 23 bytes; one bus
-    /// transaction when bank 0 is selected, as it is after every other call).
+    /// transaction when bank 0 is selected, as it is after `init`).
     ///
     /// This reads whatever the data registers hold; use [`data_ready`](Self::data_ready)
     /// or the INT1 pin to read each sample once, or the FIFO to read every sample.
@@ -246,11 +273,17 @@ where
         Ok(self.read_reg(Register::INT_STATUS_1)? & BitFlags::RAW_DATA_0_RDY != 0)
     }
 
-    /// Changes the accelerometer full scale (the filter is kept).
+    /// Changes the accelerometer full scale (the filter is kept), then waits two sample
+    /// periods so the next read is at the new scale. A running FIFO is emptied of packets
+    /// at the old scale and starts a new capture (indices restart at 0).
     ///
     /// # Errors
     /// [`Error::I2c`] on a bus error; the cached configuration is then unchanged.
-    pub fn set_accel_range(&mut self, range: AccelRange) -> Result<(), Error<E>> {
+    pub fn set_accel_range<D: DelayNs>(
+        &mut self,
+        delay: &mut D,
+        range: AccelRange,
+    ) -> Result<(), Error<E>> {
         let value = Config {
             accel_range: range,
             ..self.config
@@ -259,14 +292,19 @@ where
         self.write_reg(Register::ACCEL_CONFIG, value)?;
         self.regs.accel_config = value;
         self.config.accel_range = range;
-        Ok(())
+        self.after_range_change(delay)
     }
 
-    /// Changes the gyroscope full scale (the filter is kept).
+    /// Changes the gyroscope full scale (the filter is kept), with the same wait and FIFO
+    /// restart as [`set_accel_range`](Self::set_accel_range).
     ///
     /// # Errors
     /// [`Error::I2c`] on a bus error; the cached configuration is then unchanged.
-    pub fn set_gyro_range(&mut self, range: GyroRange) -> Result<(), Error<E>> {
+    pub fn set_gyro_range<D: DelayNs>(
+        &mut self,
+        delay: &mut D,
+        range: GyroRange,
+    ) -> Result<(), Error<E>> {
         let value = Config {
             gyro_range: range,
             ..self.config
@@ -275,7 +313,7 @@ where
         self.write_reg(Register::GYRO_CONFIG_1, value)?;
         self.regs.gyro_config_1 = value;
         self.config.gyro_range = range;
-        Ok(())
+        self.after_range_change(delay)
     }
 
     /// Configures INT1 (level, drive, latch) and its sources; writes only the registers

@@ -54,34 +54,35 @@
 //!
 //! ## Usage
 //!
-//! Bring-up, a polled read, and a FIFO capture, generic over any bus (on a Raspberry Pi,
-//! `linux_embedded_hal::I2cdev::new("/dev/i2c-1")` and `linux_embedded_hal::Delay`):
+//! Bring-up, a polled read and a FIFO capture, here on host-sim's simulated Sense HAT (B)
+//! (on a Raspberry Pi, pass `linux_embedded_hal::I2cdev::new("/dev/i2c-1")?` and
+//! `linux_embedded_hal::Delay` instead, and let real time pass):
 //!
 //! ```
-//! use embedded_hal::{delay::DelayNs, i2c::I2c};
-//! use imu_driver::{Address, Config, Error, Icm20948, Sample, FIFO_SIZE_BYTES};
+//! use host_sim::{device::SenseHat, errors::SensorErrors, scenario};
+//! use imu_driver::{Address, Config, FIFO_SIZE_BYTES, Icm20948, Sample};
 //!
-//! fn capture<I2C: I2c, D: DelayNs>(i2c: I2C, delay: &mut D) -> Result<(), Error<I2C::Error>> {
-//!     let mut imu = Icm20948::new(i2c, Address::Default);
-//!     imu.init(delay, &Config::default())?;
-//!     let s = imu.read_sample()?;
-//!     let [_, _, az] = s.accel_mps2; // ≈ +9.81 lying flat
+//! let board = scenario::build("stationary", &Default::default())?;
+//! let hat = SenseHat::new(board.trajectory, &SensorErrors::datasheet(), 1);
+//! let (mut delay, clock) = (hat.delay(), hat.clock().clone());
 //!
-//!     imu.enable_fifo()?;
-//!     let mut buf = [0; FIFO_SIZE_BYTES];
-//!     let mut samples = [Sample::default(); FIFO_SIZE_BYTES / 12];
-//!     let period_s = imu.sample_period_s();
-//!     for _ in 0..10 {
-//!         delay.delay_ms(50);
-//!         let read = imu.read_fifo_samples(&mut buf, &mut samples, Some(0.05))?;
-//!         for s in &samples[..read.packets] {
-//!             let t_s = s.index as f64 * period_s;
-//!             let _ = (t_s, s.gyro_rad_s);
-//!         }
-//!     }
-//!     let _ = az;
-//!     Ok(())
+//! let mut imu = Icm20948::new(hat, Address::Default);
+//! imu.init(&mut delay, &Config::default())?;
+//! let s = imu.read_sample()?;
+//! assert!((s.accel_mps2[2] - 9.81).abs() < 0.5); // lying flat
+//! assert!(s.mag.is_some());
+//!
+//! imu.enable_fifo()?;
+//! let mut buf = [0; FIFO_SIZE_BYTES];
+//! let mut samples = [Sample::default(); 42];
+//! clock.advance_ns(100_000_000); // 100 ms: about 22 samples at 225 Hz
+//! let read = imu.read_fifo_samples(&mut buf, &mut samples, Some(0.1))?;
+//! assert!(read.packets >= 21 && read.lost_samples == 0);
+//! for s in &samples[..read.packets] {
+//!     let t_s = s.index as f64 * imu.sample_period_s(); // on the sensor's own clock
+//!     assert!(t_s < 0.1);
 //! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 #![no_std]

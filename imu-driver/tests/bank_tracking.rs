@@ -4,6 +4,7 @@ mod common;
 use common::*;
 
 use embedded_hal::i2c::ErrorKind;
+use embedded_hal_mock::eh1::delay::NoopDelay;
 use imu_driver::GyroRange;
 
 #[test]
@@ -31,7 +32,8 @@ fn a_bank_is_selected_once_for_a_run_of_accesses_and_again_on_return() {
         bank(0),
         rd(B0::ACCEL_XOUT_H, &[0; 14]),
     ]);
-    dev.set_gyro_range(GyroRange::Dps1000).unwrap();
+    dev.set_gyro_range(&mut NoopDelay::new(), GyroRange::Dps1000)
+        .unwrap();
     dev.gyro_offsets().unwrap();
     dev.read_sample().unwrap();
     destroy_i2c(dev);

@@ -24,9 +24,10 @@ fn new_does_no_io_and_destroy_gives_the_bus_back() {
 fn default_bring_up_is_the_exact_sequence_with_the_documented_waits() {
     let mut i2c = I2cMock::new(&default_init(0));
     let mut delay = CheckedDelay::new(&[
-        DelayTrans::delay_ms(100), // after DEVICE_RESET
-        DelayTrans::delay_ms(35),  // after waking: gyro start-up
-        DelayTrans::delay_us(100), // AK09916 power-down before a new mode
+        DelayTrans::delay_ms(100),  // after DEVICE_RESET
+        DelayTrans::delay_ms(35),   // after waking: gyro start-up
+        DelayTrans::delay_us(100),  // AK09916 power-down before a new mode
+        DelayTrans::delay_us(8890), // two 225 Hz periods: the next read is at the new settings
     ]);
     let mut dev = Icm20948::new(i2c.clone(), Address::Default);
     dev.init(&mut delay, &Config::default()).unwrap();

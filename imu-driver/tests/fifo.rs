@@ -319,3 +319,31 @@ fn reset_restarts_the_indices_and_disable_stops_the_fifo() {
     assert!(dev.read_fifo(&mut buf, None).is_err());
     destroy_i2c(dev);
 }
+
+#[test]
+fn a_range_change_empties_the_fifo_of_old_scale_packets() {
+    let (mut dev, mut i2c) = fifo_device();
+    i2c.update_expectations(&[
+        count(12),
+        rd(B0::FIFO_R_W, &packets(0, 1)),
+        bank(2),
+        wr(B2::ACCEL_CONFIG, &[0x1F]), // ±16 g
+        bank(0),
+        wr(B0::FIFO_RST, &[0x1F]),
+        wr(B0::FIFO_RST, &[0x00]),
+        count(12),
+        rd(B0::FIFO_R_W, &be_words(&[2048, 0, 0, 0, 0, 0])),
+    ]);
+    let mut buf = [0; 512];
+    let mut out = [Sample::default(); 4];
+    dev.read_fifo_samples(&mut buf, &mut out, None).unwrap();
+    dev.set_accel_range(
+        &mut embedded_hal_mock::eh1::delay::NoopDelay::new(),
+        imu_driver::AccelRange::G16,
+    )
+    .unwrap();
+    let read = dev.read_fifo_samples(&mut buf, &mut out, None).unwrap();
+    assert_eq!(read.first_index, 0);
+    assert!((out[0].accel_mps2[0] - 9.80665).abs() < 1e-4);
+    destroy_i2c(dev);
+}

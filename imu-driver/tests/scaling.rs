@@ -4,6 +4,7 @@
 mod common;
 use common::*;
 
+use embedded_hal_mock::eh1::delay::NoopDelay;
 use imu_driver::{AccelRange, Decoder, FifoLayout, GyroRange, Sample};
 
 const G: f32 = 9.80665;
@@ -94,7 +95,7 @@ fn every_accel_full_scale_scales_by_its_sensitivity() {
                 &be_words(&[4096, -4096, 32767, 0, 0, 0, 0]),
             ),
         ]);
-        dev.set_accel_range(range).unwrap();
+        dev.set_accel_range(&mut NoopDelay::new(), range).unwrap();
         let s = dev.read_sample().unwrap();
         assert!(close(s.accel_mps2[0], 4096.0 / lsb_per_g * G), "{range:?}");
         assert!(close(s.accel_mps2[1], -4096.0 / lsb_per_g * G), "{range:?}");
@@ -123,7 +124,7 @@ fn every_gyro_full_scale_scales_by_its_sensitivity() {
                 &be_words(&[0, 0, 0, 1000, -1000, -32768, 0]),
             ),
         ]);
-        dev.set_gyro_range(range).unwrap();
+        dev.set_gyro_range(&mut NoopDelay::new(), range).unwrap();
         let s = dev.read_sample().unwrap();
         assert!(
             close(s.gyro_rad_s[0], (1000.0 / lsb_per_dps).to_radians()),
@@ -151,7 +152,10 @@ fn a_failed_range_write_keeps_the_cached_configuration() {
         bank(0),
         rd(B0::ACCEL_XOUT_H, &be_words(&[8192, 0, 0, 0, 0, 0, 0])),
     ]);
-    assert!(dev.set_accel_range(AccelRange::G16).is_err());
+    assert!(
+        dev.set_accel_range(&mut NoopDelay::new(), AccelRange::G16)
+            .is_err()
+    );
     assert_eq!(dev.config().accel_range, AccelRange::G4);
     // Still decoded at ±4 g.
     let s = dev.read_sample().unwrap();
