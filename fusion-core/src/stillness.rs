@@ -2,11 +2,20 @@
 //!
 //! The board is called still when, over the last `N` samples,
 //! - the accelerometer magnitude stays near gravity (mean within
-//!   [`StillnessSettings::accel_magnitude_tolerance_mps2`] of `g`) and barely varies
-//!   (standard deviation below [`StillnessSettings::accel_std_max_mps2`]), and
+//!   [`StillnessSettings::accel_magnitude_tolerance_mps2`] of `g`) and the accelerometer
+//!   vector barely varies (its standard deviation, the root of the summed per-axis
+//!   variances, below [`StillnessSettings::accel_std_max_mps2`]: unlike the magnitude's, it
+//!   also sees horizontal accelerations), and
 //! - the gyro energy is small: the RMS of `|ω − b|`, with `b` the gyro bias given by
 //!   [`StillnessDetector::set_gyro_bias_rad_s`], is below
 //!   [`StillnessSettings::gyro_rms_max_rad_s`].
+//!
+//! What no window of accelerometer samples can see is a *steady* acceleration (or gliding
+//! at constant velocity): it looks like a tilted board at rest. Only a change within the
+//! window shows; a zero-velocity detector that must tell them apart needs the attitude or a
+//! velocity estimate as well. The gyro threshold assumes a gyro whose bias is known
+//! ([`StillnessDetector::set_gyro_bias_rad_s`]); for a raw ICM-20948 (turn-on bias up to
+//! ±5 °/s) raise [`StillnessSettings::gyro_rms_max_rad_s`] to about 0.15 rad/s.
 //!
 //! The statistics themselves ([`WindowStats`]) are public so other detectors (zero-velocity
 //! updates, calibration) can reuse them with their own thresholds.
@@ -42,8 +51,9 @@ pub struct StillnessSettings {
     /// Largest distance of the window's mean accelerometer magnitude from gravity, m/s².
     /// Default 0.5 (≈ 0.05 g, room for an uncalibrated accelerometer's scale and bias).
     pub accel_magnitude_tolerance_mps2: f32,
-    /// Largest standard deviation of the accelerometer magnitude over the window, m/s².
-    /// Default 0.1 (the ICM-20948's noise at 225 Hz with the 50 Hz filter is ≈ 0.02).
+    /// Largest standard deviation of the accelerometer vector over the window (root of the
+    /// summed per-axis variances), m/s². Default 0.05 (the ICM-20948's noise at 225 Hz with
+    /// the 50 Hz filter gives ≈ 0.035).
     pub accel_std_max_mps2: f32,
     /// Largest RMS of the bias-corrected gyro over the window, rad/s. Default 0.02
     /// (≈ 1.1 °/s; the ICM-20948's noise is ≈ 0.1 °/s RMS at 50 Hz bandwidth).
@@ -53,12 +63,12 @@ pub struct StillnessSettings {
 }
 
 impl Default for StillnessSettings {
-    /// `accel_magnitude_tolerance_mps2` 0.5, `accel_std_max_mps2` 0.1, `gyro_rms_max_rad_s`
+    /// `accel_magnitude_tolerance_mps2` 0.5, `accel_std_max_mps2` 0.05, `gyro_rms_max_rad_s`
     /// 0.02, `gravity_mps2` 9.80665.
     fn default() -> Self {
         Self {
             accel_magnitude_tolerance_mps2: 0.5,
-            accel_std_max_mps2: 0.1,
+            accel_std_max_mps2: 0.05,
             gyro_rms_max_rad_s: 0.02,
             gravity_mps2: G_MPS2,
         }
@@ -75,8 +85,9 @@ pub struct WindowStats {
     pub accel_mean_mps2: Vector3<f32>,
     /// Mean accelerometer magnitude, m/s².
     pub accel_magnitude_mean_mps2: f32,
-    /// Standard deviation of the accelerometer magnitude, m/s².
-    pub accel_magnitude_std_mps2: f32,
+    /// Standard deviation of the accelerometer vector (root of the summed per-axis
+    /// variances), m/s².
+    pub accel_std_mps2: f32,
     /// Mean gyro vector, rad/s, body frame (raw, bias not removed).
     pub gyro_mean_rad_s: Vector3<f32>,
     /// RMS of `|ω − b|` with the detector's gyro bias `b`, rad/s.
@@ -181,7 +192,7 @@ impl<const N: usize> StillnessDetector<N> {
         let s = self.stats();
         let st = &self.settings;
         (s.accel_magnitude_mean_mps2 - st.gravity_mps2).abs() <= st.accel_magnitude_tolerance_mps2
-            && s.accel_magnitude_std_mps2 <= st.accel_std_max_mps2
+            && s.accel_std_mps2 <= st.accel_std_max_mps2
             && s.gyro_rms_rad_s <= st.gyro_rms_max_rad_s
     }
 
@@ -194,16 +205,18 @@ impl<const N: usize> StillnessDetector<N> {
         let n = self.count as f32;
         let s = &self.sums;
         let mean_norm = s.accel_norm / n;
-        let var_norm = (s.accel_norm2 / n - mean_norm * mean_norm).max(0.0);
+        let accel_mean = s.accel / n;
+        // trace(cov a) = E|a|² − |E a|².
+        let var = (s.accel_norm2 / n - accel_mean.norm_squared()).max(0.0);
         let gyro_mean = s.gyro / n;
         // E|ω − b|² = Σ_i (E ω_i² − 2 b_i E ω_i + b_i²).
         let b = &self.gyro_bias_rad_s;
         let energy = (s.gyro2 / n - gyro_mean.component_mul(b) * 2.0 + b.component_mul(b)).sum();
         WindowStats {
             count: self.count,
-            accel_mean_mps2: s.accel / n,
+            accel_mean_mps2: accel_mean,
             accel_magnitude_mean_mps2: mean_norm,
-            accel_magnitude_std_mps2: libm::sqrtf(var_norm),
+            accel_std_mps2: libm::sqrtf(var),
             gyro_mean_rad_s: gyro_mean,
             gyro_rms_rad_s: libm::sqrtf(energy.max(0.0)),
         }
@@ -239,9 +252,10 @@ mod tests {
         let last = &samples[3..];
         let n = last.len() as f32;
         let mean_norm = last.iter().map(|(_, a)| a.norm()).sum::<f32>() / n;
-        let std_norm = (last
+        let mean_a = last.iter().map(|(_, a)| *a).sum::<Vector3<f32>>() / n;
+        let std_vec = (last
             .iter()
-            .map(|(_, a)| (a.norm() - mean_norm).powi(2))
+            .map(|(_, a)| (a - mean_a).norm_squared())
             .sum::<f32>()
             / n)
             .sqrt();
@@ -249,7 +263,7 @@ mod tests {
         let s = d.stats();
         assert_eq!(s.count, 8);
         assert!((s.accel_magnitude_mean_mps2 - mean_norm).abs() < 1e-4);
-        assert!((s.accel_magnitude_std_mps2 - std_norm).abs() < 1e-3);
+        assert!((s.accel_std_mps2 - std_vec).abs() < 1e-3);
         assert!((s.gyro_rms_rad_s - rms).abs() < 1e-5);
         d.set_gyro_bias_rad_s(Vector3::new(0.0, -0.02, 0.0));
         let rms_b = (last
@@ -284,6 +298,16 @@ mod tests {
             );
         }
         assert!(!d.is_still());
+        // A horizontal shake (±0.1 m/s² on x) barely changes |a| but is not still.
+        for i in 0..20 {
+            let s = if i % 2 == 0 { 0.1 } else { -0.1 };
+            d.update(
+                &Vector3::new(0.0, 0.0, 0.03),
+                &(G + Vector3::new(s, 0.0, 0.0)),
+            );
+        }
+        assert!(d.stats().accel_magnitude_mean_mps2 - G_MPS2 < 1e-3);
+        assert!(!d.is_still());
         // Upside down is still, too: only the magnitude counts.
         for _ in 0..20 {
             d.update(&Vector3::new(0.0, 0.0, 0.03), &(-G));
@@ -303,7 +327,7 @@ mod tests {
             d.update(&Vector3::new(f, -f, 0.0), &(G + Vector3::new(f, 0.0, -f)));
         }
         let s = d.stats();
-        assert!(s.accel_magnitude_std_mps2 < 0.01);
+        assert!(s.accel_std_mps2 < 0.01);
         assert!(s.gyro_rms_rad_s < 0.01);
     }
 }
