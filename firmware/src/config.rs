@@ -14,9 +14,6 @@
 //! baud = 115200         # for serial ports
 //! format = "binary"     # text, csv, jsonl, binary
 //! rate_hz = 100.0       # estimates per second
-//!
-//! [estimator]
-//! dims = 3              # dead-reckoning dimensions: 1, 2 or 3
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -37,9 +34,6 @@ pub struct Config {
     /// Output of `reckon run`.
     #[serde(default)]
     pub run: RunConfig,
-    /// The estimators.
-    #[serde(default)]
-    pub estimator: EstimatorConfig,
 }
 
 /// `[device]`.
@@ -68,14 +62,6 @@ pub struct RunConfig {
     pub format: Option<Format>,
     /// Estimates per second, Hz.
     pub rate_hz: Option<f64>,
-}
-
-/// `[estimator]`.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EstimatorConfig {
-    /// Dead-reckoning dimensions: 1, 2 or 3.
-    pub dims: Option<u8>,
 }
 
 /// Sensor settings presets.
@@ -139,14 +125,12 @@ mod tests {
     #[test]
     fn parses_the_example() {
         let text = "[device]\ni2c = \"/dev/i2c-1\"\naddress = 0x68\npreset = \"lab\"\n\
-                    [run]\nout = \"/dev/serial0\"\nbaud = 115200\nformat = \"binary\"\nrate_hz = 100.0\n\
-                    [estimator]\ndims = 2\n";
+                    [run]\nout = \"/dev/serial0\"\nbaud = 115200\nformat = \"binary\"\nrate_hz = 100.0\n";
         let c = Config::parse(text, Path::new("r.toml")).unwrap();
         assert_eq!(c.device.address, Some(0x68));
         assert_eq!(c.device.preset, Some(Preset::Lab));
         assert_eq!(c.run.format, Some(Format::Binary));
         assert_eq!(c.run.baud, Some(115_200));
-        assert_eq!(c.estimator.dims, Some(2));
         assert_eq!(
             Config::parse("", Path::new("e.toml")).unwrap(),
             Config::default()

@@ -4,6 +4,7 @@
 
 use fusion_core::ahrs::{Ahrs, AhrsSettings};
 use fusion_core::convention::Euler;
+use fusion_core::dead_reckoning::{DeadReckoning, DeadReckoningSettings, Status};
 use nalgebra::Vector3;
 
 use super::Reading;
@@ -19,9 +20,17 @@ pub struct FusionSettings {
 }
 
 /// The estimators over one stream of samples.
+///
+/// Attitude comes from the AHRS (accelerometer corrections with rejection, optionally the
+/// magnetometer); position, velocity and the stationary flag from the dead-reckoning
+/// estimator, which keeps its own gyro-integrated attitude levelled only while the board is
+/// still (so accelerations while moving do not tilt the navigation frame).
 pub struct Fusion {
     settings: FusionSettings,
     ahrs: Ahrs,
+    dr: DeadReckoning,
+    /// Samples the dead-reckoning estimator refused (non-finite, time backwards).
+    refused: u64,
     last_t_ns: Option<i64>,
     /// Event flags (lost, repeated, saturated) since the last estimate was taken; the state
     /// flags of the newest sample are in `latest.flags`.
@@ -36,6 +45,8 @@ impl Fusion {
         Self {
             settings,
             ahrs: Ahrs::new(AhrsSettings::default()),
+            dr: DeadReckoning::new(DeadReckoningSettings::default()),
+            refused: 0,
             last_t_ns: None,
             events: Flags::NONE,
             latest: Estimate {
@@ -60,6 +71,7 @@ impl Fusion {
             None
         };
         let flags = self.ahrs.update(gyro, accel, mag, dt_s);
+        let nav = self.dr.update(s.t_ns, gyro.into(), accel.into());
         let q = self.ahrs.quaternion();
         let euler = Euler::from_quaternion(&q).to_degrees();
         let e = &mut self.latest;
@@ -67,8 +79,23 @@ impl Fusion {
         e.q_nb = [q.w, q.i, q.j, q.k];
         [e.roll_deg, e.pitch_deg, e.yaw_deg] = euler;
         e.tilt_deg = fusion_core::tilt::tilt_of_attitude_rad(&q).to_degrees();
+        match nav {
+            Ok(nav) => {
+                e.position_m = nav.position_m;
+                e.velocity_mps = nav.velocity_mps;
+                e.flags.set(Flags::STATIONARY, nav.still);
+                e.flags.set(
+                    Flags::INITIALISING,
+                    flags.initialising || nav.status == Status::Startup,
+                );
+            }
+            Err(err) => {
+                self.refused += 1;
+                tracing::debug!("dead reckoning refused the sample at {} ns: {err}", s.t_ns);
+                e.flags.set(Flags::INITIALISING, flags.initialising);
+            }
+        }
         e.flags.set(Flags::SIMULATED, self.settings.simulated);
-        e.flags.set(Flags::INITIALISING, flags.initialising);
         e.flags.set(
             Flags::MAG_IN_USE,
             self.settings.use_mag && !flags.heading_unknown,
@@ -79,6 +106,12 @@ impl Fusion {
         if r.gyro_saturated {
             self.events |= Flags::GYRO_SATURATED;
         }
+    }
+
+    /// Samples the dead-reckoning estimator refused (non-finite values, time backwards).
+    #[must_use]
+    pub fn refused(&self) -> u64 {
+        self.refused
     }
 
     /// Marks that samples were lost or repeated since the previous estimate.
@@ -140,6 +173,49 @@ impl Decimator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use host_sim::trace::ImuSample;
+
+    #[test]
+    fn still_then_pushed_along_x() {
+        // 3 s still, then 1 s at +0.5 m/s² along x, at 225 Hz, with a little deterministic
+        // noise so no two samples repeat.
+        let mut f = Fusion::new(FusionSettings {
+            use_mag: false,
+            simulated: true,
+        });
+        let n_still = 3 * 225;
+        let mut last = Estimate::default();
+        for i in 0..(4 * 225_i32) {
+            let wobble = 1e-4 * (f64::from(i) * 1.7).sin();
+            let ax = if i < n_still { 0.0 } else { 0.5 };
+            let r = Reading {
+                sample: ImuSample::new(
+                    (f64::from(i) * 1e9 / 225.0) as i64,
+                    [wobble, -wobble, wobble],
+                    [ax + wobble, wobble, 9.80665 - wobble],
+                ),
+                index: u64::from(i.unsigned_abs()),
+                ..Reading::default()
+            };
+            f.update(&r);
+            let e = f.take();
+            if i == n_still - 1 {
+                assert!(e.stationary(), "still at the end of the still part: {e:?}");
+                assert!(e.position_m.iter().all(|p| p.abs() < 1e-3), "{e:?}");
+                assert!(e.tilt_deg < 0.1, "{e:?}");
+            }
+            last = e;
+        }
+        assert!(!last.stationary());
+        assert!((last.position_m[0] - 0.25).abs() < 0.05, "{last:?}");
+        assert!((last.velocity_mps[0] - 0.5).abs() < 0.05, "{last:?}");
+        assert!(
+            last.position_m[1].abs() < 0.02 && last.position_m[2].abs() < 0.02,
+            "{last:?}"
+        );
+        assert!(last.flags.contains(Flags::SIMULATED));
+        assert_eq!(f.refused(), 0);
+    }
 
     #[test]
     fn decimates_on_the_sensor_clock() {
