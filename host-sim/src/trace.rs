@@ -624,6 +624,14 @@ impl<W: Write> TruthWriter<W> {
         self.out.write_all(line.as_bytes())
     }
 
+    /// Flushes buffered rows to the underlying writer.
+    ///
+    /// # Errors
+    /// Writing fails.
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+
     /// Flushes and returns the underlying writer.
     ///
     /// # Errors

@@ -54,7 +54,6 @@ impl Write for Injector {
 }
 
 #[test]
-#[ignore = "needs the register-level simulator, which has not landed yet"]
 fn run_to_monitor_over_a_pty_survives_garbage() {
     let pty = nix::pty::openpty(None, None).expect("openpty");
     let slave_path = nix::unistd::ttyname(&pty.slave).expect("ttyname");

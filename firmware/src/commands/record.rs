@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant, SystemTime};
 
 use anyhow::Context;
-use host_sim::trace::{Columns, GroundTruth, Sidecar, TraceWriter};
+use host_sim::trace::{Columns, GroundTruth, Sidecar, TraceWriter, TruthWriter};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
 
@@ -114,6 +114,15 @@ pub fn record(
 ) -> anyhow::Result<RecordSummary> {
     let file = DurableFile::create_new(&paths.csv)
         .with_context(|| format!("cannot create {}", paths.csv.display()))?;
+    // The simulator knows the truth: one row per IMU row, same timestamps.
+    let mut truth_writer = if source.scenario().is_some() {
+        let f = DurableFile::create_new(&paths.truth)
+            .with_context(|| format!("cannot create {}", paths.truth.display()))?;
+        Some(TruthWriter::new(f).with_context(|| format!("writing {}", paths.truth.display()))?)
+    } else {
+        None
+    };
+    let truth_err = |e: io::Error| anyhow::anyhow!("writing {}: {e}", paths.truth.display());
     // The optional columns are those the first sample has; a later sample missing one
     // repeats the previous value (the magnetometer is sampled and held anyway).
     let mut file = Some(file);
@@ -128,7 +137,7 @@ pub fn record(
     let io_err = |e: io::Error| anyhow::anyhow!("writing {}: {e}", paths.csv.display());
     let mut last_flush = Instant::now();
     let mut temps = (None::<f64>, None::<f64>, 0.0, 0u64);
-    let loop_summary = drive(source, stop, duration, |batch, counters| {
+    let loop_summary = drive(source, stop, duration, |batch, counters, source| {
         for r in batch {
             let mut s = r.sample;
             if writer.is_none() {
@@ -148,6 +157,12 @@ pub fn record(
             s.temp_c = s.temp_c.or(held.temp_c);
             held = s;
             w.write(&s).map_err(io_err)?;
+            if let Some(tw) = truth_writer.as_mut() {
+                let t = source.truth(r).ok_or_else(|| {
+                    anyhow::anyhow!("the simulator has no truth for sample {}", r.index)
+                })?;
+                tw.write(&t).map_err(truth_err)?;
+            }
             if let Some(t) = s.temp_c {
                 temps.0.get_or_insert(t);
                 temps.1 = Some(t);
@@ -159,6 +174,9 @@ pub fn record(
             && last_flush.elapsed() >= Duration::from_secs(1)
         {
             w.flush().map_err(io_err)?;
+            if let Some(tw) = truth_writer.as_mut() {
+                tw.flush().map_err(truth_err)?;
+            }
             last_flush = Instant::now();
         }
         if let Some(last) = batch.last() {
@@ -170,6 +188,9 @@ pub fn record(
         }
         Ok(Flow::Continue)
     })?;
+    if let Some(tw) = truth_writer {
+        tw.into_inner().map_err(truth_err)?;
+    }
     match writer {
         Some(w) => {
             w.into_inner().map_err(io_err)?;
@@ -255,13 +276,24 @@ pub fn run(args: &RecordArgs, config: &Config) -> anyhow::Result<()> {
     let stop = StopFlag::from_signals()?;
     let mut source = args.device.open(config, false, args.duration)?;
     let info = source.info().clone();
+    // A simulated scenario states its own ground truth; --truth overrides it.
+    let (scenario, truth) = match source.scenario() {
+        Some((name, gt)) => (Some(name.to_owned()), truth.or_else(|| Some(gt.clone()))),
+        None => (None, truth),
+    };
     let mut sidecar = initial_sidecar(
         &paths,
         &info,
-        args.device.sim.as_deref(),
+        scenario.as_deref(),
         args.note.as_deref(),
         truth,
     );
+    if scenario.is_some() {
+        sidecar.extra.insert(
+            "truth_csv".into(),
+            Value::String(paths.truth.display().to_string()),
+        );
+    }
     let progress = match args.duration {
         Some(d) => ProgressBar::new(d.as_millis() as u64).with_style(
             ProgressStyle::with_template(

@@ -20,7 +20,7 @@ Examples:
   reckon run                                       # the HAT's IMU, text to stdout
   reckon run --sim there-and-back --format csv     # no hardware: the simulator
   reckon run --out /dev/serial0 --baud 115200 --format binary --rate 100
-  reckon run --sim walk --duration 10s --format jsonl > walk.jsonl   # as fast as possible
+  reckon run --sim square --duration 10s --format jsonl > square.jsonl   # as fast as possible
   reckon --config /etc/reckon/reckon.toml run      # settings from a file (flags override)
 
 Ctrl-C or SIGTERM stops cleanly and prints a summary (samples, lost, duplicated) on stderr.
@@ -128,7 +128,7 @@ pub fn stream(
     let mut decimator = Decimator::new(rate_hz);
     let mut seq = 0u32;
     let mut seen = crate::pipeline::Counters::default();
-    let loop_summary = drive(source, stop, duration, |batch, counters| {
+    let loop_summary = drive(source, stop, duration, |batch, counters, _| {
         fusion.note(
             counters.lost > seen.lost,
             counters.duplicated > seen.duplicated,

@@ -5,7 +5,6 @@ use std::io::{IsTerminal, Write};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use fusion_core::ahrs::{Ahrs, AhrsSettings};
 use fusion_core::gyro_integration::QuaternionIntegrator;
 use fusion_core::tilt::{tilt_from_level_rad, tilt_of_attitude_rad};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -19,6 +18,7 @@ use ratatui::widgets::{Axis, Block, Chart, Dataset, GraphType, Paragraph};
 use crate::config::Config;
 use crate::io::StopFlag;
 use crate::pipeline::device::DeviceArgs;
+use crate::pipeline::fusion::{Fusion, FusionSettings};
 use crate::pipeline::{Flow, Reading, drive};
 
 /// Arguments of `reckon tilt`.
@@ -26,9 +26,9 @@ use crate::pipeline::{Flow, Reading, drive};
 #[command(after_help = "\
 Examples:
   reckon tilt                          # the HAT's IMU; q, Esc or Ctrl-C quits
-  reckon tilt --sim tilt               # the simulator tilting the board
+  reckon tilt --sim tilt-steps             # the simulator tilting the board
   ssh -t pi@raspberrypi.local reckon tilt
-  reckon tilt --sim tilt --duration 10s | tee tilt.txt   # not a terminal: lines of numbers
+  reckon tilt --sim tilt-steps --duration 10s | tee tilt.txt   # not a terminal: lines of numbers
 
 The chart scrolls the angle from level (degrees) by the accelerometer alone (noisy, upset by
 motion), the gyro integrated from the start (smooth, drifts), and the AHRS fusion of both.")]
@@ -56,13 +56,13 @@ pub struct TiltPoint {
     pub accel_deg: f64,
     /// From the gyro integrated from the start (levelled by the first accelerometer sample).
     pub gyro_deg: f64,
-    /// From the AHRS.
+    /// From the AHRS (given the gyro bias the first still period measures), as `run`.
     pub fusion_deg: f64,
 }
 
 /// The three tilt estimators.
 pub struct TiltTracker {
-    ahrs: Ahrs,
+    fusion: Fusion,
     gyro: Option<QuaternionIntegrator>,
     last_t_ns: Option<i64>,
 }
@@ -78,7 +78,10 @@ impl TiltTracker {
     #[must_use]
     pub fn new() -> Self {
         Self {
-            ahrs: Ahrs::new(AhrsSettings::default()),
+            fusion: Fusion::new(FusionSettings {
+                use_mag: false,
+                simulated: false,
+            }),
             gyro: None,
             last_t_ns: None,
         }
@@ -101,12 +104,12 @@ impl TiltTracker {
             QuaternionIntegrator::new(start)
         });
         let q_gyro = integrator.update(&gyro, dt_s);
-        self.ahrs.update(gyro, accel, None, dt_s);
+        self.fusion.update(r);
         TiltPoint {
             t_s: s.t_s(),
             accel_deg: f64::from(accel_tilt.to_degrees()),
             gyro_deg: f64::from(tilt_of_attitude_rad(&q_gyro).to_degrees()),
-            fusion_deg: f64::from(tilt_of_attitude_rad(&self.ahrs.quaternion()).to_degrees()),
+            fusion_deg: f64::from(self.fusion.current().tilt_deg),
         }
     }
 }
@@ -204,49 +207,54 @@ pub fn run(args: &TiltArgs, config: &Config) -> anyhow::Result<()> {
     let mut next_line_s = 0.0;
     let mut terminal = interactive.then(ratatui::init);
     let mut out = std::io::stdout().lock();
-    let result = drive(source.as_mut(), &stop, args.duration, |batch, counters| {
-        for r in batch {
-            let p = tracker.update(r);
-            if terminal.is_none() && p.t_s >= next_line_s {
-                // Not a terminal: ten lines a second of sensor time.
-                next_line_s = p.t_s + 0.1;
-                writeln!(
-                    out,
-                    "t_s:{:.2} accel_deg:{:.2} gyro_deg:{:.2} fusion_deg:{:.2}",
-                    p.t_s, p.accel_deg, p.gyro_deg, p.fusion_deg
-                )?;
+    let result = drive(
+        source.as_mut(),
+        &stop,
+        args.duration,
+        |batch, counters, _| {
+            for r in batch {
+                let p = tracker.update(r);
+                if terminal.is_none() && p.t_s >= next_line_s {
+                    // Not a terminal: ten lines a second of sensor time.
+                    next_line_s = p.t_s + 0.1;
+                    writeln!(
+                        out,
+                        "t_s:{:.2} accel_deg:{:.2} gyro_deg:{:.2} fusion_deg:{:.2}",
+                        p.t_s, p.accel_deg, p.gyro_deg, p.fusion_deg
+                    )?;
+                }
+                history.push_back(p);
             }
-            history.push_back(p);
-        }
-        while history
-            .front()
-            .zip(history.back())
-            .is_some_and(|(a, b)| b.t_s - a.t_s > args.window)
-        {
-            history.pop_front();
-        }
-        if let Some(term) = terminal.as_mut()
-            && last_frame.is_none_or(|t| t.elapsed() >= frame_every)
-        {
-            last_frame = Some(Instant::now());
-            let status = format!(
-                "{description}: {} samples, {} lost, {} duplicated",
-                counters.samples, counters.lost, counters.duplicated
-            );
-            term.draw(|f| draw(f, &history, args.window, &status))
-                .context("drawing the terminal")?;
-            while event::poll(Duration::ZERO).context("reading the keyboard")? {
-                if let Event::Key(k) = event::read().context("reading the keyboard")? {
-                    let ctrl_c =
-                        k.code == KeyCode::Char('c') && k.modifiers.contains(KeyModifiers::CONTROL);
-                    if ctrl_c || matches!(k.code, KeyCode::Char('q') | KeyCode::Esc) {
-                        return Ok(Flow::Stop);
+            while history
+                .front()
+                .zip(history.back())
+                .is_some_and(|(a, b)| b.t_s - a.t_s > args.window)
+            {
+                history.pop_front();
+            }
+            if let Some(term) = terminal.as_mut()
+                && last_frame.is_none_or(|t| t.elapsed() >= frame_every)
+            {
+                last_frame = Some(Instant::now());
+                let status = format!(
+                    "{description}: {} samples, {} lost, {} duplicated",
+                    counters.samples, counters.lost, counters.duplicated
+                );
+                term.draw(|f| draw(f, &history, args.window, &status))
+                    .context("drawing the terminal")?;
+                while event::poll(Duration::ZERO).context("reading the keyboard")? {
+                    if let Event::Key(k) = event::read().context("reading the keyboard")? {
+                        let ctrl_c = k.code == KeyCode::Char('c')
+                            && k.modifiers.contains(KeyModifiers::CONTROL);
+                        if ctrl_c || matches!(k.code, KeyCode::Char('q') | KeyCode::Esc) {
+                            return Ok(Flow::Stop);
+                        }
                     }
                 }
             }
-        }
-        Ok(Flow::Continue)
-    });
+            Ok(Flow::Continue)
+        },
+    );
     if terminal.is_some() {
         ratatui::restore();
     }

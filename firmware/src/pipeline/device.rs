@@ -1,8 +1,18 @@
 //! Opening the sensor: the Pi's I2C bus through `linux-embedded-hal`, or the simulator.
 
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
-use super::source::{DeviceSettings, FifoSource, ImuSource, MonotonicClock, OpenError};
+use host_sim::clock::{SimClock, SimDelay};
+use host_sim::device::SenseHat;
+use host_sim::errors::SensorErrors;
+use host_sim::scenario::{Options, Scenario};
+use host_sim::trace::{GroundTruth, TruthSample};
+
+use super::source::{
+    Clock, DeviceSettings, FifoSource, ImuSource, MonotonicClock, OpenError, ReadReport, Reading,
+    SourceInfo,
+};
 use crate::config::{Config, Preset};
 
 /// The real ICM-20948 on a Linux I2C bus.
@@ -155,38 +165,122 @@ impl DeviceArgs {
     }
 }
 
-/// The simulated ICM-20948 moved through `scenario`.
-///
-/// # Errors
-/// Not available yet.
-fn open_sim(
-    scenario: &str,
-    _seed: u64,
-    _settings: &DeviceSettings,
-    _realtime: bool,
-    _duration: Option<std::time::Duration>,
-) -> Result<FifoSource<NoBus, NoDelay, MonotonicClock>, OpenError> {
-    Err(OpenError(format!(
-        "--sim {scenario}: the register-level simulator is not in this build yet"
-    )))
-}
+/// A simulated Sense HAT shared between the driver (through [`SharedHat`]'s `I2c`) and
+/// the source, which asks it for the ground truth of each sample.
+pub type HatHandle = Arc<Mutex<SenseHat>>;
 
-/// Placeholder types until the simulator lands.
-pub struct NoBus;
-/// Placeholder types until the simulator lands.
-pub struct NoDelay;
-impl embedded_hal::i2c::ErrorType for NoBus {
+/// The bus of a shared simulated HAT: each transaction locks it.
+pub struct SharedHat(pub HatHandle);
+
+impl embedded_hal::i2c::ErrorType for SharedHat {
     type Error = embedded_hal::i2c::ErrorKind;
 }
-impl embedded_hal::i2c::I2c for NoBus {
+
+impl embedded_hal::i2c::I2c for SharedHat {
     fn transaction(
         &mut self,
-        _: u8,
-        _: &mut [embedded_hal::i2c::Operation<'_>],
+        address: u8,
+        operations: &mut [embedded_hal::i2c::Operation<'_>],
     ) -> Result<(), Self::Error> {
-        Err(embedded_hal::i2c::ErrorKind::Other)
+        let mut hat = self
+            .0
+            .lock()
+            .map_err(|_| embedded_hal::i2c::ErrorKind::Other)?;
+        hat.transaction(address, operations)
     }
 }
-impl embedded_hal::delay::DelayNs for NoDelay {
-    fn delay_ns(&mut self, _: u32) {}
+
+impl Clock for SimClock {
+    fn now_ns(&self) -> u64 {
+        SimClock::now_ns(self)
+    }
+}
+
+/// The simulator through the real driver: [`FifoSource`] over the register model.
+pub struct SimSource {
+    inner: FifoSource<SharedHat, SimDelay, SimClock>,
+    hat: HatHandle,
+    scenario: Scenario,
+}
+
+impl SimSource {
+    /// The scenario being simulated (its name and the sidecar's ground-truth summary).
+    #[must_use]
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+}
+
+impl ImuSource for SimSource {
+    fn info(&self) -> &SourceInfo {
+        self.inner.info()
+    }
+
+    fn read(&mut self, out: &mut Vec<Reading>) -> anyhow::Result<ReadReport> {
+        self.inner.read(out)
+    }
+
+    fn truth(&self, r: &Reading) -> Option<TruthSample> {
+        let hat = self.hat.lock().ok()?;
+        let t_s = hat.fifo_sample_time_s(r.index)?;
+        Some(hat.truth(t_s).truth(r.sample.t_ns))
+    }
+
+    fn scenario(&self) -> Option<(&str, &GroundTruth)> {
+        Some((&self.scenario.name, &self.scenario.truth))
+    }
+}
+
+/// The simulated ICM-20948 (datasheet sensor errors, `seed`) moved through `scenario`,
+/// read through the real driver. `realtime` paces it to the wall clock.
+///
+/// # Errors
+/// The scenario is unknown, or the driver cannot bring the simulated chip up.
+pub fn open_sim(
+    scenario: &str,
+    seed: u64,
+    settings: &DeviceSettings,
+    realtime: bool,
+    duration: Option<std::time::Duration>,
+) -> Result<SimSource, OpenError> {
+    // A run longer than the scenario holds still at its end.
+    let padded = Options {
+        duration_s: duration.map(|d| d.as_secs_f64()),
+        ..Options::default()
+    };
+    let built = host_sim::scenario::build(scenario, &padded)
+        .or_else(|_| host_sim::scenario::build(scenario, &Options::default()))
+        .map_err(|e| OpenError(format!("--sim {scenario}: {e}")))?;
+    let clock = if realtime {
+        SimClock::real_time(1.0)
+    } else {
+        SimClock::simulated()
+    };
+    let mut hat = SenseHat::with_clock(
+        built.trajectory.clone(),
+        &SensorErrors::datasheet(),
+        seed,
+        clock.clone(),
+    );
+    if settings.address != 0x68 {
+        hat = hat.at_address(settings.address);
+    }
+    // The transaction log would grow without bound over a long run.
+    hat.set_logging(false);
+    let delay = hat.delay();
+    let hat = Arc::new(Mutex::new(hat));
+    let bus = format!("the simulator (scenario {}, seed {seed})", built.name);
+    let inner = FifoSource::open(
+        SharedHat(Arc::clone(&hat)),
+        delay,
+        clock,
+        settings,
+        &bus,
+        true,
+    )?;
+    Ok(SimSource {
+        inner,
+        hat,
+        scenario: built,
+    })
 }

@@ -31,6 +31,8 @@ pub struct Fusion {
     dr: DeadReckoning,
     /// Samples the dead-reckoning estimator refused (non-finite, time backwards).
     refused: u64,
+    /// The AHRS was given the zero-velocity detector's gyro bias and levelled.
+    seeded: bool,
     last_t_ns: Option<i64>,
     /// Event flags (lost, repeated, saturated) since the last estimate was taken; the state
     /// flags of the newest sample are in `latest.flags`.
@@ -47,6 +49,7 @@ impl Fusion {
             ahrs: Ahrs::new(AhrsSettings::default()),
             dr: DeadReckoning::new(DeadReckoningSettings::default()),
             refused: 0,
+            seeded: false,
             last_t_ns: None,
             events: Flags::NONE,
             latest: Estimate {
@@ -72,6 +75,20 @@ impl Fusion {
         };
         let flags = self.ahrs.update(gyro, accel, mag, dt_s);
         let nav = self.dr.update(s.t_ns, gyro.into(), accel.into());
+        // The first still period measures the gyro bias (up to ±5 °/s on this part) far
+        // better than the AHRS learns it: hand it over once, with the levelled attitude.
+        let zupt = self.dr.zupt();
+        if !self.seeded && zupt.learned() {
+            self.seeded = true;
+            self.ahrs
+                .set_gyro_bias_rad_s(Vector3::from(zupt.gyro_bias_rad_s()));
+            if let Some(rp) =
+                fusion_core::tilt::roll_pitch_from_accel(&Vector3::from(zupt.mean_accel_mps2()))
+            {
+                let yaw = self.ahrs.euler().yaw_rad;
+                self.ahrs.set_quaternion(rp.with_yaw(yaw).to_quaternion());
+            }
+        }
         let q = self.ahrs.quaternion();
         let euler = Euler::from_quaternion(&q).to_degrees();
         let e = &mut self.latest;
@@ -106,6 +123,12 @@ impl Fusion {
         if r.gyro_saturated {
             self.events |= Flags::GYRO_SATURATED;
         }
+    }
+
+    /// The estimate after the newest sample (without clearing the event flags).
+    #[must_use]
+    pub fn current(&self) -> &Estimate {
+        &self.latest
     }
 
     /// Samples the dead-reckoning estimator refused (non-finite values, time backwards).

@@ -63,7 +63,8 @@ pub enum Flow {
 }
 
 /// Reads `source` until `stop` is raised or `duration` of sensor time has passed, handing
-/// each batch of new samples to `consume` with the running totals.
+/// each batch of new samples to `consume` with the running totals and the source (for its
+/// ground truth).
 ///
 /// Samples past `duration` are not delivered, so a 10 s run has 10 s of samples whatever the
 /// read size.
@@ -74,7 +75,7 @@ pub fn drive(
     source: &mut dyn ImuSource,
     stop: &StopFlag,
     duration: Option<Duration>,
-    mut consume: impl FnMut(&[Reading], &Counters) -> anyhow::Result<Flow>,
+    mut consume: impl FnMut(&[Reading], &Counters, &dyn ImuSource) -> anyhow::Result<Flow>,
 ) -> anyhow::Result<LoopSummary> {
     let start = Instant::now();
     let limit_ns = duration.map(|d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX));
@@ -122,7 +123,7 @@ pub fn drive(
         let flow = if batch.is_empty() {
             Flow::Continue
         } else {
-            consume(&batch, &counters)?
+            consume(&batch, &counters, &*source)?
         };
         if past_end {
             break StopReason::Duration;
@@ -232,7 +233,7 @@ mod tests {
             &mut src,
             &StopFlag::new(),
             Some(Duration::from_millis(500)),
-            |b, _| {
+            |b, _, _| {
                 seen.extend(b.iter().map(|r| r.index));
                 Ok(Flow::Continue)
             },
@@ -253,7 +254,7 @@ mod tests {
     fn stops_on_signal_and_consumer() {
         let stop = StopFlag::new();
         let mut src = script(1000);
-        let s = drive(&mut src, &stop, None, |_, c| {
+        let s = drive(&mut src, &stop, None, |_, c, _| {
             if c.samples >= 8 {
                 stop.raise();
             }
@@ -264,7 +265,7 @@ mod tests {
         assert_eq!(s.counters.samples, 8);
 
         let mut src = script(1000);
-        let s = drive(&mut src, &StopFlag::new(), None, |_, _| Ok(Flow::Stop)).unwrap();
+        let s = drive(&mut src, &StopFlag::new(), None, |_, _, _| Ok(Flow::Stop)).unwrap();
         assert_eq!(s.reason, StopReason::Consumer);
     }
 
@@ -280,7 +281,7 @@ mod tests {
             }
         }
         let mut b = Broken(script(0).info);
-        let e = drive(&mut b, &StopFlag::new(), None, |_, _| Ok(Flow::Continue)).unwrap_err();
+        let e = drive(&mut b, &StopFlag::new(), None, |_, _, _| Ok(Flow::Continue)).unwrap_err();
         assert!(
             format!("{e:#}").contains("20 reads in a row failed"),
             "{e:#}"

@@ -97,6 +97,17 @@ pub trait ImuSource {
     /// # Errors
     /// The bus failed (the samples already appended are good).
     fn read(&mut self, out: &mut Vec<Reading>) -> anyhow::Result<ReadReport>;
+
+    /// The ground truth at a sample, when the source knows it (the simulator), stamped with
+    /// the sample's `t_ns`.
+    fn truth(&self, _reading: &Reading) -> Option<host_sim::trace::TruthSample> {
+        None
+    }
+
+    /// The simulated scenario's name and ground-truth summary, for a simulator.
+    fn scenario(&self) -> Option<(&str, &host_sim::trace::GroundTruth)> {
+        None
+    }
 }
 
 /// The device could not be opened.
@@ -206,6 +217,20 @@ where
             Error::I2c(e) => nowhere(format!("nothing answered ({e:?})")),
             other => OpenError(format!("ICM-20948 at 0x{address:02x} on {bus}: {other}")),
         })?;
+        // Wait for the first magnetometer measurement (100 Hz: within 10 ms), so the first
+        // samples already carry a field rather than the copy's power-on zeros.
+        let mut mag_ut = None;
+        if config.magnetometer.is_on() {
+            for _ in 0..25 {
+                if let Ok(s) = dev.read_sample()
+                    && let Some(m) = s.mag.filter(|m| m.data_ready && !m.overflow)
+                {
+                    mag_ut = Some(m.field_ut.map(f64::from));
+                    break;
+                }
+                delay.delay_ms(2);
+            }
+        }
         dev.enable_fifo().map_err(|e| {
             OpenError(format!(
                 "ICM-20948 at 0x{address:02x} on {bus}: starting the FIFO: {e}"
@@ -233,7 +258,7 @@ where
             last_read_ns: None,
             fifo_buf: vec![0; imu_driver::FIFO_SIZE_BYTES],
             samples: vec![Sample::default(); imu_driver::FIFO_SIZE_BYTES / 12],
-            mag_ut: None,
+            mag_ut,
             temp_c: None,
         })
     }
@@ -281,7 +306,12 @@ where
         match self.dev.read_sample() {
             Ok(s) => {
                 self.temp_c = s.temp_c.map(f64::from);
-                if let Some(m) = s.mag.filter(|m| !m.overflow) {
+                // The copy shows DRDY only on the first read after each measurement; before
+                // the first one it holds zeros.
+                if let Some(m) = s
+                    .mag
+                    .filter(|m| !m.overflow && (m.data_ready || self.mag_ut.is_some()))
+                {
                     self.mag_ut = Some(m.field_ut.map(f64::from));
                 }
             }
