@@ -258,7 +258,7 @@ where
         let buf = &mut buf[..layout.packet_len()];
         self.read_regs(Register::ACCEL_XOUT_H, buf)?;
         let index = self.polled_reads;
-        self.polled_reads += 1;
+        self.polled_reads = self.polled_reads.saturating_add(1);
         Ok(Decoder::new(&self.config, layout)
             .decode(buf, index)
             .unwrap_or_default())

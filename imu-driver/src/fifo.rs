@@ -204,7 +204,9 @@ where
             let estimate = match since_last_read_s {
                 Some(t) if t.is_finite() && t > 0.0 => {
                     let produced = crate::round_i64(f64::from(t) * f64::from(self.odr_hz())) as u64;
-                    (produced + self.fifo.pending_packets as u64).saturating_sub(packets as u64)
+                    produced
+                        .saturating_add(self.fifo.pending_packets as u64)
+                        .saturating_sub(packets as u64)
                 }
                 _ => 0,
             };
@@ -212,11 +214,13 @@ where
             read.overflow = true;
             read.lost_samples = u32::try_from(lost).unwrap_or(u32::MAX);
             self.fifo.pending_packets = 0;
-            self.fifo.next_index = first_index + packets as u64 + lost;
+            self.fifo.next_index = first_index
+                .saturating_add(packets as u64)
+                .saturating_add(lost);
         } else {
             read.pending_packets = whole - packets;
             self.fifo.pending_packets = read.pending_packets;
-            self.fifo.next_index = first_index + packets as u64;
+            self.fifo.next_index = first_index.saturating_add(packets as u64);
         }
         Ok(read)
     }

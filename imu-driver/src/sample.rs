@@ -203,7 +203,7 @@ impl Decoder {
     ) -> impl Iterator<Item = Sample> + 'a {
         bytes
             .chunks_exact(self.layout.packet_len())
-            .zip(first_index..)
-            .filter_map(|(packet, index)| self.decode(packet, index))
+            .zip(0..)
+            .filter_map(move |(packet, i)| self.decode(packet, first_index.saturating_add(i)))
     }
 }
