@@ -14,6 +14,10 @@ pub const ACCEL_LSB_PER_G: [f64; 4] = [16384.0, 8192.0, 4096.0, 2048.0];
 pub const GYRO_DLPF_3DB_HZ: [f64; 8] = [196.6, 151.8, 119.5, 51.2, 23.9, 11.6, 5.7, 361.4];
 /// Accel DLPF 3 dB bandwidth, Hz, by ACCEL_DLPFCFG (datasheet Table 18).
 pub const ACCEL_DLPF_3DB_HZ: [f64; 8] = [246.0, 246.0, 111.4, 50.4, 23.9, 11.5, 5.7, 473.0];
+/// Gyro DLPF noise bandwidth, Hz, by GYRO_DLPFCFG (datasheet Table 16).
+pub const GYRO_DLPF_NBW_HZ: [f64; 8] = [229.8, 187.6, 154.3, 73.3, 35.9, 17.8, 8.9, 376.5];
+/// Accel DLPF noise bandwidth, Hz, by ACCEL_DLPFCFG (datasheet Table 18).
+pub const ACCEL_DLPF_NBW_HZ: [f64; 8] = [265.0, 265.0, 136.0, 68.8, 34.4, 17.0, 8.3, 499.0];
 /// Temperature sensitivity, LSB/°C (datasheet §9).
 pub const TEMP_LSB_PER_C: f64 = 333.87;
 /// Temperature at TEMP_OUT = 0, °C (RoomTemp_Offset = 0 at 21 °C).
@@ -144,6 +148,24 @@ impl ChipConfig {
     #[must_use]
     pub fn gyro_bandwidth_hz(&self) -> Option<f64> {
         self.gyro_dlpf.map(|c| GYRO_DLPF_3DB_HZ[usize::from(c & 7)])
+    }
+
+    /// Gyro DLPF (3 dB bandwidth, noise bandwidth), Hz, per the datasheet (`None` bypassed).
+    #[must_use]
+    pub fn gyro_filter_hz(&self) -> Option<(f64, f64)> {
+        self.gyro_dlpf.map(|c| {
+            let c = usize::from(c & 7);
+            (GYRO_DLPF_3DB_HZ[c], GYRO_DLPF_NBW_HZ[c])
+        })
+    }
+
+    /// Accel DLPF (3 dB bandwidth, noise bandwidth), Hz (`None` bypassed).
+    #[must_use]
+    pub fn accel_filter_hz(&self) -> Option<(f64, f64)> {
+        self.accel_dlpf.map(|c| {
+            let c = usize::from(c & 7);
+            (ACCEL_DLPF_3DB_HZ[c], ACCEL_DLPF_NBW_HZ[c])
+        })
     }
 
     /// Accel DLPF 3 dB bandwidth, Hz (`None` when bypassed).

@@ -6,7 +6,7 @@
 //!
 //! Per internal step (1125 Hz with the DLPF on; 9 kHz gyro / 4.5 kHz accel bypassed), for
 //! each triad: `y = M·x_true + b₀ + c·(T − 25 °C) + b_rw + b_flicker + white`, then the
-//! DLPF (a 2nd-order Butterworth at the datasheet's 3 dB bandwidth), and at each output
+//! DLPF (a 2nd-order section with the datasheet's 3 dB *and* noise bandwidth), and at each output
 //! tick the value is rounded to 16-bit counts at the configured full scale and saturated.
 //! `M = I + diag(scale) + cross-axis`. The bias random walk and flicker (a sum of eight
 //! Gauss-Markov processes with correlation times 0.3 s … 950 s, two per decade, which gives
@@ -105,7 +105,7 @@ fn draw_matrix(rng: &mut ChaCha8Rng, scale: f64, cross: f64) -> Matrix3<f64> {
     m
 }
 
-/// A 2nd-order Butterworth low-pass (bilinear transform, prewarped), unity DC gain.
+/// A 2nd-order low-pass section (RBJ biquad: bilinear transform, prewarped), unity DC gain.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Biquad {
     b0: f64,
@@ -118,19 +118,147 @@ struct Biquad {
 }
 
 impl Biquad {
-    fn lowpass(cutoff_hz: f64, rate_hz: f64) -> Self {
-        let k = (std::f64::consts::PI * cutoff_hz / rate_hz).tan();
-        let norm = 1.0 / (1.0 + std::f64::consts::SQRT_2 * k + k * k);
-        let b0 = k * k * norm;
+    /// The analog section `1/(s²/ω0² + s/(Q·ω0) + 1)` mapped pole by pole (`z = e^{sT}`)
+    /// to an all-pole digital section with unity DC gain. Unlike the bilinear transform it
+    /// puts no zero at Nyquist, so it can reach the wide noise bandwidths of the datasheet's
+    /// filters near the 1125 Hz rate.
+    fn lowpass_q(f0_hz: f64, q: f64, rate_hz: f64) -> Self {
+        let w0 = 2.0 * std::f64::consts::PI * f0_hz;
+        let t = 1.0 / rate_hz;
+        let disc = 1.0 / (4.0 * q * q) - 1.0;
+        let (a1, a2) = if disc >= 0.0 {
+            let z1 = (w0 * (-1.0 / (2.0 * q) + disc.sqrt()) * t).exp();
+            let z2 = (w0 * (-1.0 / (2.0 * q) - disc.sqrt()) * t).exp();
+            (-(z1 + z2), z1 * z2)
+        } else {
+            let r = (-w0 / (2.0 * q) * t).exp();
+            (-2.0 * r * (w0 * (-disc).sqrt() * t).cos(), r * r)
+        };
         Self {
-            b0,
-            b1: 2.0 * b0,
-            b2: b0,
-            a1: 2.0 * (k * k - 1.0) * norm,
-            a2: (1.0 - std::f64::consts::SQRT_2 * k + k * k) * norm,
+            b0: 1.0 + a1 + a2,
+            b1: 0.0,
+            b2: 0.0,
+            a1,
+            a2,
             z1: 0.0,
             z2: 0.0,
         }
+    }
+
+    /// |H|² at `f_hz`.
+    fn gain2(&self, f_hz: f64, rate_hz: f64) -> f64 {
+        let w = 2.0 * std::f64::consts::PI * f_hz / rate_hz;
+        let (s1, c1) = w.sin_cos();
+        let (s2, c2) = (2.0 * w).sin_cos();
+        let num =
+            (self.b0 + self.b1 * c1 + self.b2 * c2).powi(2) + (self.b1 * s1 + self.b2 * s2).powi(2);
+        let den =
+            (1.0 + self.a1 * c1 + self.a2 * c2).powi(2) + (self.a1 * s1 + self.a2 * s2).powi(2);
+        num / den
+    }
+
+    /// The highest frequency where |H|² falls through 1/2, Hz.
+    fn f3db(&self, rate_hz: f64) -> f64 {
+        let nyq = rate_hz / 2.0;
+        let (mut lo, mut hi) = (0.0, nyq);
+        // Past any resonant peak |H| falls monotonically; find the last crossing.
+        let steps = 100;
+        for k in (0..steps).rev() {
+            let f = nyq * f64::from(k) / f64::from(steps);
+            if self.gain2(f, rate_hz) >= 0.5 {
+                lo = f;
+                hi = (f + nyq / f64::from(steps)).min(nyq);
+                break;
+            }
+        }
+        for _ in 0..50 {
+            let mid = 0.5 * (lo + hi);
+            if self.gain2(mid, rate_hz) >= 0.5 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
+    /// Noise bandwidth, Hz: (rate/2)·Σh² (the output variance for unit white input density).
+    fn nbw(&self, rate_hz: f64) -> f64 {
+        let mut f = *self;
+        f.z1 = 0.0;
+        f.z2 = 0.0;
+        let mut e = 0.0;
+        let mut x = 1.0;
+        for _ in 0..20_000 {
+            let y = f.step(x);
+            x = 0.0;
+            e += y * y;
+            if e > 0.0 && y * y < 1e-18 * e {
+                break;
+            }
+        }
+        e * rate_hz / 2.0
+    }
+
+    /// The section whose 3 dB and noise bandwidths are the datasheet's: Q by bisection,
+    /// and for each Q the f0 that puts the 3 dB point in place.
+    fn matching(f3db_hz: f64, nbw_hz: f64, rate_hz: f64) -> Self {
+        let with_q = |q: f64| {
+            let top = if q > 0.5 { 0.49 } else { 50.0 };
+            let (mut lo, mut hi) = (1e-4 * rate_hz, top * rate_hz);
+            for _ in 0..32 {
+                let mid = (lo * hi).sqrt();
+                if Self::lowpass_q(mid, q, rate_hz).f3db(rate_hz) < f3db_hz {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            Self::lowpass_q((lo * hi).sqrt(), q, rate_hz)
+        };
+        // NBW / f3dB falls as Q rises from 0 (one dominant pole) through the damped
+        // range, then rises again as the response peaks: take the first crossing.
+        let err = |q: f64| with_q(q).nbw(rate_hz) - nbw_hz;
+        let grid: Vec<f64> = (0..60)
+            .map(|k| 0.01 * 200f64.powf(f64::from(k) / 59.0))
+            .collect();
+        let errs: Vec<f64> = grid.iter().map(|&q| err(q)).collect();
+        let Some(k) = (0..grid.len() - 1).find(|&k| errs[k] >= 0.0 && errs[k + 1] < 0.0) else {
+            let best = (0..grid.len())
+                .min_by(|&a, &b| errs[a].abs().total_cmp(&errs[b].abs()))
+                .unwrap_or(0);
+            return with_q(grid[best]);
+        };
+        let (mut lo, mut hi) = (grid[k], grid[k + 1]);
+        for _ in 0..24 {
+            let mid = (lo * hi).sqrt();
+            if err(mid) >= 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        with_q((lo * hi).sqrt())
+    }
+
+    /// The datasheet DLPF for `(3 dB, noise bandwidth)` at 1125 Hz, designed once per
+    /// setting.
+    fn dlpf(f3db_hz: f64, nbw_hz: f64) -> Self {
+        use std::sync::{Mutex, OnceLock};
+        type Designs = Vec<((u64, u64), Biquad)>;
+        static CACHE: OnceLock<Mutex<Designs>> = OnceLock::new();
+        let key = (f3db_hz.to_bits(), nbw_hz.to_bits());
+        let cache = CACHE.get_or_init(|| Mutex::new(Vec::new()));
+        if let Ok(c) = cache.lock()
+            && let Some((_, f)) = c.iter().find(|(k, _)| *k == key)
+        {
+            return *f;
+        }
+        let f = Self::matching(f3db_hz, nbw_hz, BASE_RATE_HZ);
+        if let Ok(mut c) = cache.lock() {
+            c.push((key, f));
+        }
+        f
     }
 
     /// Sets the state as if `x` had been the input forever.
@@ -202,9 +330,9 @@ impl Triad {
         }
     }
 
-    fn configure(&mut self, bandwidth_hz: Option<f64>, bypass_rate_hz: f64) {
-        let (filter, rate) = match bandwidth_hz {
-            Some(bw) => (Some([Biquad::lowpass(bw, BASE_RATE_HZ); 3]), BASE_RATE_HZ),
+    fn configure(&mut self, bandwidths_hz: Option<(f64, f64)>, bypass_rate_hz: f64) {
+        let (filter, rate) = match bandwidths_hz {
+            Some((f3db, nbw)) => (Some([Biquad::dlpf(f3db, nbw); 3]), BASE_RATE_HZ),
             None => (None, bypass_rate_hz),
         };
         if self.rate_hz != rate || self.filter.map(|f| f[0].b0) != filter.map(|f| f[0].b0) {
@@ -397,9 +525,8 @@ impl SensorSim {
     /// Applies new settings (takes effect from the next tick).
     pub fn set_config(&mut self, cfg: ChipConfig) {
         self.cfg = cfg;
-        self.gyro.configure(cfg.gyro_bandwidth_hz(), GYRO_BYPASS_HZ);
-        self.accel
-            .configure(cfg.accel_bandwidth_hz(), ACCEL_BYPASS_HZ);
+        self.gyro.configure(cfg.gyro_filter_hz(), GYRO_BYPASS_HZ);
+        self.accel.configure(cfg.accel_filter_hz(), ACCEL_BYPASS_HZ);
     }
 
     /// Starts the sample clock at real time `t_s`: tick 0 happens then.
@@ -564,15 +691,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn butterworth_has_unity_dc_gain_and_3db_at_cutoff() {
-        let mut f = Biquad::lowpass(51.2, 1125.0);
+    fn dlpf_has_unity_dc_gain_and_its_3db_point() {
+        let mut f = Biquad::dlpf(51.2, 73.3);
         let mut y = 0.0;
         for _ in 0..2000 {
             y = f.step(1.0);
         }
         assert!((y - 1.0).abs() < 1e-9);
         // Steady-state amplitude of a 51.2 Hz sine.
-        let mut f = Biquad::lowpass(51.2, 1125.0);
+        let mut f = Biquad::dlpf(51.2, 73.3);
         let w = 2.0 * std::f64::consts::PI * 51.2 / 1125.0;
         let mut peak: f64 = 0.0;
         for k in 0..20000 {
@@ -585,6 +712,29 @@ mod tests {
             (peak - std::f64::consts::FRAC_1_SQRT_2).abs() < 2e-3,
             "{peak}"
         );
+    }
+
+    #[test]
+    fn dlpf_matches_the_datasheet_bandwidths() {
+        use crate::config::{
+            ACCEL_DLPF_3DB_HZ, ACCEL_DLPF_NBW_HZ, GYRO_DLPF_3DB_HZ, GYRO_DLPF_NBW_HZ,
+        };
+        use std::fmt::Write as _;
+        let mut report = String::new();
+        for (f3, nb) in GYRO_DLPF_3DB_HZ
+            .iter()
+            .zip(GYRO_DLPF_NBW_HZ)
+            .chain(ACCEL_DLPF_3DB_HZ.iter().zip(ACCEL_DLPF_NBW_HZ))
+        {
+            let f = Biquad::dlpf(*f3, nb);
+            let (g3, gn) = (f.f3db(1125.0), f.nbw(1125.0));
+            let _ = writeln!(report, "{f3} {nb}: {g3:.2} {gn:.2}");
+            assert!((g3 / f3 - 1.0).abs() < 0.01, "{report}");
+            // Near Nyquist (≥ 240 Hz at 1125 Hz) a 2nd-order section overshoots the noise
+            // bandwidth a little.
+            let tol = if *f3 > 240.0 { 0.10 } else { 0.01 };
+            assert!((gn / nb - 1.0).abs() < tol, "{report}");
+        }
     }
 
     #[test]

@@ -204,3 +204,32 @@ fn gyro_integrates_to_the_turn() {
         yaw.to_degrees()
     );
 }
+
+#[test]
+fn dlpf_sets_the_per_sample_noise() {
+    // White noise only. N is the Allan (Kalibr) density: σ = N·√fs per sample at rate fs,
+    // i.e. a one-sided PSD of 2N², so each filtered sample has variance 2·N²·NBW.
+    let mut errors = SensorErrors::ideal();
+    errors.gyro.noise_density = [1e-3; 3];
+    for (dlpf, nbw_hz) in [(3u8, 73.3f64), (6, 8.9)] {
+        let out = simulate(&SimSpec {
+            errors: errors.clone(),
+            config: ChipConfig {
+                gyro_fs_sel: 0,
+                gyro_dlpf: Some(dlpf),
+                ..ChipConfig::default()
+            },
+            mag: false,
+            temperature: false,
+            ..SimSpec::new(stationary(120.0), 2)
+        });
+        let n = out.imu.len() as f64;
+        let var = out.imu.iter().map(|s| s.gyro_rad_s[0].powi(2)).sum::<f64>() / n;
+        let want = 1e-3 * (2.0 * nbw_hz).sqrt();
+        assert!(
+            (var.sqrt() / want - 1.0).abs() < 0.05,
+            "DLPFCFG {dlpf}: {} vs {want}",
+            var.sqrt()
+        );
+    }
+}
