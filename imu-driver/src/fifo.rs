@@ -158,7 +158,9 @@ where
     /// on overflow the stored packets are delivered, the FIFO is reset, and the lost samples
     /// are counted: pass `since_last_read_s`, the time since the previous `read_fifo`, to
     /// have them estimated from the corrected output data rate (see
-    /// [`FifoRead::lost_samples`]).
+    /// [`FifoRead::lost_samples`]). With that time, a full FIFO that holds two or more
+    /// samples fewer than the clock produced is also treated as an overflow, should the
+    /// chip's flag not be set.
     ///
     /// # Errors
     /// [`Error::InvalidConfig`] if the FIFO is not enabled or `buf` cannot hold one packet;
@@ -181,9 +183,22 @@ where
         }
 
         let count = usize::from(self.fifo_count()?);
-        let overflow = count + packet > FIFO_SIZE_BYTES
-            && self.read_reg(Register::INT_STATUS_2)? & BitFlags::FIFO_OVERFLOW != 0;
+        // Samples the sensor produced since the previous read, by its corrected clock.
+        let produced = match since_last_read_s {
+            Some(t) if t.is_finite() && t > 0.0 => {
+                Some(crate::round_i64(f64::from(t) * f64::from(self.odr_hz())) as u64)
+            }
+            _ => None,
+        };
         let whole = count / packet;
+        let no_room = count + packet > FIFO_SIZE_BYTES;
+        // Overflow: the chip says so, or (in case its flag is not to be trusted) a full FIFO
+        // holds at least two samples fewer than the clock produced.
+        let overflow = no_room
+            && (self.read_reg(Register::INT_STATUS_2)? & BitFlags::FIFO_OVERFLOW != 0
+                || produced.is_some_and(|p| {
+                    p.saturating_add(self.fifo.pending_packets as u64) >= whole as u64 + 2
+                }));
         let packets = whole.min(buf.len() / packet);
         let bytes = packets * packet;
         let chunk = self.max_burst_len / packet * packet;
@@ -199,17 +214,14 @@ where
             ..FifoRead::default()
         };
         if overflow {
+            // Drop whatever is left (whole packets that did not fit, a partial one) so the
+            // FIFO restarts on a packet boundary.
             self.pulse_fifo_reset()?;
             let lower = (whole - packets + 1) as u64;
-            let estimate = match since_last_read_s {
-                Some(t) if t.is_finite() && t > 0.0 => {
-                    let produced = crate::round_i64(f64::from(t) * f64::from(self.odr_hz())) as u64;
-                    produced
-                        .saturating_add(self.fifo.pending_packets as u64)
-                        .saturating_sub(packets as u64)
-                }
-                _ => 0,
-            };
+            let estimate = produced.map_or(0, |p| {
+                p.saturating_add(self.fifo.pending_packets as u64)
+                    .saturating_sub(packets as u64)
+            });
             let lost = lower.max(estimate);
             read.overflow = true;
             read.lost_samples = u32::try_from(lost).unwrap_or(u32::MAX);

@@ -347,3 +347,29 @@ fn a_range_change_empties_the_fifo_of_old_scale_packets() {
     assert!((out[0].accel_mps2[0] - 9.80665).abs() < 1e-4);
     destroy_i2c(dev);
 }
+
+#[test]
+fn a_full_fifo_short_of_what_the_clock_produced_is_an_overflow_even_without_the_flag() {
+    let (mut dev, mut i2c) = fifo_device();
+    i2c.update_expectations(&[
+        count(504),
+        rd(B0::INT_STATUS_2, &[0x00]),
+        rd(B0::FIFO_R_W, &packets(0, 42)),
+        wr(B0::FIFO_RST, &[0x1F]),
+        wr(B0::FIFO_RST, &[0x00]),
+        // Full again, and the 0.19 s since the last read produced 43 samples (42.75):
+        // within rounding of the 42 stored, so not an overflow.
+        count(504),
+        rd(B0::INT_STATUS_2, &[0x00]),
+        rd(B0::FIFO_R_W, &packets(0, 42)),
+    ]);
+    let mut buf = [0; 512];
+    // 0.5 s at 225 Hz: 113 samples produced, 42 stored.
+    let read = dev.read_fifo(&mut buf, Some(0.5)).unwrap();
+    assert!(read.overflow);
+    assert_eq!(read.lost_samples, 113 - 42);
+    let read = dev.read_fifo(&mut buf, Some(0.19)).unwrap();
+    assert!(!read.overflow);
+    assert_eq!(read.first_index, 113);
+    destroy_i2c(dev);
+}
