@@ -152,7 +152,8 @@ where
     /// In order: check `WHO_AM_I` (before touching anything, so another chip at this
     /// address is left alone), soft reset (`PWR_MGMT_1.DEVICE_RESET`) and wait
     /// [`RESET_DELAY_MS`], wake with automatic clock selection and low-power mode off
-    /// (`PWR_MGMT_1 = 0x01`) and wait [`WAKE_DELAY_MS`], set up the magnetometer (while the
+    /// (`PWR_MGMT_1 = 0x01`; `LP_CONFIG = 0x00`: no duty cycling, the auxiliary master
+    /// included) and wait [`WAKE_DELAY_MS`], set up the magnetometer (while the
     /// sample clock still runs at its reset rate of 1.125 kHz, so the auxiliary transfers
     /// finish quickly), write the rates, ranges and filters, read
     /// `TIMEBASE_CORRECTION_PLL`, configure INT1, select the FIFO's snapshot mode, and
@@ -184,6 +185,8 @@ where
         self.bank = Some(Bank::B0);
         delay.delay_ms(RESET_DELAY_MS);
         self.write_reg(Register::PWR_MGMT_1, BitFlags::CLKSEL_AUTO)?;
+        // LP_CONFIG resets to 0x40: the auxiliary master duty-cycled. All continuous.
+        self.write_reg(Register::LP_CONFIG, 0x00)?;
         delay.delay_ms(WAKE_DELAY_MS);
 
         if config.magnetometer.is_on() {

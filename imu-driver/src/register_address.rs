@@ -65,6 +65,7 @@ impl Register {
     // User bank 0.
     pub(crate) const WHO_AM_I: Self = b0(0x00);
     pub(crate) const USER_CTRL: Self = b0(0x03);
+    pub(crate) const LP_CONFIG: Self = b0(0x05);
     pub(crate) const PWR_MGMT_1: Self = b0(0x06);
     pub(crate) const INT_PIN_CFG: Self = b0(0x0F);
     pub(crate) const INT_ENABLE_1: Self = b0(0x11);

@@ -14,6 +14,7 @@ pub struct B0;
 impl B0 {
     pub const WHO_AM_I: u8 = 0x00;
     pub const USER_CTRL: u8 = 0x03;
+    pub const LP_CONFIG: u8 = 0x05;
     pub const PWR_MGMT_1: u8 = 0x06;
     pub const INT_PIN_CFG: u8 = 0x0F;
     pub const INT_ENABLE_1: u8 = 0x11;
@@ -96,6 +97,7 @@ pub fn reset_and_wake() -> Vec<I2cTrans> {
         rd(B0::WHO_AM_I, &[0xEA]),
         wr(B0::PWR_MGMT_1, &[0x80]),
         wr(B0::PWR_MGMT_1, &[0x01]),
+        wr(B0::LP_CONFIG, &[0x00]),
     ]
 }
 
