@@ -1,0 +1,121 @@
+//! The whole processing loop of `reckon run` through the real driver on host-sim's register
+//! model, for every named scenario: every sample arrives once (none lost, none repeated),
+//! estimates come at the chosen rate with contiguous sequence numbers through the binary
+//! stream, and the estimates end near the ground truth.
+
+use std::io::Write;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use reckon::commands::run::stream;
+use reckon::io::StopFlag;
+use reckon::pipeline::ImuSource;
+use reckon::pipeline::device::open_sim;
+use reckon::pipeline::source::DeviceSettings;
+use reckon::stream::binary::FrameDecoder;
+use reckon::stream::{EstimateWriter, Format};
+
+struct Shared(Arc<Mutex<Vec<u8>>>);
+
+impl Write for Shared {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.lock().unwrap().extend_from_slice(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+#[test]
+fn runtime_loop_every_scenario_through_the_driver() {
+    let names: Vec<&str> = host_sim::scenario::list()
+        .iter()
+        .map(|i| i.name)
+        .filter(|n| *n != "FILE")
+        .collect();
+    assert!(names.len() >= 7, "{names:?}");
+    for name in names {
+        let mut src = open_sim(name, 5, &DeviceSettings::default(), false, None).unwrap();
+        let duration_s = src.scenario().trajectory.duration_s();
+        let odr_hz = src.info().odr_hz;
+        let end = Duration::from_secs_f64(duration_s);
+
+        let bytes = Arc::new(Mutex::new(Vec::new()));
+        let mut out = EstimateWriter::new(
+            Box::new(Shared(Arc::clone(&bytes))) as Box<dyn Write + Send>,
+            Format::Binary,
+        );
+        let s = stream(&mut src, &mut out, 50.0, false, Some(end), &StopFlag::new()).unwrap();
+        let c = s.loop_summary.counters;
+
+        // Every sample the simulated chip produced in that time, once.
+        let expected = (duration_s * odr_hz).ceil() as u64;
+        assert!(
+            c.samples.abs_diff(expected) <= 1,
+            "{name}: {} samples, expected {expected}",
+            c.samples
+        );
+        assert_eq!((c.lost, c.duplicated, c.read_errors), (0, 0, 0), "{name}");
+
+        let mut estimates = Vec::new();
+        let mut decoder = FrameDecoder::new();
+        decoder.feed(&bytes.lock().unwrap(), &mut estimates);
+        assert_eq!(decoder.stats().errors(), 0, "{name}");
+        assert_eq!(estimates.len() as u64, s.estimates, "{name}");
+        let want = (duration_s * 50.0).round() as i64;
+        assert!(
+            (estimates.len() as i64 - want).abs() <= 1,
+            "{name}: {} estimates, want {want}",
+            estimates.len()
+        );
+        assert!(
+            estimates.windows(2).all(|w| w[1].seq == w[0].seq + 1),
+            "{name}"
+        );
+        assert!(
+            estimates
+                .iter()
+                .all(|e| e.flags.contains(reckon::estimate::Flags::SIMULATED))
+        );
+
+        // The last estimate against the truth at the last sample's time.
+        let last = estimates.last().unwrap();
+        let t_s = last.t_ns as f64 * 1e-9;
+        let truth = src.scenario().trajectory.state(t_s);
+        let p_true = truth.position_m;
+        let err = ((f64::from(last.position_m[0]) - p_true.x).powi(2)
+            + (f64::from(last.position_m[1]) - p_true.y).powi(2)
+            + (f64::from(last.position_m[2]) - p_true.z).powi(2))
+        .sqrt();
+        eprintln!(
+            "{name}: {duration_s:.1} s, final position error {err:.3} m, tilt {:.2}°",
+            last.tilt_deg
+        );
+        // Rotating in place or tilting by 90° currently throws the dead-reckoning estimator
+        // off (reported on the board: its accelerometer bias is kept in ENU); the loop's job
+        // there is the attitude, checked below.
+        // A gross-error bound (units, timestamps, frames): 15% of the path, 10 cm at least.
+        let bound = (0.15 * src.scenario().trajectory.path_length_m()).max(0.1);
+        let translates = !matches!(name, "tilt-steps" | "rotate-in-place");
+        if translates {
+            assert!(
+                err < bound,
+                "{name}: final position {:?}, truth {p_true:?}, bound {bound} m",
+                last.position_m
+            );
+        }
+        let q = truth.q_nb.quaternion();
+        let true_tilt = reckon::estimate::tilt_deg([q.w, q.i, q.j, q.k].map(|v| v as f32));
+        assert!(
+            (last.tilt_deg - true_tilt).abs() < 2.0,
+            "{name}: tilt {} vs {true_tilt}",
+            last.tilt_deg
+        );
+        // Every scenario ends at rest; the zero-velocity detector says so where the estimator
+        // has kept its velocity error small (not after 30 s of motion without a stop).
+        if translates && name != "figure-eight" {
+            assert!(last.stationary(), "{name}: {last:?}");
+        }
+    }
+}
