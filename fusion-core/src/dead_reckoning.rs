@@ -5,51 +5,63 @@
 //! 1. exact duplicates of the previous sample's six values are dropped (a poller faster than
 //!    the sensor read the same registers twice; runs longer than
 //!    [`DeadReckoningSettings::max_duplicates`] are kept); time counts between the samples kept;
-//! 2. the zero-velocity detector ([`crate::zupt`]) decides whether the board is still and
-//!    learns the gyro bias and the accelerometer's own reading of gravity while it is;
-//! 3. the orientation source ([`Attitude`]) integrates ω less that bias, and is levelled by
-//!    the accelerometer only while the board is still (during a move, the accelerometer's
-//!    linear acceleration would tilt it);
-//! 4. the specific force is rotated into ENU, `a = q_nb·f − [0, 0, g]`, and averaged with the
+//! 2. the zero-velocity detector ([`crate::zupt`]) looks at a short window and learns the gyro
+//!    bias and the accelerometer's own reading of gravity while the board is still;
+//! 3. the board is **unaccelerated** when the detector says still *and* the specific force,
+//!    rotated into ENU with gravity and the estimated bias removed, is near zero
+//!    ([`DeadReckoningSettings::moving_accel_mps2`] plus three standard deviations of the bias
+//!    estimate): the window alone misses a slow push, the orientation catches it;
+//! 4. the orientation source ([`Attitude`], by default the project's AHRS) integrates ω less
+//!    the bias (trapezoidal rate over the interval) and is levelled by the accelerometer only
+//!    while unaccelerated; whatever the levelling moves out of the acceleration is moved out
+//!    of the bias estimate too, so the two never fight;
+//! 5. the specific force is rotated into ENU, `a = q_nb·f − [0, 0, g]`, and averaged with the
 //!    previous sample's (trapezoidal integration, which matters at 10 Hz);
-//! 5. three independent Kalman filters, one per ENU axis with state `[p, v, b]` (position m,
+//! 6. three independent Kalman filters, one per ENU axis with state `[p, v, b]` (position m,
 //!    velocity m/s, acceleration bias m/s²), predict with `a` as a known input:
 //!    `F = [[1, dt, −dt²/2], [0, 1, −dt], [0, 0, 1]]`, `B = [dt²/2, dt, 0]ᵀ`;
-//! 6. when the detector's window and the orientation agree that the board is unaccelerated,
-//!    and the filter's velocity is consistent with zero (chi-square gate on the joint NIS),
-//!    each axis is updated with the measurement `v = 0`. An IMU cannot tell a still board
-//!    from one gliding at constant velocity; the gate is what keeps a glide from being
-//!    stopped, and a slowly growing velocity uncertainty while refused is what lets a real
-//!    stop after some drift be accepted.
+//! 7. while unaccelerated, `a` measures the bias (`b = a`, `R = N_a²/dt`); and if the filter's
+//!    velocity is consistent with zero (chi-square gate on the joint NIS of the three axes)
+//!    each axis is updated with the measurement `v = 0` (a zero-velocity update, ZUPT).
+//!
+//! An IMU cannot tell a still board from one gliding at constant velocity: the gate is what
+//! keeps a glide from being stopped, and a velocity uncertainty that grows while a still-
+//! looking board is refused ([`DeadReckoningSettings::coast_velocity_walk_mps`]) is what lets a
+//! real stop after some drift be accepted.
 //!
 //! # Why per axis, and why the bias lives in ENU
 //! With the orientation taken from the attitude source, the axes only couple through the
 //! accelerometer bias, which is fixed in the body frame. Levelling the attitude with a biased
 //! accelerometer at rest folds the horizontal bias into the tilt (the levelled board then
 //! reads zero horizontal acceleration at rest, at any heading), so what is left to estimate
-//! is a bias in ENU: the vertical offset, and the slow horizontal error that tilt drift
-//! (gyro angle random walk times g) adds during a move. Three 3-state filters cost about a
-//! ninth of one 9-state filter, and each can be smoothed on its own.
+//! is a bias in ENU: the vertical offset, and the error that tilt drift adds during a move.
+//! Three 3-state filters cost about a ninth of one 9-state filter, and each can be smoothed
+//! on its own ([`smooth_axis`]).
 //!
 //! # Tuning from noise parameters
-//! `Q` comes from [`ImuNoise`] (a `reckon allan --json` result, or
-//! [`ImuNoise::DATASHEET`]) through [`process_noise::position_velocity_bias`]: white
-//! acceleration noise `N_a` (the largest body axis), and a bias random walk
-//! `K = √(K_a² + (g·N_g)²)` horizontally (tilt random walk from the gyro's angle random walk
-//! `N_g` leaks gravity) and `K = K_a` vertically. The initial bias variance is
-//! `B_a² + σ_level²` (bias instability and the levelling window's noise). The zero-velocity
-//! pseudo-measurement has standard deviation [`DeadReckoningSettings::zupt_sigma_mps`].
+//! `Q` comes from [`ImuNoise`] (a `reckon allan --json` result, or [`ImuNoise::DATASHEET`])
+//! through [`process_noise::position_velocity_bias`]: the white acceleration noise `N_a` (the
+//! largest body axis) and a bias random walk `K` per axis with
+//! `K² = K_a² + (g·N_g)² + (g·ε·|ω|)²·3 s` horizontally and `K² = K_a² + (g·ε·|ω|)²·3 s`
+//! vertically: the accelerometer's own random walk `K_a`, the tilt random walk from the gyro's
+//! angle random walk `N_g` leaking gravity, and the tilt error that rotations at rate `|ω|`
+//! make from the gyro's scale and cross-axis error `ε`
+//! ([`DeadReckoningSettings::gyro_scale_error`], systematic over a move, hence a 3 s
+//! correlation time). The initial bias variance is `B_a² + σ_level²`. Nothing is tuned per
+//! recording.
 //!
 //! # Frames
 //! Body frame as printed on the HAT; navigation frame ENU with its origin where navigation
-//! started. Without a magnetometer-aided attitude source the heading is relative: x is the
-//! horizontal projection of the body x axis at start (the built-in [`LevelledGyro`]).
+//! started. Without a magnetometer the heading is relative: x is the horizontal direction of
+//! body x at the start.
 //!
 //! # Start-up
 //! Navigation starts once the detector has learned gravity and the gyro bias from a still
 //! period ([`crate::zupt::ZuptSettings::learn_after_s`]), which is how every recording begins;
-//! if the board is never still, it starts after [`DeadReckoningSettings::startup_timeout_s`]
+//! if the board is never still, it starts after [`DeadReckoningSettings::startup_timeout_s`],
 //! levelled on the latest sample. Until then the estimate stays at the origin.
+//!
+//! The device runs it in `f32`; the filters are the generic [`crate::kalman`] ones.
 //!
 //! ```
 //! use fusion_core::dead_reckoning::{DeadReckoning, DeadReckoningSettings};
@@ -67,8 +79,13 @@
 //! assert!(e.still);
 //! ```
 
+mod attitude;
+
+pub use attitude::{Attitude, LevelledGyro, Planar};
+
 use nalgebra::{Matrix1, Matrix1x3, Matrix3, UnitQuaternion, Vector1, Vector3};
 
+use crate::ahrs::{Ahrs, AhrsSettings};
 use crate::kalman::{KalmanError, KalmanFilter};
 use crate::noise::ImuNoise;
 use crate::process_noise;
@@ -113,67 +130,19 @@ impl core::fmt::Display for EstimatorError {
 
 impl core::error::Error for EstimatorError {}
 
-/// An orientation source for dead reckoning.
-///
-/// The estimator hands it the angular rate with the learned gyro bias removed and says
-/// whether the board is still; a good source trusts the accelerometer only then.
-pub trait Attitude {
-    /// Sets the orientation from a still accelerometer reading (m/s², body frame): roll and
-    /// pitch from gravity, heading as the source defines it.
-    fn level(&mut self, accel_mps2: [f32; 3]);
-    /// Advances by `dt_s` with the bias-corrected angular rate (rad/s) and the specific force
-    /// (m/s²), both body frame. `still` is the zero-velocity detector's decision.
-    fn update(&mut self, gyro_rad_s: [f32; 3], accel_mps2: [f32; 3], dt_s: f32, still: bool);
-    /// The orientation `q_nb`, rotating body vectors into ENU.
-    fn q_nb(&self) -> UnitQuaternion<f32>;
-}
-
-/// The built-in orientation source: the gyroscope integrated, levelled by the accelerometer
-/// while the board is still (roll and pitch only; the heading is the integrated one, starting
-/// at 0).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LevelledGyro {
-    q_nb: UnitQuaternion<f32>,
-    /// Rate at which a still accelerometer pulls the tilt, 1/s.
-    pub still_gain_per_s: f32,
-}
-
-impl Default for LevelledGyro {
-    /// Level, heading 0, tilt time constant 2 s while unaccelerated.
-    fn default() -> Self {
-        Self {
-            q_nb: UnitQuaternion::identity(),
-            still_gain_per_s: 0.5,
-        }
-    }
-}
-
-impl Attitude for LevelledGyro {
-    fn level(&mut self, accel_mps2: [f32; 3]) {
-        let a = Vector3::from(accel_mps2);
-        if let Some(q) = UnitQuaternion::rotation_between(&a, &Vector3::z()) {
-            self.q_nb = q;
-        }
-    }
-
-    fn update(&mut self, gyro_rad_s: [f32; 3], accel_mps2: [f32; 3], dt_s: f32, still: bool) {
-        self.q_nb *= UnitQuaternion::from_scaled_axis(Vector3::from(gyro_rad_s) * dt_s);
-        if still {
-            // Rotate (in ENU, about a horizontal axis) the measured up toward +z.
-            let up = self.q_nb * Vector3::from(accel_mps2);
-            let norm = up.norm();
-            if norm > 0.0 {
-                let err = (up / norm).cross(&Vector3::z());
-                let k = (self.still_gain_per_s * dt_s).min(1.0);
-                self.q_nb = UnitQuaternion::from_scaled_axis(err * k) * self.q_nb;
-            }
-        }
-        self.q_nb.renormalize();
-    }
-
-    fn q_nb(&self) -> UnitQuaternion<f32> {
-        self.q_nb
-    }
+/// Which motion the estimator allows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Dims {
+    /// Along ENU x only (the horizontal direction of body x at start): the y and z
+    /// velocities are held at zero by a pseudo-measurement every step.
+    One,
+    /// In the horizontal plane: the z velocity is held at zero.
+    Two,
+    /// Free in 3-D.
+    #[default]
+    Three,
 }
 
 /// Settings of the default estimator.
@@ -182,6 +151,11 @@ impl Attitude for LevelledGyro {
 pub struct DeadReckoningSettings {
     /// Sensor noise the filter is tuned from (SI units).
     pub noise: ImuNoise,
+    /// Motion allowed: 1-D, 2-D (planar) or 3-D.
+    pub dims: Dims,
+    /// Standard deviation of the zero-velocity pseudo-measurement on the axes [`Dims`]
+    /// excludes, m/s. Default 0.01 m/s.
+    pub constraint_sigma_mps: f32,
     /// The zero-velocity detector.
     pub zupt: ZuptSettings,
     /// Standard deviation of the zero-velocity pseudo-measurement, m/s. Default 0.01 m/s.
@@ -199,6 +173,14 @@ pub struct DeadReckoningSettings {
     /// random walk, m/s/√s. Default 0.02 m/s/√s: a 0.3 m/s glide is still refused after 10 s,
     /// a true stop after 0.1 m/s of drift is accepted within a second.
     pub coast_velocity_walk_mps: f32,
+    /// Gyroscope scale-factor and cross-axis error, fraction. Rotations turn it into tilt
+    /// error, which the filter's `Q` follows. Default 0.02 (the ICM-20948's ±1.5% sensitivity
+    /// tolerance and ±2% cross-axis sensitivity).
+    pub gyro_scale_error: f32,
+    /// While unaccelerated, use the ENU acceleration as a measurement of the bias (with the
+    /// accelerometer's white noise as its error). Default on: a glide or a stop then refines
+    /// the bias, which is what bounds the vertical drift between stops.
+    pub bias_from_unaccelerated: bool,
     /// Up to this many exact repeats of a sample in a row are dropped as a poller reading the
     /// sensor faster than it updates (the lab's pollers repeat a sample at most twice); a
     /// longer run is a signal that really is constant (a saturated axis, a noise-free
@@ -213,12 +195,16 @@ impl Default for DeadReckoningSettings {
     fn default() -> Self {
         Self {
             noise: ImuNoise::DATASHEET,
+            dims: Dims::Three,
+            constraint_sigma_mps: 0.01,
             zupt: ZuptSettings::default(),
             zupt_sigma_mps: 0.01,
             startup_timeout_s: 3.0,
             moving_accel_mps2: 0.1,
             zupt_gate: 16.27,
             coast_velocity_walk_mps: 0.02,
+            bias_from_unaccelerated: true,
+            gyro_scale_error: 0.02,
             max_duplicates: 3,
             level_sigma_mps2: 0.005,
         }
@@ -258,6 +244,10 @@ impl DeadReckoningSettings {
         b * b + self.level_sigma_mps2 * self.level_sigma_mps2
     }
 }
+
+/// Tilt error from gyro scale errors is systematic over a move; as a random walk it is given
+/// this correlation time, s, so its variance after a few seconds of turning is about right.
+const TILT_ERROR_MEMORY_S: f32 = 3.0;
 
 fn max3(v: [f32; 3]) -> f32 {
     v[0].max(v[1]).max(v[2])
@@ -316,7 +306,7 @@ struct Last {
 
 /// The default dead-reckoning estimator over an orientation source `A`.
 #[derive(Debug, Clone)]
-pub struct DeadReckoning<A: Attitude = LevelledGyro> {
+pub struct DeadReckoning<A: Attitude = Ahrs> {
     settings: DeadReckoningSettings,
     attitude: A,
     zupt: Zupt,
@@ -325,6 +315,8 @@ pub struct DeadReckoning<A: Attitude = LevelledGyro> {
     first_ns: Option<i64>,
     navigating: bool,
     a_nav_prev: Vector3<f32>,
+    /// Bias-corrected rate of the previous sample, rad/s.
+    w_prev: [f32; 3],
     gravity_mps2: f32,
     step: Option<Step>,
     estimate: Estimate,
@@ -349,11 +341,12 @@ pub fn transition(dt_s: f32) -> Matrix3<f32> {
     )
 }
 
-impl DeadReckoning<LevelledGyro> {
-    /// An estimator with the built-in [`LevelledGyro`] orientation.
+impl DeadReckoning<Ahrs> {
+    /// An estimator with the project's AHRS ([`crate::ahrs`], default settings) as its
+    /// orientation source.
     #[must_use]
     pub fn new(settings: DeadReckoningSettings) -> Self {
-        Self::with_attitude(settings, LevelledGyro::default())
+        Self::with_attitude(settings, Ahrs::new(AhrsSettings::default()))
     }
 }
 
@@ -371,6 +364,7 @@ impl<A: Attitude> DeadReckoning<A> {
             first_ns: None,
             navigating: false,
             a_nav_prev: Vector3::zeros(),
+            w_prev: [0.0; 3],
             gravity_mps2: crate::noise::G_MPS2,
             step: None,
             estimate: Estimate {
@@ -438,6 +432,24 @@ impl<A: Attitude> DeadReckoning<A> {
         gyro_rad_s: [f32; 3],
         accel_mps2: [f32; 3],
     ) -> Result<Estimate, EstimatorError> {
+        self.update_with_hint(t_ns, gyro_rad_s, accel_mps2, false)
+    }
+
+    /// As [`DeadReckoning::update`], with a hint from outside: `moving` says the board is
+    /// known to accelerate at this sample (no zero-velocity update, no levelling). An offline
+    /// run uses it to look ahead: the detector's window reacts to the start of a move only
+    /// after part of the window has seen it, and the samples just before a detected move are
+    /// better treated as moving.
+    ///
+    /// # Errors
+    /// As [`DeadReckoning::update`].
+    pub fn update_with_hint(
+        &mut self,
+        t_ns: i64,
+        gyro_rad_s: [f32; 3],
+        accel_mps2: [f32; 3],
+        moving: bool,
+    ) -> Result<Estimate, EstimatorError> {
         if !gyro_rad_s.iter().chain(&accel_mps2).all(|v| v.is_finite()) {
             return Err(EstimatorError::NonFinite);
         }
@@ -462,11 +474,11 @@ impl<A: Attitude> DeadReckoning<A> {
         let first = *self.first_ns.get_or_insert(t_ns);
         let zupt = self.zupt.update(t_ns, gyro_rad_s, accel_mps2);
         let result = if self.navigating {
-            self.navigate(t_ns, dt_s, gyro_rad_s, accel_mps2, zupt)
+            self.navigate(t_ns, dt_s, gyro_rad_s, accel_mps2, zupt, moving)
         } else {
             let waited_s = (t_ns - first) as f32 * 1e-9;
             if self.zupt.learned() || waited_s >= self.settings.startup_timeout_s {
-                self.start(accel_mps2);
+                self.start(gyro_rad_s, accel_mps2);
             }
             Ok(())
         };
@@ -485,7 +497,9 @@ impl<A: Attitude> DeadReckoning<A> {
         Ok(self.estimate)
     }
 
-    fn start(&mut self, accel_mps2: [f32; 3]) {
+    fn start(&mut self, gyro_rad_s: [f32; 3], accel_mps2: [f32; 3]) {
+        let bias = self.zupt.gyro_bias_rad_s();
+        self.w_prev = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
         let level_on = if self.zupt.learned() {
             self.gravity_mps2 = self.zupt.gravity_mps2();
             self.zupt.mean_accel_mps2()
@@ -513,6 +527,34 @@ impl<A: Attitude> DeadReckoning<A> {
         self.attitude.q_nb() * Vector3::from(accel_mps2) - Vector3::new(0.0, 0.0, self.gravity_mps2)
     }
 
+    /// The window cannot see a slow push; the orientation can. Unaccelerated: the detector
+    /// says still and the specific force, rotated into ENU with gravity and the bias removed,
+    /// is within the threshold plus three standard deviations of the bias estimate (so a
+    /// tilt error the filter knows it has does not read as motion for ever).
+    fn is_unaccelerated(&self, zupt: &ZuptState, moving: bool, accel_mps2: [f32; 3]) -> bool {
+        if !zupt.still || moving {
+            return false;
+        }
+        let b_nav = Vector3::from([0, 1, 2].map(|i| self.axes[i].state()[2]));
+        let residual = self.nav_accel(accel_mps2) - b_nav;
+        (0..3).all(|i| {
+            let sigma_b = libm::sqrtf(self.axes[i].covariance()[(2, 2)].max(0.0));
+            residual[i].abs() < self.settings.moving_accel_mps2 + 3.0 * sigma_b
+        })
+    }
+
+    /// Bias random-walk densities per ENU axis for a step turning at `w` rad/s: rotation turns
+    /// the gyro's scale and cross-axis errors into tilt error, which leaks gravity.
+    fn bias_walk(&self, w: [f32; 3]) -> [f32; 3] {
+        let rot = crate::noise::G_MPS2
+            * self.settings.gyro_scale_error
+            * Vector3::from(w).norm()
+            * libm::sqrtf(TILT_ERROR_MEMORY_S);
+        self.settings
+            .bias_random_walk()
+            .map(|k| libm::hypotf(k, rot))
+    }
+
     fn navigate(
         &mut self,
         t_ns: i64,
@@ -520,63 +562,40 @@ impl<A: Attitude> DeadReckoning<A> {
         gyro_rad_s: [f32; 3],
         accel_mps2: [f32; 3],
         zupt: ZuptState,
+        moving: bool,
     ) -> Result<(), EstimatorError> {
         let bias = self.zupt.gyro_bias_rad_s();
         let w = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
-        // The window cannot see a slow push; the orientation can: is the specific force,
-        // rotated into ENU, gravity and bias removed, about zero?
-        let b_nav = Vector3::from([0, 1, 2].map(|i| self.axes[i].state()[2]));
-        let residual = self.nav_accel(accel_mps2) - b_nav;
-        let unaccelerated = zupt.still && residual.norm() < self.settings.moving_accel_mps2;
-        self.attitude.update(w, accel_mps2, dt_s, unaccelerated);
+        let unaccelerated = self.is_unaccelerated(&zupt, moving, accel_mps2);
+        // Trapezoidal rate over the interval: second-order accurate, which matters when the
+        // board turns between samples of a 10 Hz recording.
+        let w_mid = [0, 1, 2].map(|i| 0.5 * (w[i] + self.w_prev[i]));
+        self.w_prev = w;
+        let f_b = Vector3::from(accel_mps2);
+        let q_gyro =
+            self.attitude.q_nb() * UnitQuaternion::from_scaled_axis(Vector3::from(w_mid) * dt_s);
+        self.attitude.update(w_mid, accel_mps2, dt_s, unaccelerated);
         let a_nav = self.nav_accel(accel_mps2);
+        // Whatever the attitude corrected on its own (levelling) moved gravity's leak out of
+        // the acceleration; move it out of the bias estimate too, so the two never fight.
+        let handoff = a_nav - (q_gyro * f_b - Vector3::new(0.0, 0.0, self.gravity_mps2));
         let u = (a_nav + self.a_nav_prev) * 0.5;
         let f = transition(dt_s);
         let b = Vector3::new(0.5 * dt_s * dt_s, dt_s, 0.0);
         let n_a = self.settings.accel_density();
-        let k_b = self.settings.bias_random_walk();
-        let h = Matrix1x3::new(0.0, 1.0, 0.0);
-        let r = Matrix1::new(self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps);
-        let zero = Vector1::new(0.0);
+        let k_b = self.bias_walk(w);
         let mut axes = self.axes;
         for (i, kf) in axes.iter_mut().enumerate() {
+            if unaccelerated {
+                let mut x = *kf.state();
+                x[2] += handoff[i];
+                kf.set_state(x)?;
+            }
             let q = process_noise::position_velocity_bias(dt_s, n_a, k_b[i]);
             kf.predict_with_input(&f, &b, &Vector1::new(u[i]), &q)?;
         }
-        // Zero velocity only if the filter agrees (a board gliding at constant speed reads
-        // like a still one): joint NIS of the three axes against the gate.
-        let mut zero_velocity = false;
-        if unaccelerated {
-            let mut nis = 0.0;
-            for kf in &axes {
-                nis += kf.innovation(&zero, &h, &r)?.nis;
-            }
-            if nis < self.settings.zupt_gate {
-                zero_velocity = true;
-            } else {
-                // Unaccelerated but the filter thinks it moves: it may be gliding, or stopped
-                // after drifting. Let the velocity uncertainty grow so that a stop that lasts
-                // is eventually believed.
-                let walk = self.settings.coast_velocity_walk_mps;
-                let extra = Matrix3::from_diagonal(&Vector3::new(0.0, walk * walk * dt_s, 0.0));
-                for kf in &mut axes {
-                    kf.predict(&Matrix3::identity(), &extra)?;
-                }
-            }
-        }
-        let mut records = [StepRecord::new(
-            Vector3::zeros(),
-            Matrix3::zeros(),
-            Vector3::zeros(),
-            Matrix3::zeros(),
-        ); 3];
-        for (kf, record) in axes.iter_mut().zip(&mut records) {
-            let (x_pred, p_pred) = (*kf.state(), *kf.covariance());
-            if zero_velocity {
-                kf.update(&zero, &h, &r)?;
-            }
-            *record = StepRecord::new(x_pred, p_pred, *kf.state(), *kf.covariance());
-        }
+        let zero_velocity = unaccelerated && self.gate_zero_velocity(&mut axes, dt_s)?;
+        let records = self.measure(&mut axes, a_nav, dt_s, unaccelerated, zero_velocity)?;
         self.axes = axes;
         self.a_nav_prev = a_nav;
         self.step = Some(Step {
@@ -595,6 +614,79 @@ impl<A: Attitude> DeadReckoning<A> {
             status: Status::Navigating,
         };
         Ok(())
+    }
+
+    /// Zero velocity only if the filter agrees (a board gliding at constant speed reads like
+    /// a still one): the joint NIS of the three axes against the gate. When refused, the
+    /// velocity uncertainty grows, so that a stop that lasts is eventually believed.
+    fn gate_zero_velocity(
+        &self,
+        axes: &mut [KalmanFilter<f32, 3>; 3],
+        dt_s: f32,
+    ) -> Result<bool, EstimatorError> {
+        let (h, r) = self.zupt_model();
+        let mut nis = 0.0;
+        for kf in axes.iter() {
+            nis += kf.innovation(&Vector1::new(0.0), &h, &r)?.nis;
+        }
+        if nis < self.settings.zupt_gate {
+            return Ok(true);
+        }
+        let walk = self.settings.coast_velocity_walk_mps;
+        let extra = Matrix3::from_diagonal(&Vector3::new(0.0, walk * walk * dt_s, 0.0));
+        for kf in axes.iter_mut() {
+            kf.predict(&Matrix3::identity(), &extra)?;
+        }
+        Ok(false)
+    }
+
+    fn zupt_model(&self) -> (Matrix1x3<f32>, Matrix1<f32>) {
+        let s = self.settings.zupt_sigma_mps;
+        (Matrix1x3::new(0.0, 1.0, 0.0), Matrix1::new(s * s))
+    }
+
+    /// The step's measurements: zero velocity, the bias while unaccelerated, and the
+    /// velocity constraints of 1-D and 2-D. Returns the step's records.
+    fn measure(
+        &self,
+        axes: &mut [KalmanFilter<f32, 3>; 3],
+        a_nav: Vector3<f32>,
+        dt_s: f32,
+        unaccelerated: bool,
+        zero_velocity: bool,
+    ) -> Result<[StepRecord<f32, 3>; 3], EstimatorError> {
+        let zero = Vector1::new(0.0);
+        let (h, r) = self.zupt_model();
+        let first_constrained = match self.settings.dims {
+            Dims::One => 1,
+            Dims::Two => 2,
+            Dims::Three => 3,
+        };
+        let c = self.settings.constraint_sigma_mps;
+        let rc = Matrix1::new(c * c);
+        let n_a = self.settings.accel_density();
+        let hb = Matrix1x3::new(0.0, 0.0, 1.0);
+        let rb = Matrix1::new(n_a * n_a / dt_s.max(1e-6));
+        let mut records = [StepRecord::new(
+            Vector3::zeros(),
+            Matrix3::zeros(),
+            Vector3::zeros(),
+            Matrix3::zeros(),
+        ); 3];
+        for (i, (kf, record)) in axes.iter_mut().zip(&mut records).enumerate() {
+            let (x_pred, p_pred) = (*kf.state(), *kf.covariance());
+            if zero_velocity {
+                kf.update(&zero, &h, &r)?;
+            }
+            if unaccelerated && self.settings.bias_from_unaccelerated {
+                kf.update(&Vector1::new(a_nav[i]), &hb, &rb)?;
+            }
+            if i >= first_constrained {
+                kf.update(&zero, &h, &rc)?;
+            }
+            *record = StepRecord::new(x_pred, p_pred, *kf.state(), *kf.covariance());
+        }
+        Ok(records)
     }
 }
 

@@ -13,7 +13,7 @@
 //! rad/s) are the RMS accelerometer deviation and RMS angular rate that, each on its own, put
 //! the board at the threshold; `T` is reported so callers can see the margin. The window is a
 //! duration ([`ZuptSettings::window_s`]), so the detector behaves the same at 10 Hz and at
-//! 1 kHz (up to `W` samples are held; at higher rates the window is the last `W` samples).
+//! 1 kHz (at least [`ZuptSettings::min_samples`] and at most `W` samples are held).
 //!
 //! Two quantities the formula needs are learned rather than assumed, because a real
 //! accelerometer's magnitude at rest is rarely 9.80665 m/s² (scale and offset errors of 1–2%)
@@ -71,6 +71,9 @@ pub struct ZuptSettings {
     /// A window steady this long updates the gravity reference and the gyro bias, s.
     /// Default 0.5 s.
     pub learn_after_s: f32,
+    /// The window holds at least this many samples, whatever its duration: a variance needs a
+    /// few, and at 2–10 Hz a 0.2 s window would hold one. Default 3.
+    pub min_samples: usize,
 }
 
 impl Default for ZuptSettings {
@@ -80,6 +83,7 @@ impl Default for ZuptSettings {
             accel_mps2: 0.06,
             gyro_rad_s: 0.02,
             learn_after_s: 0.5,
+            min_samples: 3,
         }
     }
 }
@@ -260,7 +264,8 @@ impl<const W: usize> Zupt<W> {
         self.len += 1;
         self.add(&e, 1.0);
         let window_ns = (self.settings.window_s * 1e9) as i64;
-        while self.len > 1 && t_ns - self.entry(0).t_ns > window_ns {
+        let keep = self.settings.min_samples.clamp(1, W);
+        while self.len > keep && t_ns - self.entry(0).t_ns > window_ns {
             let old = *self.entry(0);
             self.add(&old, -1.0);
             self.head = (self.head + 1) % W;

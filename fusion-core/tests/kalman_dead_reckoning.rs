@@ -1,0 +1,193 @@
+//! The default dead-reckoning estimator on the simulator: sample rates from 10 Hz to 1 kHz,
+//! jittery timestamps, a poller faster than the sensor, arbitrary finite input, and (behind
+//! `long_`) a ten-minute run with smoothing.
+
+use fusion_core::dead_reckoning::{DeadReckoning, DeadReckoningSettings, Status, smooth_axis};
+use fusion_core::smoother::StepRecord;
+use host_sim::config::ChipConfig;
+use host_sim::quick::{SimSpec, simulate};
+use host_sim::scenario::{self, Options, Speed};
+use host_sim::trace::{ImuSample, TruthSample};
+use proptest::prelude::*;
+
+fn f32x3(v: [f64; 3]) -> [f32; 3] {
+    v.map(|x| x as f32)
+}
+
+/// Runs the estimator over `samples`; returns the final position error against `truth` (m)
+/// and the number of duplicates dropped.
+fn final_error(samples: &[ImuSample], truth: &TruthSample) -> (f64, u64) {
+    let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
+    for s in samples {
+        let e = dr
+            .update(s.t_ns, f32x3(s.gyro_rad_s), f32x3(s.accel_mps2))
+            .unwrap();
+        assert!(e.position_m.iter().all(|p| p.is_finite()));
+    }
+    let p = dr.estimate().position_m;
+    let err = (0..3)
+        .map(|i| (f64::from(p[i]) - truth.position_m[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    (err, dr.duplicates_dropped())
+}
+
+fn fast_there_and_back(config: ChipConfig, seed: u64) -> (Vec<ImuSample>, TruthSample) {
+    let sc = scenario::build(
+        "there-and-back",
+        &Options {
+            speed: Speed::Fast,
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    let out = simulate(&SimSpec {
+        config,
+        ..SimSpec::new(sc, seed)
+    });
+    (out.imu, *out.truth.last().unwrap())
+}
+
+#[test]
+fn rates_from_10_hz_to_1_khz() {
+    // Dividers 111, 10 and 0: about 10, 102 and 1125 Hz. At 10 Hz the lab's 5.7 Hz filter
+    // (DLPFCFG 6) keeps the samples from aliasing; the others use the project default.
+    for (div, dlpf, bound_m) in [(111_u8, 6_u8, 0.05), (10, 3, 0.03), (0, 3, 0.03)] {
+        let config = ChipConfig {
+            accel_div: u16::from(div),
+            gyro_div: div,
+            accel_dlpf: Some(dlpf),
+            gyro_dlpf: Some(dlpf),
+            ..ChipConfig::default()
+        };
+        let mut worst = 0.0_f64;
+        for seed in 0..3 {
+            let (samples, truth) = fast_there_and_back(config, seed);
+            worst = worst.max(final_error(&samples, &truth).0);
+        }
+        println!("divider {div}: worst back-at-start error {worst:.4} m over 3 seeds");
+        assert!(worst < bound_m, "divider {div}: {worst} m");
+    }
+}
+
+#[test]
+fn jittery_timestamps_cost_little() {
+    let (samples, truth) = fast_there_and_back(ChipConfig::default(), 4);
+    let (clean, _) = final_error(&samples, &truth);
+    // Stamps late by 0–40% of the 4.4 ms period (a scheduler's jitter), order kept.
+    let mut rng = 0x9e37_79b9_7f4a_7c15_u64;
+    let jittered: Vec<ImuSample> = samples
+        .iter()
+        .map(|s| {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            let late_ns = (rng % 1_780_000) as i64;
+            ImuSample {
+                t_ns: s.t_ns + late_ns,
+                ..*s
+            }
+        })
+        .collect();
+    let (noisy, _) = final_error(&jittered, &truth);
+    println!("clean {clean:.4} m, jittered {noisy:.4} m");
+    assert!(noisy < clean + 0.02, "clean {clean} m, jittered {noisy} m");
+}
+
+#[test]
+fn a_poller_faster_than_the_sensor_is_handled() {
+    let (samples, truth) = fast_there_and_back(ChipConfig::default(), 5);
+    let (clean, _) = final_error(&samples, &truth);
+    // Poll every 1.9 ms (2.3 times the 225 Hz rate): each poll sees the newest sample.
+    let poll_ns = 1_900_000;
+    let mut polled = Vec::new();
+    let mut next = 0;
+    let end = samples.last().unwrap().t_ns;
+    let mut t = samples[0].t_ns;
+    while t <= end {
+        while next + 1 < samples.len() && samples[next + 1].t_ns <= t {
+            next += 1;
+        }
+        polled.push(ImuSample {
+            t_ns: t,
+            ..samples[next]
+        });
+        t += poll_ns;
+    }
+    let expected_duplicates = polled.len() - samples.len();
+    let (err, dropped) = final_error(&polled, &truth);
+    println!("clean {clean:.4} m, polled {err:.4} m, dropped {dropped} of {expected_duplicates}");
+    assert!(
+        dropped as usize >= expected_duplicates * 9 / 10,
+        "{dropped} of {expected_duplicates}"
+    );
+    assert!(err < clean + 0.02, "clean {clean} m, polled {err} m");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    /// Finite input of any size never gives a NaN or an error.
+    #[test]
+    fn finite_input_never_goes_bad(
+        rows in prop::collection::vec(
+            (1_i64..50_000_000, prop::array::uniform3(-40.0_f32..40.0), prop::array::uniform3(-160.0_f32..160.0)),
+            1..400,
+        )
+    ) {
+        let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
+        let mut t = 0_i64;
+        for (dt, g, a) in rows {
+            t += dt;
+            let e = dr.update(t, g, a).unwrap();
+            prop_assert!(e.position_m.iter().chain(&e.velocity_mps).all(|v| v.is_finite()));
+            for p in dr.covariances() {
+                prop_assert!(p.iter().all(|v| v.is_finite()));
+                prop_assert_eq!(p, p.transpose());
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore = "ten simulated minutes; run by .ci/run"]
+fn long_ten_minutes_of_rounds_with_smoothing() {
+    let sc = scenario::build(
+        "rounds",
+        &Options {
+            rounds: Some(130),
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    let out = simulate(&SimSpec::new(sc, 11));
+    assert!(out.imu.last().unwrap().t_s() > 540.0);
+    let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
+    let mut axes: [Vec<StepRecord<f32, 3>>; 3] = Default::default();
+    let mut dts = Vec::new();
+    for s in &out.imu {
+        let e = dr
+            .update(s.t_ns, f32x3(s.gyro_rad_s), f32x3(s.accel_mps2))
+            .unwrap();
+        if let Some(step) = dr.last_step() {
+            for (a, r) in axes.iter_mut().zip(step.axes) {
+                a.push(r);
+            }
+            dts.push(step.dt_s);
+        }
+        assert_ne!(e.status, Status::Duplicate);
+    }
+    let end = out.truth.last().unwrap().position_m;
+    let p = dr.estimate().position_m;
+    let err = (0..3)
+        .map(|i| (f64::from(p[i]) - end[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    println!("after ten minutes: {err:.4} m");
+    assert!(err < 0.1, "after ten minutes: {err} m");
+    for a in &mut axes {
+        smooth_axis(a, &dts).unwrap();
+        assert!(a.iter().all(|r| r.x.iter().all(|v| v.is_finite())));
+        let eig = a[a.len() / 2].p.symmetric_eigenvalues();
+        assert!(eig.iter().all(|&l| l >= -1e-9), "{eig}");
+    }
+}
