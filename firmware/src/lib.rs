@@ -12,6 +12,7 @@
 pub mod cli;
 pub mod commands;
 pub mod config;
+pub mod dead_reckoning;
 pub mod estimate;
 pub mod io;
 pub mod legacy;

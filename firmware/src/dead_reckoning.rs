@@ -1,0 +1,579 @@
+//! Offline dead reckoning over a recorded trace, and its score.
+//!
+//! [`run`] feeds every row of a [`Trace`] to one estimator — a lab `seed` preset
+//! ([`fusion_core::seed`]) or the default estimator ([`fusion_core::dead_reckoning`]) in 1-D,
+//! 2-D or 3-D, optionally followed by Rauch–Tung–Striebel smoothing (the filter records are
+//! kept in `Vec`s here; the backward pass is `fusion_core`'s) — and returns one
+//! [`Point`] per row plus the [`Metrics`] a lab report asks for: how far from the start the
+//! estimate ends, how far it got, the path length, the error as a percentage of the
+//! distance travelled, and, when a truth file is given, errors against it.
+//!
+//! `reckon replay` uses it; tests use it on the simulator's traces and on the lab's
+//! recordings.
+//!
+//! ```
+//! use host_sim::quick::{simulate, SimSpec};
+//! use host_sim::trace::Trace;
+//! use reckon::dead_reckoning::{run, Options};
+//!
+//! let out = simulate(&SimSpec::named("there-and-back", 3).unwrap());
+//! let trace = Trace { samples: out.imu, ..Trace::default() };
+//! let result = run(&trace, Some(&out.truth), &Options::default()).unwrap();
+//! assert_eq!(result.points.len(), trace.samples.len());
+//! // Back within a few centimetres of the start after 3.7 m of travel.
+//! assert!(result.metrics.back_at_start_error_m < 0.1, "{:?}", result.metrics);
+//! ```
+
+use std::fmt;
+
+use fusion_core::ahrs::{Ahrs, AhrsSettings};
+use fusion_core::dead_reckoning::{
+    Attitude, DeadReckoning, DeadReckoningSettings, Dims, EstimatorError, LevelledGyro, Planar,
+    Status, smooth_axis,
+};
+use fusion_core::kalman::KalmanError;
+use fusion_core::seed::{Seed, SeedDims, SeedSettings};
+use fusion_core::smoother::StepRecord;
+use host_sim::trace::{Trace, TruthSample};
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Which estimator to run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Estimator {
+    /// A lab preset.
+    Seed(SeedSettings<f32>),
+    /// The default estimator.
+    Default(DeadReckoningSettings),
+}
+
+/// The orientation source of the default estimator.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum AttitudeSource {
+    /// The project's AHRS (`fusion_core::ahrs`), fed the accelerometer only while the board
+    /// is unaccelerated.
+    #[default]
+    Ahrs,
+    /// Gyro integration levelled while unaccelerated (`fusion_core::dead_reckoning::LevelledGyro`).
+    LevelledGyro,
+    /// A board sliding on a table: tilt held, heading integrated
+    /// (`fusion_core::dead_reckoning::Planar`).
+    Planar,
+}
+
+/// What to run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// The estimator.
+    pub estimator: Estimator,
+    /// Smooth the default estimator's result (RTS). Ignored for seed presets, which the lab
+    /// ran forward only.
+    pub smooth: bool,
+    /// The default estimator's orientation source.
+    pub attitude: AttitudeSource,
+}
+
+impl Default for Options {
+    /// The default estimator in 3-D with datasheet noise, forward only.
+    fn default() -> Self {
+        Self {
+            estimator: Estimator::Default(DeadReckoningSettings::default()),
+            smooth: false,
+            attitude: AttitudeSource::Ahrs,
+        }
+    }
+}
+
+impl Options {
+    /// A seed preset with the lab's values in `dims`.
+    #[must_use]
+    pub fn seed(dims: SeedDims) -> Self {
+        Self {
+            estimator: Estimator::Seed(SeedSettings::new(dims)),
+            ..Self::default()
+        }
+    }
+
+    /// The default estimator in `dims`, smoothed or not.
+    #[must_use]
+    pub fn default_in(dims: Dims, smooth: bool) -> Self {
+        Self {
+            estimator: Estimator::Default(DeadReckoningSettings {
+                dims,
+                ..DeadReckoningSettings::default()
+            }),
+            smooth,
+            ..Self::default()
+        }
+    }
+
+    /// A short name for tables: `seed 1-D x`, `default 3-D`, `default 2-D + RTS`.
+    #[must_use]
+    pub fn label(&self) -> String {
+        match &self.estimator {
+            Estimator::Seed(s) => match s.dims {
+                SeedDims::One(axis) => format!("seed 1-D {}", ["x", "y", "z"][axis.index()]),
+                SeedDims::Two => "seed 2-D".into(),
+                SeedDims::Three => "seed 3-D".into(),
+            },
+            Estimator::Default(s) => {
+                let d = match s.dims {
+                    Dims::One => "1-D",
+                    Dims::Two => "2-D",
+                    Dims::Three => "3-D",
+                };
+                format!("default {d}{}", if self.smooth { " + RTS" } else { "" })
+            }
+        }
+    }
+}
+
+/// The estimate at one row of the trace.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Point {
+    /// Time, ns (the row's).
+    pub t_ns: i64,
+    /// Position, m, in the estimator's frame (ENU from the start for the default; the start
+    /// frame for seed presets).
+    pub position_m: [f64; 3],
+    /// Velocity, m/s, same frame.
+    pub velocity_mps: [f64; 3],
+    /// A zero-velocity update was applied at this row.
+    pub zero_velocity: bool,
+    /// The estimator judged the board unaccelerated (or was not navigating yet).
+    pub unaccelerated: bool,
+}
+
+/// Errors against a truth file (positions aligned on the start point and heading).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TruthErrors {
+    /// RMS position error over all rows, m.
+    pub rms_m: f64,
+    /// Largest position error, m.
+    pub max_m: f64,
+    /// Position error at the last row, m.
+    pub final_m: f64,
+    /// Largest vertical error, m.
+    pub max_z_m: f64,
+    /// Largest displacement from the start in the truth, m.
+    pub true_peak_displacement_m: f64,
+    /// Error of the estimated peak displacement against the true one, as a fraction of the
+    /// true one (0.01 = 1 %).
+    pub peak_displacement_error: f64,
+}
+
+/// The score of one run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Metrics {
+    /// Distance from the first to the last estimated position, m.
+    pub back_at_start_error_m: f64,
+    /// Largest distance of an estimated position from the first one, m.
+    pub peak_displacement_m: f64,
+    /// Length of the estimated path, m.
+    pub path_length_m: f64,
+    /// Distance really travelled, m: the truth file's path length, else the sidecar's
+    /// `ground_truth.distance_travelled_m`, else unknown.
+    pub distance_travelled_m: Option<f64>,
+    /// `back_at_start_error_m` as a percentage of `distance_travelled_m`.
+    pub error_pct_of_distance: Option<f64>,
+    /// Errors against the truth file, when one was given.
+    pub truth: Option<TruthErrors>,
+    /// Rows in the trace.
+    pub samples: usize,
+    /// Rows dropped as exact duplicates.
+    pub duplicates_dropped: u64,
+    /// Fraction of rows with a zero-velocity update.
+    pub zero_velocity_fraction: f64,
+}
+
+/// The result of [`run`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// What ran ([`Options::label`]).
+    pub label: String,
+    /// One point per row of the trace.
+    pub points: Vec<Point>,
+    /// The score.
+    pub metrics: Metrics,
+}
+
+/// Why a run failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunError {
+    /// An estimator refused a row.
+    Sample {
+        /// The trace file.
+        path: String,
+        /// 1-based line of the row in the CSV (the header is line 1).
+        line: usize,
+        /// Why.
+        error: EstimatorError,
+    },
+    /// The smoother failed.
+    Smoother(KalmanError),
+    /// The truth file does not have one row per trace row.
+    TruthLength {
+        /// Rows in the trace.
+        trace: usize,
+        /// Rows in the truth.
+        truth: usize,
+    },
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Sample { path, line, error } => write!(f, "{path}:{line}: {error}"),
+            Self::Smoother(e) => write!(f, "smoothing failed: {e}"),
+            Self::TruthLength { trace, truth } => write!(
+                f,
+                "the truth file has {truth} rows but the trace has {trace}"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// Runs `options` over `trace` and scores it (against `truth` when given: one row per trace
+/// row, as `<name>.truth.csv` holds).
+///
+/// # Errors
+/// A row the estimator refuses (the error names the file and line), a smoother failure, or a
+/// truth file of another length.
+pub fn run(
+    trace: &Trace,
+    truth: Option<&[TruthSample]>,
+    options: &Options,
+) -> Result<Run, RunError> {
+    if let Some(t) = truth
+        && t.len() != trace.samples.len()
+    {
+        return Err(RunError::TruthLength {
+            trace: trace.samples.len(),
+            truth: t.len(),
+        });
+    }
+    let (points, start_yaw, duplicates) = match options.estimator {
+        Estimator::Seed(s) => run_seed(trace, s)?,
+        Estimator::Default(s) => match options.attitude {
+            AttitudeSource::Ahrs => run_default(
+                trace,
+                DeadReckoning::with_attitude(s, Ahrs::new(AhrsSettings::default())),
+                options.smooth,
+            )?,
+            AttitudeSource::LevelledGyro => run_default(
+                trace,
+                DeadReckoning::with_attitude(s, LevelledGyro::default()),
+                options.smooth,
+            )?,
+            AttitudeSource::Planar => run_default(
+                trace,
+                DeadReckoning::with_attitude(s, Planar::default()),
+                options.smooth,
+            )?,
+        },
+    };
+    let metrics = score(trace, truth, &points, start_yaw, duplicates);
+    Ok(Run {
+        label: options.label(),
+        points,
+        metrics,
+    })
+}
+
+fn sample_error(trace: &Trace, row: usize, error: EstimatorError) -> RunError {
+    RunError::Sample {
+        path: trace.path.display().to_string(),
+        line: row + 2,
+        error,
+    }
+}
+
+fn f32x3(v: [f64; 3]) -> [f32; 3] {
+    v.map(|x| x as f32)
+}
+
+fn f64x3(v: [f32; 3]) -> [f64; 3] {
+    v.map(f64::from)
+}
+
+type Outcome = (Vec<Point>, f64, u64);
+
+fn run_seed(trace: &Trace, settings: SeedSettings<f32>) -> Result<Outcome, RunError> {
+    let mut seed = Seed::new(settings);
+    let mut points = Vec::with_capacity(trace.samples.len());
+    for (row, s) in trace.samples.iter().enumerate() {
+        let e = seed
+            .update(s.t_ns, f32x3(s.gyro_rad_s), f32x3(s.accel_mps2))
+            .map_err(|e| sample_error(trace, row, e))?;
+        points.push(Point {
+            t_ns: s.t_ns,
+            position_m: f64x3(e.position_m),
+            velocity_mps: f64x3(e.velocity_mps),
+            zero_velocity: false,
+            unaccelerated: false,
+        });
+    }
+    // The seed's frame is the board's own at the start: yaw 0 by definition.
+    Ok((points, 0.0, 0))
+}
+
+fn run_default<A: Attitude + Clone>(
+    trace: &Trace,
+    dr: DeadReckoning<A>,
+    smooth: bool,
+) -> Result<Outcome, RunError> {
+    if !smooth {
+        return pass(trace, dr, None, false);
+    }
+    // Offline: a first pass finds where the detector saw motion; the second treats the
+    // detector's window (which reacts late) before each of those samples as moving too, and
+    // keeps the records for the backward pass.
+    let lead_ns = (f64::from(dr.settings().zupt.window_s) * 0.5e9) as i64;
+    let (first, _, _) = pass(trace, dr.clone(), None, false)?;
+    let mut moving = vec![false; first.len()];
+    let mut next_moving_ns: Option<i64> = None;
+    for (k, p) in first.iter().enumerate().rev() {
+        if !p.unaccelerated {
+            next_moving_ns = Some(p.t_ns);
+        }
+        moving[k] = next_moving_ns.is_some_and(|t| t - p.t_ns <= lead_ns);
+    }
+    pass(trace, dr, Some(&moving), true)
+}
+
+/// One pass of the default estimator over the trace, with optional moving hints per row,
+/// smoothing the result when `smooth`.
+fn pass<A: Attitude>(
+    trace: &Trace,
+    mut dr: DeadReckoning<A>,
+    hints: Option<&[bool]>,
+    smooth: bool,
+) -> Result<Outcome, RunError> {
+    let n = trace.samples.len();
+    let mut points = Vec::with_capacity(n);
+    // For smoothing: per axis the records of every navigation step, the steps' dt, and for
+    // each row the index of the step that holds its estimate.
+    let mut records: [Vec<StepRecord<f32, 3>>; 3] = Default::default();
+    let mut dts = Vec::new();
+    let mut row_step: Vec<Option<usize>> = Vec::with_capacity(n);
+    let mut start_yaw = None;
+    for (row, s) in trace.samples.iter().enumerate() {
+        let hint = hints.is_some_and(|h| h[row]);
+        let e = dr
+            .update_with_hint(s.t_ns, f32x3(s.gyro_rad_s), f32x3(s.accel_mps2), hint)
+            .map_err(|e| sample_error(trace, row, e))?;
+        if e.status == Status::Navigating && start_yaw.is_none() {
+            let [w, x, y, z] = e.q_nb.map(f64::from);
+            start_yaw = Some(yaw_of(&UnitQuaternion::from_quaternion(
+                nalgebra::Quaternion::new(w, x, y, z),
+            )));
+        }
+        if smooth {
+            if let Some(step) = dr.last_step() {
+                for (axis, rec) in records.iter_mut().zip(step.axes) {
+                    axis.push(rec);
+                }
+                dts.push(step.dt_s);
+            }
+            row_step.push(dts.len().checked_sub(1));
+        }
+        points.push(Point {
+            t_ns: s.t_ns,
+            position_m: f64x3(e.position_m),
+            velocity_mps: f64x3(e.velocity_mps),
+            zero_velocity: e.still && e.status == Status::Navigating,
+            unaccelerated: e.unaccelerated || e.status != Status::Navigating,
+        });
+    }
+    if smooth {
+        for axis in &mut records {
+            smooth_axis(axis, &dts).map_err(RunError::Smoother)?;
+        }
+        for (point, step) in points.iter_mut().zip(&row_step) {
+            if let Some(k) = *step {
+                for (i, axis) in records.iter().enumerate() {
+                    point.position_m[i] = f64::from(axis[k].x[0]);
+                    point.velocity_mps[i] = f64::from(axis[k].x[1]);
+                }
+            }
+        }
+    }
+    Ok((points, start_yaw.unwrap_or(0.0), dr.duplicates_dropped()))
+}
+
+fn yaw_of(q: &UnitQuaternion<f64>) -> f64 {
+    // Heading of body x projected on the horizontal, from +x (east) towards +y (north).
+    let x = q * Vector3::x();
+    x.y.atan2(x.x)
+}
+
+fn norm(v: [f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn path_length(points: impl Iterator<Item = [f64; 3]>) -> f64 {
+    let mut total = 0.0;
+    let mut prev: Option<[f64; 3]> = None;
+    for p in points {
+        if let Some(q) = prev {
+            total += norm(sub(p, q));
+        }
+        prev = Some(p);
+    }
+    total
+}
+
+fn score(
+    trace: &Trace,
+    truth: Option<&[TruthSample]>,
+    points: &[Point],
+    start_yaw_rad: f64,
+    duplicates: u64,
+) -> Metrics {
+    let start = points.first().map_or([0.0; 3], |p| p.position_m);
+    let end = points.last().map_or([0.0; 3], |p| p.position_m);
+    let peak = points
+        .iter()
+        .map(|p| norm(sub(p.position_m, start)))
+        .fold(0.0, f64::max);
+    let truth_errors = truth.map(|t| truth_errors(t, points, start_yaw_rad));
+    let travelled = truth
+        .map(|t| path_length(t.iter().map(|s| s.position_m)))
+        .or_else(|| {
+            trace
+                .sidecar
+                .as_ref()
+                .and_then(|s| s.ground_truth.as_ref())
+                .and_then(|g| g.distance_travelled_m)
+        });
+    let back = norm(sub(end, start));
+    let zv = points.iter().filter(|p| p.zero_velocity).count();
+    Metrics {
+        back_at_start_error_m: back,
+        peak_displacement_m: peak,
+        path_length_m: path_length(points.iter().map(|p| p.position_m)),
+        distance_travelled_m: travelled,
+        error_pct_of_distance: travelled.filter(|d| *d > 0.0).map(|d| 100.0 * back / d),
+        truth: truth_errors,
+        samples: points.len(),
+        duplicates_dropped: duplicates,
+        zero_velocity_fraction: if points.is_empty() {
+            0.0
+        } else {
+            zv as f64 / points.len() as f64
+        },
+    }
+}
+
+/// Errors of `points` against `truth`, both taken from their first row, the estimate turned
+/// about z so that its start heading is the truth's (a heading the IMU alone cannot know).
+fn truth_errors(truth: &[TruthSample], points: &[Point], start_yaw_rad: f64) -> TruthErrors {
+    let Some(t0) = truth.first() else {
+        return TruthErrors::default();
+    };
+    let q0 = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        t0.q_nb[0], t0.q_nb[1], t0.q_nb[2], t0.q_nb[3],
+    ));
+    let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_of(&q0) - start_yaw_rad);
+    let e0 = points.first().map_or([0.0; 3], |p| p.position_m);
+    let mut sum2 = 0.0;
+    let mut max = 0.0_f64;
+    let mut max_z = 0.0_f64;
+    let mut last = 0.0;
+    let mut true_peak = 0.0_f64;
+    let mut est_peak = 0.0_f64;
+    for (t, p) in truth.iter().zip(points) {
+        let tp = Vector3::from(sub(t.position_m, t0.position_m));
+        let ep = turn * Vector3::from(sub(p.position_m, e0));
+        let err = ep - tp;
+        sum2 += err.norm_squared();
+        max = max.max(err.norm());
+        max_z = max_z.max(err.z.abs());
+        last = err.norm();
+        true_peak = true_peak.max(tp.norm());
+        est_peak = est_peak.max(ep.norm());
+    }
+    TruthErrors {
+        rms_m: (sum2 / truth.len().max(1) as f64).sqrt(),
+        max_m: max,
+        final_m: last,
+        max_z_m: max_z,
+        true_peak_displacement_m: true_peak,
+        peak_displacement_error: if true_peak > 0.0 {
+            (est_peak - true_peak) / true_peak
+        } else {
+            0.0
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use host_sim::trace::ImuSample;
+
+    fn still_trace(n: usize) -> Trace {
+        let samples = (0..n)
+            .map(|k| {
+                let wobble = if k % 2 == 0 { 1e-3 } else { -1e-3 };
+                ImuSample::new(
+                    k as i64 * 5_000_000,
+                    [wobble * 0.1, 0.0, 0.0],
+                    [wobble, 0.0, 9.80665],
+                )
+            })
+            .collect();
+        Trace {
+            samples,
+            ..Trace::default()
+        }
+    }
+
+    #[test]
+    fn a_still_trace_stays_at_the_start() {
+        let trace = still_trace(2000);
+        for options in [
+            Options::default(),
+            Options::default_in(Dims::Three, true),
+            Options::seed(SeedDims::Three),
+        ] {
+            let run = run(&trace, None, &options).unwrap();
+            assert!(
+                run.metrics.back_at_start_error_m < 1e-3,
+                "{}: {:?}",
+                run.label,
+                run.metrics
+            );
+            assert_eq!(run.points.len(), 2000);
+        }
+    }
+
+    #[test]
+    fn truth_of_another_length_is_an_error() {
+        let trace = still_trace(10);
+        let truth = vec![TruthSample::default(); 9];
+        let e = run(&trace, Some(&truth), &Options::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "the truth file has 9 rows but the trace has 10"
+        );
+    }
+
+    #[test]
+    fn labels_name_the_estimator() {
+        assert_eq!(Options::default().label(), "default 3-D");
+        assert_eq!(
+            Options::default_in(Dims::Two, true).label(),
+            "default 2-D + RTS"
+        );
+        assert_eq!(
+            Options::seed(SeedDims::One(fusion_core::seed::Axis::X)).label(),
+            "seed 1-D x"
+        );
+    }
+}
