@@ -893,6 +893,41 @@ mod tests {
     }
 
     #[test]
+    fn a_lasting_magnetic_change_is_trusted_after_the_timeout() {
+        let mut ahrs = Ahrs::new(AhrsSettings::default());
+        let g = Vector3::new(0.0, 0.0, G);
+        let m = Vector3::new(0.0, 20.0, -40.0);
+        for _ in 0..100 {
+            ahrs.update(Vector3::zeros(), g, Some(m), 0.01);
+        }
+        // Moved next to a steel desk: 40 % stronger and turned 30°, for good.
+        let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 30f32.to_radians());
+        let new_field = turn * m * 1.4;
+        let (mut rejected, mut recovered) = (0, false);
+        // 60 s: the bias estimate took up some of the turn and gives it back slowly (the
+        // loop's slow pole, k_i / k_p, is 25 s).
+        for _ in 0..6000 {
+            let f = ahrs.update(Vector3::zeros(), g, Some(new_field), 0.01);
+            if f.mag_ignored {
+                rejected += 1;
+            }
+            recovered |= f.mag_recovery;
+        }
+        assert!(recovered);
+        assert!(
+            (490..=510).contains(&rejected),
+            "ignored for the 5 s timeout: {rejected}"
+        );
+        // It follows the new field: the board now reads 30° clockwise of it (yaw −30°).
+        assert!((ahrs.euler().yaw_rad.to_degrees() + 30.0).abs() < 0.5, "{}", ahrs.euler().yaw_rad.to_degrees());
+        let f = ahrs.update(Vector3::zeros(), g, Some(new_field), 0.01);
+        assert!(
+            !f.mag_ignored && !f.mag_disturbed && !f.mag_recovery,
+            "{f:?}"
+        );
+    }
+
+    #[test]
     fn estimates_a_constant_gyro_bias() {
         let bias = Vector3::new(0.02, -0.03, 0.01);
         let mut ahrs = Ahrs::new(AhrsSettings::default());
