@@ -94,3 +94,29 @@ impl DelayNs for SimDelay {
         self.0.advance_ns(u64::from(ns));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn simulated_clock_is_shared_and_moves_only_when_advanced() {
+        let c = SimClock::simulated();
+        let d = c.clone();
+        assert_eq!(c.now_ns(), 0);
+        d.advance_ns(1_500);
+        c.delay().delay_us(2);
+        assert_eq!(c.now_ns(), 3_500);
+        assert!(!c.is_real_time());
+    }
+
+    #[test]
+    fn real_time_clock_follows_the_wall_clock_scaled() {
+        // At 1000× a simulated second passes in a real millisecond.
+        let c = SimClock::real_time(1000.0);
+        assert!(c.is_real_time());
+        let t0 = c.now_ns();
+        c.advance_ns(1_000_000_000);
+        assert!(c.now_ns() - t0 >= 1_000_000_000);
+    }
+}

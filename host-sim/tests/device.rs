@@ -35,7 +35,7 @@ fn wrong_address_is_not_acknowledged_and_logged() {
     let mut h = ideal();
     let nack = ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address);
     assert_eq!(h.write(0x69, &[0x00]), Err(nack));
-    assert_eq!(h.write(0x5C, &[0x0F]), Err(nack)); // LPS22HB is not modelled
+    assert_eq!(h.write(0x29, &[0x0F]), Err(nack)); // nothing there
     // The AK09916 is not on the host bus unless in pass-through.
     assert_eq!(h.write(AK, &[0x00]), Err(nack));
     let last = h.transactions().last().unwrap().clone();

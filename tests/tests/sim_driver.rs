@@ -102,3 +102,30 @@ fn sim_driver_fifo_captures_every_sample_for_a_minute() {
     assert_eq!(dropped, 0);
     assert!(samples >= total);
 }
+
+#[test]
+#[ignore = "30 simulated minutes; run with -- --ignored long_"]
+fn long_sim_driver_fifo_30_minutes_without_loss() {
+    let h = hat("stationary", &SensorErrors::datasheet(), 1900.0);
+    let mut delay = h.delay();
+    let clock = h.clock().clone();
+    let mut imu = Icm20948::new(h, Address::Default);
+    imu.init(&mut delay, &Config::default()).unwrap();
+    imu.enable_fifo().unwrap();
+    let mut buf = [0u8; FIFO_SIZE_BYTES];
+    let mut out = [Sample::default(); 64];
+    let mut total = 0u64;
+    for _ in 0..(30 * 60 * 10) {
+        clock.advance_ns(100_000_000);
+        let r = imu
+            .read_fifo_samples(&mut buf, &mut out, Some(0.1))
+            .unwrap();
+        assert!(!r.overflow);
+        total += r.packets as u64;
+    }
+    let rate = f64::from(imu.odr_hz());
+    assert!(
+        (total as f64 - 1800.0 * rate).abs() < 0.001 * 1800.0 * rate + 30.0,
+        "{total}"
+    );
+}

@@ -31,8 +31,9 @@
 //!
 //! Not modelled: the DMP, wake-on-motion, FSYNC, low-power duty cycling (LP_CONFIG),
 //! self-test responses, interrupt pin timing, BYTE_SW/GRP, I2C_MST_ODR_CONFIG with both
-//! sensors off. The bus answers at 0x68 only (and 0x0C in pass-through); other addresses,
-//! including the HAT's LPS22HB (0x5C) and SHTC3 (0x70), answer `NoAcknowledge(Address)`.
+//! sensors off. The bus also carries the HAT's LPS22HB barometer at 0x5C ([`lps22hb`]) and
+//! SHTC3 humidity sensor at 0x70 ([`shtc3`]); every other address (and the AK09916's 0x0C
+//! outside pass-through) answers `NoAcknowledge(Address)`.
 //!
 //! ```
 //! use embedded_hal::i2c::I2c;
@@ -49,14 +50,16 @@
 
 mod ak09916;
 mod icm20948;
+pub mod lps22hb;
 mod regs;
+pub mod shtc3;
 
 use embedded_hal::i2c::{ErrorKind, ErrorType, I2c, NoAcknowledgeSource, Operation};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 pub use icm20948::{FIFO_SIZE, GYRO_STARTUP_S, RESET_STARTUP_NS};
-pub use regs::{AK_ADDRESS, ICM_ADDRESS};
+pub use regs::{AK_ADDRESS, ICM_ADDRESS, LPS22HB_ADDRESS, SHTC3_ADDRESS};
 
 use crate::bus_timing::BusTiming;
 use crate::clock::{SimClock, SimDelay};
@@ -65,6 +68,8 @@ use crate::faults::{Fault, FaultPlan};
 use crate::motion::{State, Trajectory};
 use crate::sensor::SensorSim;
 use icm20948::{Icm, Note};
+use lps22hb::Lps22hb;
+use shtc3::{ReadGate, Shtc3};
 
 /// One operation of a logged transaction, with the bytes that went over the wire.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -146,6 +151,8 @@ pub struct SenseHat {
     mag_back_ns: Option<u64>,
     flip_rng: ChaCha8Rng,
     timing: Option<BusTiming>,
+    lps: Lps22hb,
+    shtc: Shtc3,
 }
 
 impl SenseHat {
@@ -180,6 +187,8 @@ impl SenseHat {
             mag_back_ns: None,
             flip_rng,
             timing: None,
+            lps: Lps22hb::new(),
+            shtc: Shtc3::new(),
         }
     }
 
@@ -367,6 +376,51 @@ impl SenseHat {
         }
     }
 
+    fn lps_transaction(&mut self, ops: &mut [Operation<'_>], now_ns: u64) {
+        let now_s = now_ns as f64 * 1e-9;
+        let sensor = &self.icm.sensor;
+        let env = |t: f64| {
+            (
+                sensor.truth(t).position_m.z,
+                sensor.errors().temperature.at(t),
+            )
+        };
+        self.lps.catch_up(now_s, &env);
+        for_segments(ops, |seg| match seg {
+            Segment::Write(bytes) => self.lps.write_segment(&bytes, now_s),
+            Segment::Read(buf) => self.lps.read_segment(buf),
+        });
+    }
+
+    fn shtc_transaction(
+        &mut self,
+        ops: &mut [Operation<'_>],
+        now_ns: u64,
+    ) -> Result<(), ErrorKind> {
+        let mut now_s = now_ns as f64 * 1e-9;
+        for op in ops.iter_mut() {
+            match op {
+                Operation::Write(bytes) => self.shtc.command(bytes, now_s),
+                Operation::Read(buf) => {
+                    match self.shtc.gate(now_s) {
+                        ReadGate::Ready => {}
+                        ReadGate::Nack => {
+                            return Err(ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address));
+                        }
+                        ReadGate::WaitUntil(t) => {
+                            // Clock stretching: the read waits for the result.
+                            self.clock.advance_ns(((t - now_s) * 1e9).ceil() as u64);
+                            now_s = t;
+                        }
+                    }
+                    let temp = self.icm.sensor.errors().temperature.at(self.shtc.ready_s());
+                    self.shtc.read(buf, temp);
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The transaction proper, after faults; `Err` for an absent device.
     fn execute(
         &mut self,
@@ -375,6 +429,13 @@ impl SenseHat {
         now_ns: u64,
     ) -> Result<(), ErrorKind> {
         let nack = ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address);
+        if address == LPS22HB_ADDRESS {
+            self.lps_transaction(ops, now_ns);
+            return Ok(());
+        }
+        if address == SHTC3_ADDRESS {
+            return self.shtc_transaction(ops, now_ns);
+        }
         let to_icm = address == self.address;
         let to_ak = address == AK_ADDRESS && self.icm.bypass() && self.icm.ak.present;
         if !(to_icm || to_ak) || (to_icm && now_ns < self.icm.unavailable_until_ns) {
@@ -420,6 +481,31 @@ impl SenseHat {
             i = j;
         }
         Ok(())
+    }
+}
+
+/// A run of adjacent writes (concatenated) or one read buffer.
+enum Segment<'a> {
+    Write(Vec<u8>),
+    Read(&'a mut [u8]),
+}
+
+/// Calls `f` per write segment (adjacent writes merged) and per read buffer.
+fn for_segments(ops: &mut [Operation<'_>], mut f: impl FnMut(Segment<'_>)) {
+    let mut pending: Option<Vec<u8>> = None;
+    for op in ops.iter_mut() {
+        match op {
+            Operation::Write(b) => pending.get_or_insert_with(Vec::new).extend_from_slice(b),
+            Operation::Read(buf) => {
+                if let Some(w) = pending.take() {
+                    f(Segment::Write(w));
+                }
+                f(Segment::Read(buf));
+            }
+        }
+    }
+    if let Some(w) = pending.take() {
+        f(Segment::Write(w));
     }
 }
 

@@ -11,8 +11,10 @@
 pub const ICM_ADDRESS: u8 = 0x68;
 /// AK09916 7-bit address on the auxiliary bus.
 pub const AK_ADDRESS: u8 = 0x0C;
-/// LPS22HB pressure sensor on the Sense HAT (B) (not modelled: it NACKs).
+/// LPS22HB pressure sensor on the Sense HAT (B).
 pub const LPS22HB_ADDRESS: u8 = 0x5C;
+/// SHTC3 humidity sensor on the Sense HAT (B).
+pub const SHTC3_ADDRESS: u8 = 0x70;
 
 /// `REG_BANK_SEL`, in every bank.
 pub const REG_BANK_SEL: u8 = 0x7F;
