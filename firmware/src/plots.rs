@@ -25,7 +25,7 @@ pub struct Series<'a> {
 /// A line chart.
 pub struct Chart<'a> {
     /// Title.
-    pub title: &'a str,
+    pub title: String,
     /// x-axis label (with unit).
     pub x_label: &'a str,
     /// y-axis label (with unit).
@@ -127,7 +127,7 @@ pub fn draw(chart: &Chart<'_>, path: &Path) -> anyhow::Result<()> {
     let err = |e: &dyn std::fmt::Display| anyhow::anyhow!("drawing {}: {e}", path.display());
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let mut c = ChartBuilder::on(&root)
-        .caption(chart.title, ("sans-serif", 24))
+        .caption(&chart.title, ("sans-serif", 24))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(70)
@@ -177,7 +177,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("p.png");
         let chart = Chart {
-            title: "position",
+            title: "position".into(),
             x_label: "t [s]",
             y_label: "x [m]",
             series: vec![

@@ -1,13 +1,386 @@
 //! `reckon replay`: run the estimators over a recorded trace and score them against ground truth.
 
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use fusion_core::dead_reckoning::Dims;
+use fusion_core::seed::SeedDims;
+use host_sim::trace::{Trace, TruthSample, read_truth, truth_path};
+
+use crate::dead_reckoning::{self, Options};
+use crate::estimate::Estimate;
+use crate::pipeline::Reading;
+use crate::pipeline::fusion::{Fusion, FusionSettings};
+use crate::plots::{self, AXIS_COLORS, Chart, Series, TRUTH_COLOR};
+use crate::score::{self, Score};
+use crate::stream::{EstimateWriter, Format};
+
+/// Which estimator family.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Model {
+    /// The project's estimator: AHRS attitude, Kalman filter per axis with a bias state,
+    /// zero-velocity updates.
+    #[default]
+    Default,
+    /// The lab's seed preset (what the course's Python did), for comparison.
+    Seed,
+}
+
 /// Arguments of `reckon replay`.
 #[derive(Debug, Clone, clap::Args)]
-pub struct ReplayArgs {}
+#[command(after_help = "\
+Examples:
+  reckon replay walk.csv --out walk-replay      # estimates.csv, position.png, trajectory.png
+  reckon replay walk.csv --dims 1 --model seed  # the lab's 1-D method, for comparison
+  reckon replay tab.csv --smooth --json         # one JSON object on stdout
+
+With NAME.truth.csv beside the trace (reckon record --sim writes one), the errors against it
+are scored and error_vs_distance.png is drawn; ground truth stated in NAME.json (real
+recordings) is compared as well.")]
+pub struct ReplayArgs {
+    /// The trace (canonical CSV; its sidecar NAME.json and truth NAME.truth.csv are read if
+    /// present).
+    pub trace: PathBuf,
+    /// Dead-reckoning dimensions: 1 (along body x), 2 (the plane, with yaw) or 3.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(1..=3))]
+    pub dims: u8,
+    /// Estimator.
+    #[arg(long, value_enum, default_value_t = Model::Default)]
+    pub model: Model,
+    /// Smooth the default estimator's result backwards (Rauch–Tung–Striebel).
+    #[arg(long)]
+    pub smooth: bool,
+    /// Print exactly one JSON object with the score on stdout (and nothing else there).
+    #[arg(long)]
+    pub json: bool,
+    /// Folder for estimates.csv and the plots (default: NAME-replay beside the trace).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Write no plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// The estimator options for these flags.
+#[must_use]
+pub fn options(dims: u8, model: Model, smooth: bool) -> Options {
+    match model {
+        Model::Default => Options::default_in(
+            match dims {
+                1 => Dims::One,
+                2 => Dims::Two,
+                _ => Dims::Three,
+            },
+            smooth,
+        ),
+        Model::Seed => Options::seed(match dims {
+            1 => SeedDims::One(fusion_core::seed::Axis::X),
+            2 => SeedDims::Two,
+            _ => SeedDims::Three,
+        }),
+    }
+}
+
+/// A replay: estimates per row and their score.
+#[derive(Debug, Clone)]
+pub struct Replay {
+    /// What ran.
+    pub label: String,
+    /// One estimate per row: position and velocity from the dead-reckoning run, attitude
+    /// from the AHRS as `reckon run` computes it.
+    pub estimates: Vec<Estimate>,
+    /// The score.
+    pub score: Score,
+    /// The truth, when the trace had a truth file.
+    pub truth: Option<Vec<TruthSample>>,
+    /// The dead-reckoning runner's own metrics (error as a percentage of the distance
+    /// travelled, duplicates dropped).
+    pub metrics: dead_reckoning::Metrics,
+}
+
+/// Runs the estimator over `trace` (with `truth` when given).
+///
+/// # Errors
+/// The estimator refuses a row (naming file and line), or the truth does not match.
+pub fn replay(
+    trace: &Trace,
+    truth: Option<Vec<TruthSample>>,
+    options: &Options,
+) -> anyhow::Result<Replay> {
+    let run = dead_reckoning::run(trace, truth.as_deref(), options)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut fusion = Fusion::new(FusionSettings {
+        use_mag: false,
+        simulated: trace.sidecar.as_ref().is_some_and(|s| {
+            s.ground_truth
+                .as_ref()
+                .and_then(|g| g.confidence.as_deref())
+                == Some("simulated")
+        }),
+    });
+    let t0 = trace.samples.first().map_or(0, |s| s.t_ns);
+    let mut estimates = Vec::with_capacity(trace.samples.len());
+    for (i, (s, p)) in trace.samples.iter().zip(&run.points).enumerate() {
+        fusion.update(&Reading {
+            sample: *s,
+            index: i as u64,
+            ..Reading::default()
+        });
+        let mut e = fusion.take();
+        e.seq = i as u32;
+        e.t_ns = u64::try_from(s.t_ns - t0).unwrap_or(0);
+        e.position_m = p.position_m.map(|v| v as f32);
+        e.velocity_mps = p.velocity_mps.map(|v| v as f32);
+        e.flags
+            .set(crate::estimate::Flags::STATIONARY, p.zero_velocity);
+        e.samples = i as u32 + 1;
+        estimates.push(e);
+    }
+    let stated = trace.sidecar.as_ref().and_then(|s| s.ground_truth.as_ref());
+    let score = score::score(&estimates, truth.as_deref(), stated);
+    Ok(Replay {
+        label: run.label,
+        estimates,
+        score,
+        truth,
+        metrics: run.metrics,
+    })
+}
+
+/// Writes estimates.csv and the plots into `dir`; returns the files written.
+///
+/// # Errors
+/// A file cannot be written (a missing font only skips the plots, with a warning).
+pub fn write_outputs(r: &Replay, dir: &Path, plots_too: bool) -> anyhow::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let csv = dir.join("estimates.csv");
+    let file =
+        std::fs::File::create(&csv).with_context(|| format!("cannot create {}", csv.display()))?;
+    let mut w = EstimateWriter::new(std::io::BufWriter::new(file), Format::Csv);
+    for e in &r.estimates {
+        w.write(e)
+            .with_context(|| format!("writing {}", csv.display()))?;
+    }
+    w.flush()
+        .with_context(|| format!("writing {}", csv.display()))?;
+    let mut written = vec![csv];
+    if !plots_too {
+        return Ok(written);
+    }
+    if let Err(e) = plots::ensure_font() {
+        eprintln!("reckon: warning: plots skipped: {e}");
+        return Ok(written);
+    }
+    let truth = r.truth.as_ref().map(|t| Truth::new(t));
+    for (name, chart) in [
+        ("position.png", position_chart(r, truth.as_ref())),
+        ("trajectory.png", trajectory_chart(r, truth.as_ref())),
+    ] {
+        let path = dir.join(name);
+        plots::draw(&chart, &path)?;
+        written.push(path);
+    }
+    if let Some(t) = &truth {
+        let path = dir.join("error_vs_distance.png");
+        plots::draw(&error_chart(r, t), &path)?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// Ground truth relative to its first row (where the estimates start).
+struct Truth<'a> {
+    rows: &'a [TruthSample],
+    origin: [f64; 3],
+    t0_ns: i64,
+}
+
+impl<'a> Truth<'a> {
+    fn new(rows: &'a [TruthSample]) -> Self {
+        let first = rows.first().copied().unwrap_or_default();
+        Self {
+            rows,
+            origin: first.position_m,
+            t0_ns: first.t_ns,
+        }
+    }
+
+    fn position(&self, s: &TruthSample) -> [f64; 3] {
+        std::array::from_fn(|i| s.position_m[i] - self.origin[i])
+    }
+}
+
+fn position_chart(r: &Replay, truth: Option<&Truth<'_>>) -> Chart<'static> {
+    let mut series = Vec::new();
+    for axis in 0..3 {
+        series.push(Series {
+            label: ["x (east) estimate", "y (north) estimate", "z (up) estimate"][axis],
+            points: r
+                .estimates
+                .iter()
+                .map(|e| (e.t_s(), f64::from(e.position_m[axis])))
+                .collect(),
+            color: AXIS_COLORS[axis],
+            dashed: false,
+        });
+        if let Some(t) = truth {
+            series.push(Series {
+                label: ["x truth", "y truth", "z truth"][axis],
+                points: t
+                    .rows
+                    .iter()
+                    .map(|s| ((s.t_ns - t.t0_ns) as f64 * 1e-9, t.position(s)[axis]))
+                    .collect(),
+                color: AXIS_COLORS[axis],
+                dashed: true,
+            });
+        }
+    }
+    Chart {
+        title: format!("position per axis ({})", r.label),
+        x_label: "t [s]",
+        y_label: "position [m]",
+        series,
+        equal_axes: false,
+    }
+}
+
+fn trajectory_chart(r: &Replay, truth: Option<&Truth<'_>>) -> Chart<'static> {
+    let mut series = vec![Series {
+        label: "estimate",
+        points: r
+            .estimates
+            .iter()
+            .map(|e| (f64::from(e.position_m[0]), f64::from(e.position_m[1])))
+            .collect(),
+        color: AXIS_COLORS[2],
+        dashed: false,
+    }];
+    if let Some(t) = truth {
+        series.push(Series {
+            label: "truth",
+            points: t
+                .rows
+                .iter()
+                .map(|s| {
+                    let p = t.position(s);
+                    (p[0], p[1])
+                })
+                .collect(),
+            color: TRUTH_COLOR,
+            dashed: true,
+        });
+    }
+    Chart {
+        title: format!("trajectory in the plane ({})", r.label),
+        x_label: "x (east) [m]",
+        y_label: "y (north) [m]",
+        series,
+        equal_axes: true,
+    }
+}
+
+fn error_chart(r: &Replay, t: &Truth<'_>) -> Chart<'static> {
+    let mut travelled = 0.0;
+    let mut prev: Option<[f64; 3]> = None;
+    let mut points = Vec::new();
+    for (e, s) in score::matched(&r.estimates, t.rows) {
+        let p = t.position(s);
+        if let Some(q) = prev {
+            travelled += (0..3).map(|i| (p[i] - q[i]).powi(2)).sum::<f64>().sqrt();
+        }
+        prev = Some(p);
+        let err = (0..3)
+            .map(|i| (f64::from(e.position_m[i]) - p[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        points.push((travelled, err));
+    }
+    Chart {
+        title: format!("position error against distance travelled ({})", r.label),
+        x_label: "distance travelled [m]",
+        y_label: "position error [m]",
+        series: vec![Series {
+            label: "|estimate - truth|",
+            points,
+            color: AXIS_COLORS[0],
+            dashed: false,
+        }],
+        equal_axes: false,
+    }
+}
+
+/// The JSON `--json` prints: the score plus what ran and the runner's extra metrics.
+#[must_use]
+pub fn json(r: &Replay) -> serde_json::Value {
+    let mut v = serde_json::to_value(&r.score).unwrap_or_default();
+    if let Some(o) = v.as_object_mut() {
+        o.insert("estimator".into(), r.label.clone().into());
+        o.insert(
+            "error_percent_of_distance".into(),
+            r.metrics.error_pct_of_distance.into(),
+        );
+        o.insert(
+            "duplicates_dropped".into(),
+            r.metrics.duplicates_dropped.into(),
+        );
+    }
+    v
+}
 
 /// Runs `reckon replay`.
 ///
 /// # Errors
-/// Always, until the command is implemented.
-pub fn run(_args: &ReplayArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`reckon replay` is not implemented yet")
+/// The trace cannot be read (naming file and line), the estimator fails, or writing fails.
+pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
+    let trace = Trace::load(&args.trace)?;
+    if trace.samples.is_empty() {
+        anyhow::bail!("{}: no samples", args.trace.display());
+    }
+    let tp = truth_path(&args.trace);
+    let truth = if tp.exists() {
+        Some(read_truth(&tp)?)
+    } else {
+        None
+    };
+    let opts = options(args.dims, args.model, args.smooth);
+    let r = replay(&trace, truth, &opts)?;
+    let dir = args.out.clone().unwrap_or_else(|| {
+        let mut d = args.trace.with_extension("").into_os_string();
+        d.push("-replay");
+        PathBuf::from(d)
+    });
+    let written = write_outputs(&r, &dir, !args.no_plots)?;
+    if args.json {
+        let mut out = std::io::stdout().lock();
+        serde_json::to_writer(&mut out, &json(&r))?;
+        writeln!(out)?;
+    } else {
+        let s = &r.score;
+        println!(
+            "{}: {} ({} samples, {:.2} s): ends {:.3} m from the start, peak {:.3} m, path {:.3} m; \
+             final roll {:.2}°, pitch {:.2}°, yaw {:.2}°",
+            args.trace.display(),
+            r.label,
+            s.samples,
+            s.duration_s,
+            s.final_distance_m,
+            s.max_displacement_m,
+            s.path_length_m,
+            s.final_roll_deg,
+            s.final_pitch_deg,
+            s.final_yaw_deg
+        );
+        if let Some(t) = &s.truth {
+            println!(
+                "  against the truth: final error {:.3} m, RMS {:.3} m, max {:.3} m",
+                t.final_error_m, t.rms_error_m, t.max_error_m
+            );
+        }
+    }
+    for w in &written {
+        eprintln!("reckon: wrote {}", w.display());
+    }
+    Ok(())
 }

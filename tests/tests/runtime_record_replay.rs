@@ -1,0 +1,166 @@
+//! `reckon record` of a simulated scenario, then `reckon replay` of the trace: the files are
+//! what they should be, and the replayed estimates reproduce the ground truth within the
+//! dead-reckoning issue's limits.
+
+use std::path::Path;
+
+use clap::Parser;
+use host_sim::trace::{Sidecar, Trace, read_truth, truth_path};
+use reckon::cli::{Cli, run};
+use reckon::commands::replay::{self, Model};
+
+fn reckon(args: &[&str]) -> anyhow::Result<()> {
+    let mut all = vec!["reckon"];
+    all.extend_from_slice(args);
+    run(Cli::try_parse_from(all)?)
+}
+
+#[test]
+#[expect(clippy::too_many_lines, reason = "one scenario, checked step by step")]
+fn runtime_record_then_replay_reproduces_the_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let name = dir.path().join("tab");
+    let name_s = name.to_str().unwrap();
+    reckon(&[
+        "record",
+        "--sim",
+        "there-and-back",
+        "--seed",
+        "2",
+        "--out",
+        name_s,
+        "--duration",
+        "20s",
+        "--note",
+        "6 ft there and back along x",
+    ])
+    .unwrap();
+
+    // Never overwritten unless told.
+    let e = reckon(&[
+        "record",
+        "--sim",
+        "stationary",
+        "--out",
+        name_s,
+        "--duration",
+        "1s",
+    ])
+    .unwrap_err();
+    assert!(format!("{e:#}").contains("exists"), "{e:#}");
+
+    let csv = dir.path().join("tab.csv");
+    let trace = Trace::load(&csv).unwrap();
+    let truth = read_truth(truth_path(&csv)).unwrap();
+    let odr = trace.sidecar.as_ref().unwrap().rate_hz.unwrap();
+    // The part's clock is off by up to ±9 %; the corrected rate is what timestamps use.
+    assert!((odr - 225.0).abs() < 225.0 * 0.09, "corrected ODR {odr}");
+    let period_ns = (trace.samples[1000].t_ns - trace.samples[0].t_ns) as f64 / 1000.0;
+    assert!((period_ns - 1e9 / odr).abs() < 1.0, "{period_ns} ns");
+    assert_eq!(trace.samples.len(), (20.0 * odr).ceil() as usize);
+    assert_eq!(truth.len(), trace.samples.len());
+    assert!(
+        trace
+            .samples
+            .iter()
+            .zip(&truth)
+            .all(|(s, t)| s.t_ns == t.t_ns)
+    );
+    assert!(trace.columns.mag && trace.columns.temp);
+
+    let side: &Sidecar = trace.sidecar.as_ref().unwrap();
+    assert_eq!(side.scenario.as_deref(), Some("there-and-back"));
+    assert_eq!(side.extra["status"], "complete");
+    assert_eq!(side.extra["note"], "6 ft there and back along x");
+    assert_eq!(side.extra["lost_samples"], 0);
+    assert_eq!(side.extra["software"]["name"], "reckon");
+    assert!(side.extra["output_data_rate_hz"]["timebase_correction_pll"].is_number());
+    assert!(side.extra["temperature_c"]["mean"].as_f64().unwrap() > 0.0);
+    assert!(side.extra["device"]["config"]["accel_range"].is_string());
+    let gt = side.ground_truth.as_ref().unwrap();
+    assert_eq!(gt.returns_to_start, Some(true));
+
+    // Replay: the default estimator, and the lab's seed preset for comparison.
+    let r = replay::replay(
+        &trace,
+        Some(truth.clone()),
+        &replay::options(3, Model::Default, false),
+    )
+    .unwrap();
+    let s = &r.score;
+    let t = s.truth.as_ref().unwrap();
+    eprintln!(
+        "default: final error {:.3} m, peak {:.3} m, rms {:.3} m",
+        t.final_error_m, s.max_displacement_m, t.rms_error_m
+    );
+    // The dead-reckoning issue: there-and-back (slow) back-at-start error within 12 cm,
+    // peak displacement within 3 % of 6 ft.
+    assert!(t.final_error_m <= 0.12, "{t:?}");
+    assert!(
+        (s.max_displacement_m - 1.8288).abs() <= 0.03 * 1.8288,
+        "{s:?}"
+    );
+    assert_eq!(s.samples, trace.samples.len());
+    assert!(s.final_tilt_deg.abs() < 3.0);
+
+    let seed =
+        replay::replay(&trace, Some(truth), &replay::options(1, Model::Seed, false)).unwrap();
+    assert_eq!(seed.score.samples, trace.samples.len());
+
+    // The files and the one JSON object.
+    let out = dir.path().join("replay");
+    let written = replay::write_outputs(&r, &out, true).unwrap();
+    assert!(written.iter().any(|p| p.ends_with("estimates.csv")));
+    let rows = std::fs::read_to_string(out.join("estimates.csv")).unwrap();
+    assert_eq!(rows.lines().count(), trace.samples.len() + 1);
+    let j = replay::json(&r);
+    for key in [
+        "samples",
+        "duration_s",
+        "final_position_m",
+        "final_distance_m",
+        "max_displacement_m",
+        "path_length_m",
+        "final_roll_deg",
+        "final_pitch_deg",
+        "final_yaw_deg",
+        "final_tilt_deg",
+    ] {
+        assert!(j.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(j["final_position_m"].as_array().unwrap().len(), 3);
+    assert!(j["truth"]["final_error_m"].is_number());
+    if reckon::plots::ensure_font().is_ok() {
+        for f in ["position.png", "trajectory.png", "error_vs_distance.png"] {
+            assert!(Path::new(&out.join(f)).exists(), "{f}");
+        }
+    }
+
+    // The command itself, end to end.
+    reckon(&[
+        "replay",
+        csv.to_str().unwrap(),
+        "--out",
+        dir.path().join("r2").to_str().unwrap(),
+        "--no-plots",
+        "--json",
+    ])
+    .unwrap();
+    assert!(dir.path().join("r2/estimates.csv").exists());
+}
+
+#[test]
+fn runtime_replay_names_file_and_line_of_a_bad_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("bad.csv");
+    std::fs::write(
+        &csv,
+        "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n0,0,0,0,0,0,9.8\n1,0,0,0,0,0\n",
+    )
+    .unwrap();
+    let e = reckon(&["replay", csv.to_str().unwrap(), "--no-plots"]).unwrap_err();
+    assert!(
+        format!("{e:#}").contains("bad.csv:3: expected 7 columns, found 6"),
+        "{e:#}"
+    );
+}
