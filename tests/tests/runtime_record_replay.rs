@@ -164,3 +164,32 @@ fn runtime_replay_names_file_and_line_of_a_bad_row() {
         "{e:#}"
     );
 }
+
+#[test]
+#[ignore = "needs the lab's shared data; run by .ci/run"]
+fn shared_replay_scores_every_lab_trace() {
+    let Some(dir) = reckon_tests::shared_dir() else {
+        panic!("RECKON_SHARED_DIR is not set and ../shared is missing");
+    };
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir.join("traces")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "csv") {
+            continue;
+        }
+        let trace = Trace::load(&path).unwrap();
+        let r = replay::replay(&trace, None, &replay::options(3, Model::Default, false))
+            .unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+        let j = replay::json(&r);
+        assert_eq!(j["samples"], trace.samples.len(), "{}", path.display());
+        assert!(
+            j["final_distance_m"].as_f64().unwrap().is_finite(),
+            "{}",
+            path.display()
+        );
+        // The sidecars state their ground truth; it is compared.
+        assert!(j.get("stated_truth").is_some(), "{}", path.display());
+        n += 1;
+    }
+    assert!(n >= 10, "{n} traces");
+}
