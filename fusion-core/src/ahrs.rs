@@ -919,7 +919,11 @@ mod tests {
             "ignored for the 5 s timeout: {rejected}"
         );
         // It follows the new field: the board now reads 30° clockwise of it (yaw −30°).
-        assert!((ahrs.euler().yaw_rad.to_degrees() + 30.0).abs() < 0.5, "{}", ahrs.euler().yaw_rad.to_degrees());
+        assert!(
+            (ahrs.euler().yaw_rad.to_degrees() + 30.0).abs() < 0.5,
+            "{}",
+            ahrs.euler().yaw_rad.to_degrees()
+        );
         let f = ahrs.update(Vector3::zeros(), g, Some(new_field), 0.01);
         assert!(
             !f.mag_ignored && !f.mag_disturbed && !f.mag_recovery,

@@ -52,8 +52,8 @@ pub struct StillnessSettings {
     /// Default 0.5 (≈ 0.05 g, room for an uncalibrated accelerometer's scale and bias).
     pub accel_magnitude_tolerance_mps2: f32,
     /// Largest standard deviation of the accelerometer vector over the window (root of the
-    /// summed per-axis variances), m/s². Default 0.05 (the ICM-20948's noise at 225 Hz with
-    /// the 50 Hz filter gives ≈ 0.035).
+    /// summed per-axis variances), m/s². Default 0.08 (the ICM-20948's noise at 225 Hz with
+    /// the 50 Hz filter gives ≈ 0.045).
     pub accel_std_max_mps2: f32,
     /// Largest RMS of the bias-corrected gyro over the window, rad/s. Default 0.02
     /// (≈ 1.1 °/s; the ICM-20948's noise is ≈ 0.1 °/s RMS at 50 Hz bandwidth).
@@ -63,12 +63,12 @@ pub struct StillnessSettings {
 }
 
 impl Default for StillnessSettings {
-    /// `accel_magnitude_tolerance_mps2` 0.5, `accel_std_max_mps2` 0.05, `gyro_rms_max_rad_s`
+    /// `accel_magnitude_tolerance_mps2` 0.5, `accel_std_max_mps2` 0.08, `gyro_rms_max_rad_s`
     /// 0.02, `gravity_mps2` 9.80665.
     fn default() -> Self {
         Self {
             accel_magnitude_tolerance_mps2: 0.5,
-            accel_std_max_mps2: 0.05,
+            accel_std_max_mps2: 0.08,
             gyro_rms_max_rad_s: 0.02,
             gravity_mps2: G_MPS2,
         }

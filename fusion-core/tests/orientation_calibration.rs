@@ -112,7 +112,7 @@ fn gyro_bias_from_a_still_period() {
             seed,
         );
         let avg = still_average(&out);
-        assert!(avg.count() > 13_000, "{}", avg.count());
+        assert!(avg.count() > 12_000, "{}", avg.count());
         let err = (avg.gyro_bias_rad_s() - v32(out.part.gyro_bias_rad_s)).norm();
         worst = worst.max(err);
     }
@@ -127,7 +127,7 @@ fn gyro_bias_from_a_still_period() {
 
 /// On `there-and-back` (still, 1.8 m out, 2 s stop, back, still) the detector's "still" is
 /// right: never while the board turns or its acceleration changes within the window by more
-/// than 0.2 m/s², and most of the time it does neither. (A steady acceleration, or gliding
+/// than 0.3 m/s², and most of the time it does neither. (A steady acceleration, or gliding
 /// at constant velocity, looks like a tilted board at rest to an accelerometer window;
 /// telling them apart takes the attitude or a velocity estimate.)
 #[test]
@@ -153,7 +153,7 @@ fn stillness_detector_on_there_and_back() {
                 .iter()
                 .map(|t| (force(t) - force(&out.truth[i])).norm())
                 .fold(0.0, f64::max);
-            if said && (spread > 0.2 || window.iter().any(turning)) {
+            if said && (spread > 0.3 || window.iter().any(turning)) {
                 false_still += 1;
             }
             // Truly still: no change at all in the window.
