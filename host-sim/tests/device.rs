@@ -418,3 +418,41 @@ fn ak09916_in_pass_through() {
     h.write_read(AK, &[AK_ST1], &mut b[..1]).unwrap();
     assert_eq!(b[0], 0x03, "DRDY | DOR");
 }
+
+#[test]
+fn ak09916_flags_magnetic_overflow() {
+    // |X| + |Y| + |Z| > 4912 µT sets HOFL in ST2.
+    let mut errors = SensorErrors::ideal();
+    errors.earth_field.enu_ut = [3000.0, 3000.0, 0.0];
+    let mut h = hat("stationary", &errors);
+    wake(&mut h);
+    wr(&mut h, INT_PIN_CFG, 0x02);
+    h.write(AK, &[AK_CNTL2, 0x01]).unwrap();
+    sleep_ms(&h, 9);
+    let mut st = [0; 9];
+    h.write_read(AK, &[AK_ST1], &mut st).unwrap();
+    assert_eq!(st[8] & 0x08, 0x08, "HOFL");
+    assert_eq!(i16::from_le_bytes([st[1], st[2]]), 20000, "3000 µT / 0.15");
+}
+
+#[test]
+fn real_time_clock_paces_the_chip() {
+    use host_sim::clock::SimClock;
+    use host_sim::device::SenseHat;
+    // At 100× real time, 40 ms of sleep on the wall clock are 4 simulated seconds.
+    let s =
+        host_sim::scenario::build("stationary", &host_sim::scenario::Options::default()).unwrap();
+    let mut h = SenseHat::with_clock(
+        s.trajectory,
+        &SensorErrors::ideal(),
+        1,
+        SimClock::real_time(100.0),
+    );
+    wr(&mut h, PWR_MGMT_1, 0x01);
+    start_fifo(&mut h, 0x1E);
+    std::thread::sleep(std::time::Duration::from_millis(40));
+    // At least (4 s − start-up) · 1125 Hz (the reset rate) were taken; the FIFO holds 512 B.
+    h.catch_up();
+    assert!(h.fifo_samples().0 >= 4400, "{:?}", h.fifo_samples());
+    assert_eq!(fifo_count(&mut h), 512);
+}
