@@ -9,6 +9,7 @@
 
 #![deny(unsafe_code, missing_docs)]
 
+pub mod allan;
 pub mod cli;
 pub mod commands;
 pub mod config;

@@ -1,13 +1,115 @@
-//! `reckon allan`: allan deviation of every axis of a stationary capture, with the noise parameters.
+//! `reckon allan`: Allan deviation of every axis of a stationary capture, with the noise
+//! parameters, plots, the Allan JSON and Kalibr's `imu.yaml`.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+
+use crate::allan::{Input, Options, Taus, analyze};
 
 /// Arguments of `reckon allan`.
 #[derive(Debug, Clone, clap::Args)]
-pub struct AllanArgs {}
+pub struct AllanArgs {
+    /// A trace in the canonical format (all six IMU axes, the magnetometer too when present)
+    /// or a text file with one number per line.
+    pub input: PathBuf,
+    /// Sample rate, Hz (default: from the trace's timestamps; required for a one-column file).
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f64>,
+    /// Taus: octave (1, 2, 4, … samples), decade (1, 2, 4, 10, 20, 40, …), all, or a
+    /// comma-separated list of seconds.
+    #[arg(long, default_value = "octave", value_name = "octave|decade|all|LIST")]
+    pub taus: Taus,
+    /// The one-column file holds phase (an integrated quantity: angle, time) rather than
+    /// rate samples.
+    #[arg(long)]
+    pub phase: bool,
+    /// Print exactly one JSON object (the Allan JSON) on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Folder for the plots (PNG and SVG), allan.json and imu.yaml (default: `<input
+    /// name>_allan` in the current folder).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
 
-/// Runs `reckon allan`.
+/// Parses the arguments of `reckon allan` (after the subcommand name), as the CLI does.
 ///
 /// # Errors
-/// Always, until the command is implemented.
-pub fn run(_args: &AllanArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`reckon allan` is not implemented yet")
+/// The arguments are invalid (the message is clap's).
+pub fn parse(args: &[&str]) -> Result<AllanArgs, clap::Error> {
+    #[derive(clap::Parser)]
+    #[command(name = "reckon allan")]
+    struct Wrapper {
+        #[command(flatten)]
+        args: AllanArgs,
+    }
+    <Wrapper as clap::Parser>::try_parse_from(
+        std::iter::once("reckon allan").chain(args.iter().copied()),
+    )
+    .map(|w| w.args)
+}
+
+/// Runs `reckon allan`, writing to stdout and stderr.
+///
+/// # Errors
+/// The input cannot be read (the error names the file and line) or the outputs cannot be
+/// written.
+pub fn run(args: &AllanArgs) -> anyhow::Result<()> {
+    run_to(
+        args,
+        &mut std::io::stdout().lock(),
+        &mut std::io::stderr().lock(),
+    )
+}
+
+/// The default output folder: `<stem>_allan` in the current folder.
+#[must_use]
+pub fn default_out_dir(input: &Path) -> PathBuf {
+    let stem = input
+        .file_stem()
+        .map_or_else(|| "input".into(), |s| s.to_string_lossy().into_owned());
+    PathBuf::from(format!("{stem}_allan"))
+}
+
+/// Runs `reckon allan` with its table (or JSON) on `out` and notes on `err`.
+///
+/// # Errors
+/// As [`run`].
+pub fn run_to(args: &AllanArgs, out: &mut dyn Write, err: &mut dyn Write) -> anyhow::Result<()> {
+    let input = Input::read(&args.input, args.rate, args.phase)?;
+    let options = Options {
+        taus: args.taus.clone(),
+        ..Options::default()
+    };
+    let report = analyze(input, &options);
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out_dir(&args.input));
+    let written = report.write_outputs(&dir)?;
+    if args.json {
+        for w in &report.warnings {
+            writeln!(err, "reckon allan: warning: {w}")?;
+        }
+        serde_json::to_writer(&mut *out, &report.to_json()).context("writing the JSON")?;
+        writeln!(out)?;
+    } else {
+        write!(out, "{}", report.table())?;
+    }
+    let names: Vec<String> = written
+        .iter()
+        .map(|p| {
+            p.file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+        })
+        .collect();
+    writeln!(
+        err,
+        "reckon allan: wrote {} in {}",
+        names.join(", "),
+        dir.display()
+    )?;
+    Ok(())
 }

@@ -20,14 +20,19 @@
 //!    samples (the ICM-20948's DLPF) bend the first taus away from −1/2; that part is not in
 //!    the run. `N` is the EDF-weighted mean of ln(σ·√τ) over every point of the curve in
 //!    the run's τ range.
-//! 3. The **flat minimum** is the lowest point at or after the white region's start;
-//!    `B` = `σ_min`/0.664. The flat range reported extends from it while segments have
-//!    |slope| ≤ 1/4. If the minimum is the last point, the curve is still falling:
-//!    `B` is then an upper bound and the fit is flagged [`Quality::NO_MINIMUM`].
-//! 4. The **random-walk region** is the longest run, after the minimum, of segments with
+//! 3. The **floor** `σ_min` is the lowest point at or after the white region's start among
+//!    those with at least [`MIN_FLOOR_EDF`] degrees of freedom (the last taus, with few, often
+//!    dip by chance), and `B` = `σ_min`/0.664. The flat range reported extends from it over
+//!    the thinned points where the curve, smoothed over three points, has a slope within
+//!    ±[`FLAT_TOLERANCE`]. If it spans less than [`MIN_FLAT_SPAN`] in
+//!    τ, the fit is flagged [`Quality::NO_FLAT_REGION`]: the minimum is then just where the
+//!    white-noise and random-walk lines cross, and `B` an upper bound. If no reliable point
+//!    follows the floor, the curve may still be falling: `B` is again an upper bound and the
+//!    fit is flagged [`Quality::NO_MINIMUM`] instead.
+//! 4. The **random-walk region** is the longest run, after the flat range, of segments with
 //!    slope in +1/2 ± [`SLOPE_TOLERANCE`] whose last point lies significantly above the
-//!    floor (its 1-σ lower confidence bound is above `σ_min`); `K` is the EDF-weighted mean of
-//!    ln(σ·√(3/τ)) over it.
+//!    flat range (its [`RISE_CONFIDENCE`] lower confidence bound is above the range's
+//!    EDF-weighted mean level); `K` is the EDF-weighted mean of ln(σ·√(3/τ)) over it.
 //! 5. A region that is missing sets a [`Quality`] flag. `N` then falls back to the highest
 //!    −1/2 line touching the curve (max σ√τ before the minimum) and `K` to `None`;
 //!    [`NoiseFit::random_walk_bound`] is always the strongest random walk the curve allows,
@@ -41,6 +46,17 @@ use super::ci;
 pub const SLOPE_TOLERANCE: f64 = 0.2;
 /// The flicker floor factor: `σ_min` = 0.664·B.
 pub const FLOOR_FACTOR: f64 = 0.664;
+/// Slopes within this distance of 0 count as flat.
+pub const FLAT_TOLERANCE: f64 = 0.25;
+/// Confidence with which the last point of a random-walk region must lie above the floor.
+pub const RISE_CONFIDENCE: f64 = 0.95;
+/// Narrowest flat region (ratio of its longest to shortest τ) counted as a bias-instability
+/// floor. A V-shaped minimum between a −1/2 and a +1/2 line looks flat over at most 4×,
+/// and noise can stretch that by an octave.
+pub const MIN_FLAT_SPAN: f64 = 16.0;
+/// Fewest equivalent degrees of freedom a point needs to be taken as the floor (about ±25 %
+/// at 1 σ; the last taus of a curve, with fewer, often dip by chance).
+pub const MIN_FLOOR_EDF: f64 = 10.0;
 /// Thinned points kept at most (τ spans 1.9^64 then, far beyond any capture).
 const MAX_THINNED: usize = 64;
 
@@ -73,11 +89,16 @@ impl Quality {
     pub const NO_RANDOM_WALK_REGION: Self = Self(4);
     /// Fewer than three points an octave apart.
     pub const TOO_FEW_POINTS: Self = Self(8);
+    /// The minimum is a narrow dip (flat over less than [`MIN_FLAT_SPAN`] in τ), as where
+    /// the white-noise and random-walk lines meet without a flicker floor between them:
+    /// `B` is then an upper bound.
+    pub const NO_FLAT_REGION: Self = Self(16);
 
-    const NAMES: [(Self, &'static str); 4] = [
+    const NAMES: [(Self, &'static str); 5] = [
         (Self::TOO_FEW_POINTS, "too_few_points"),
         (Self::NO_WHITE_NOISE_REGION, "no_white_noise_region"),
         (Self::NO_MINIMUM, "no_minimum"),
+        (Self::NO_FLAT_REGION, "no_flat_region"),
         (Self::NO_RANDOM_WALK_REGION, "no_random_walk_region"),
     ];
 
@@ -169,25 +190,44 @@ pub fn fit(curve: &[FitPoint]) -> Option<NoiseFit> {
     if t.len < 3 {
         quality |= Quality::TOO_FEW_POINTS;
     }
+    let segments = t.segments();
 
     // White-noise region, then the minimum at or after its start.
-    let white = longest_run(0, t.segments(), |s| {
-        (t.slope(s) + 0.5).abs() <= SLOPE_TOLERANCE
-    });
+    let white = longest_run(0, segments, |s| (t.slope(s) + 0.5).abs() <= SLOPE_TOLERANCE);
     let search_from = white.map_or(0, |(a, _)| t.kept[a]);
-    let i_min = (search_from..curve.len())
-        .filter(|&i| valid(&curve[i]))
-        .min_by(|&i, &j| curve[i].dev.total_cmp(&curve[j].dev))?;
+    let candidate = |i: usize| valid(&curve[i]) && curve[i].edf >= MIN_FLOOR_EDF;
+    let lowest = |ok: &dyn Fn(usize) -> bool| {
+        (search_from..curve.len())
+            .filter(|&i| ok(i))
+            .min_by(|&i, &j| curve[i].dev.total_cmp(&curve[j].dev))
+    };
+    let i_min = lowest(&candidate).or_else(|| lowest(&|i| valid(&curve[i])))?;
     let floor = curve[i_min].dev;
     let floor_tau_s = curve[i_min].tau_s;
-    if (i_min + 1..curve.len()).all(|i| !valid(&curve[i])) {
-        quality |= Quality::NO_MINIMUM;
+    // The flat range: from the thinned point nearest the minimum, while segments are flat.
+    let k_min = (0..t.len)
+        .min_by(|&a, &b| {
+            let d = |k: usize| (log(t.point(k).tau_s) - log(floor_tau_s)).abs();
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap_or(0);
+    let is_flat = |k: usize| t.centered_slope(k).abs() <= FLAT_TOLERANCE;
+    let (mut lo, mut hi) = (k_min, k_min);
+    while lo > 0 && is_flat(lo - 1) {
+        lo -= 1;
     }
-    // The first thinned point at or after the minimum.
-    let seg_min = t.kept[..t.len]
-        .iter()
-        .position(|&k| k >= i_min)
-        .unwrap_or(t.len - 1);
+    while hi + 1 < t.len && is_flat(hi + 1) {
+        hi += 1;
+    }
+    let flat_tau_s = (
+        t.point(lo).tau_s.min(floor_tau_s),
+        t.point(hi).tau_s.max(floor_tau_s),
+    );
+    if (i_min + 1..curve.len()).all(|i| !candidate(i)) {
+        quality |= Quality::NO_MINIMUM;
+    } else if flat_tau_s.1 / flat_tau_s.0 < MIN_FLAT_SPAN {
+        quality |= Quality::NO_FLAT_REGION;
+    }
 
     let (white_noise, white_noise_tau_s) = if let Some(run) = white {
         let range = t.tau_range(run);
@@ -203,7 +243,12 @@ pub fn fit(curve: &[FitPoint]) -> Option<NoiseFit> {
         (n, None)
     };
 
-    let (random_walk, random_walk_tau_s) = if let Some(run) = t.random_walk_run(seg_min, floor) {
+    // Random walk: after the flat range, rising clearly above its level (its EDF-weighted
+    // mean, so that a dip at the minimum does not make noise look like a rise).
+    let rw_from = hi;
+    let flat_level = weighted_log_mean(curve, flat_tau_s, |p| p.dev).max(floor);
+    let (random_walk, random_walk_tau_s) = if let Some(run) = t.random_walk_run(rw_from, flat_level)
+    {
         let range = t.tau_range(run);
         let k = weighted_log_mean(curve, range, |p| p.dev * sqrt(3.0 / p.tau_s));
         (Some(k), Some(range))
@@ -217,14 +262,13 @@ pub fn fit(curve: &[FitPoint]) -> Option<NoiseFit> {
         .map(|p| p.dev * sqrt(3.0 / p.tau_s))
         .fold(f64::INFINITY, f64::min);
 
-    let (lo, hi) = t.flat_range(seg_min);
     Some(NoiseFit {
         white_noise,
         white_noise_tau_s,
         bias_instability: floor / FLOOR_FACTOR,
         floor,
         floor_tau_s,
-        flat_tau_s: (lo.min(floor_tau_s), hi.max(floor_tau_s)),
+        flat_tau_s,
         random_walk,
         random_walk_tau_s,
         random_walk_bound,
@@ -276,32 +320,35 @@ impl<'a> Thinned<'a> {
         (log(b.dev) - log(a.dev)) / (log(b.tau_s) - log(a.tau_s))
     }
 
+    /// ln σ at thinned point `k`, averaged with its two neighbours (one at the ends), so a
+    /// single point that dips or peaks by chance does not break a flat range.
+    fn smoothed_ln_dev(&self, k: usize) -> f64 {
+        let (a, b) = (k.saturating_sub(1), (k + 1).min(self.len - 1));
+        (a..=b).map(|j| log(self.point(j).dev)).sum::<f64>() / (b - a + 1) as f64
+    }
+
+    /// Slope of the smoothed curve at thinned point `k`, over its two neighbours.
+    fn centered_slope(&self, k: usize) -> f64 {
+        let (a, b) = (k.saturating_sub(1), (k + 1).min(self.len - 1));
+        if a == b {
+            return 0.0;
+        }
+        let dt = log(self.point(b).tau_s) - log(self.point(a).tau_s);
+        (self.smoothed_ln_dev(b) - self.smoothed_ln_dev(a)) / dt
+    }
+
     /// τ range covered by the segments `first..=last`.
     fn tau_range(&self, (first, last): (usize, usize)) -> (f64, f64) {
         (self.point(first).tau_s, self.point(last + 1).tau_s)
     }
 
-    /// τ range around thinned point `k` over which segments stay within |slope| ≤ 1/4.
-    fn flat_range(&self, k: usize) -> (f64, f64) {
-        let flat = |s: usize| self.slope(s).abs() <= 0.25;
-        let mut lo = k;
-        while lo > 0 && flat(lo - 1) {
-            lo -= 1;
-        }
-        let mut hi = k;
-        while hi < self.segments() && flat(hi) {
-            hi += 1;
-        }
-        (self.point(lo).tau_s, self.point(hi).tau_s)
-    }
-
-    /// The longest run of +1/2 segments from thinned point `from` on whose last point is
-    /// clearly (1-σ lower bound) above `floor`.
+    /// The longest run of +1/2 segments from segment `from` on whose last point is clearly
+    /// above `floor` (its 95 % lower confidence bound is).
     fn random_walk_run(&self, from: usize, floor: f64) -> Option<(usize, usize)> {
         let rw = |s: usize| (self.slope(s) - 0.5).abs() <= SLOPE_TOLERANCE;
         let rises = |k: usize| {
             let p = self.point(k);
-            p.edf > 0.0 && ci::interval(p.dev, p.edf, ci::ONE_SIGMA).0 > floor
+            p.edf > 0.0 && ci::interval(p.dev, p.edf, RISE_CONFIDENCE).0 > floor
         };
         let mut best: Option<(usize, usize)> = None;
         let mut s = from;
@@ -380,14 +427,14 @@ mod tests {
             FitPoint {
                 tau_s: tau,
                 dev: sqrt(n * n / tau + flicker + k * k * tau / 3.0),
-                edf: 1e6 / f64::from(1_u32 << i),
+                edf: 1e9 / f64::from(1_u32 << i),
             }
         })
     }
 
     #[test]
     fn recovers_white_noise_and_random_walk_from_an_ideal_curve() {
-        let (n, b, k) = (1e-4, 2e-5, 1e-6);
+        let (n, b, k) = (1e-4, 2e-5, 2e-7);
         let curve = ideal(n, b, k);
         let fit = fit(&curve).unwrap();
         assert!(fit.quality.is_ok(), "{fit:?}");
@@ -420,5 +467,24 @@ mod tests {
         );
         assert!((fit.white_noise / 1e-3 - 1.0).abs() < 0.05);
         assert!(super::fit(&[]).is_none());
+    }
+
+    #[test]
+    fn a_v_shaped_minimum_is_not_a_flat_region() {
+        // White noise meeting a random walk at τ = √3·N/K ≈ 17 s, no flicker floor.
+        let fit = fit(&ideal(1e-4, 0.0, 1e-5)).unwrap();
+        assert!(fit.quality.contains(Quality::NO_FLAT_REGION), "{fit:?}");
+        assert!(
+            !fit.quality.contains(Quality::NO_RANDOM_WALK_REGION),
+            "{fit:?}"
+        );
+        assert!(
+            (fit.random_walk.unwrap() / 1e-5 - 1.0).abs() < 0.1,
+            "{fit:?}"
+        );
+        assert!((fit.white_noise / 1e-4 - 1.0).abs() < 0.1, "{fit:?}");
+        // With a floor two decades wide, the region is there.
+        let fit = super::fit(&ideal(1e-4, 2e-5, 2e-7)).unwrap();
+        assert!(fit.quality.is_ok(), "{fit:?}");
     }
 }

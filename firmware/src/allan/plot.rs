@@ -1,0 +1,453 @@
+//! The log-log Allan plots: one per sensor, its axes overlaid, with error bars, the fitted
+//! −1/2, flat and +1/2 lines, the noise regions shaded and labelled, and the breakpoints
+//! marked. PNG and SVG, drawn with plotters.
+//!
+//! Gyro curves are drawn in °/h and accelerometer curves in µg (the units these plots are
+//! usually read in); the JSON keeps SI units.
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use anyhow::{Context, anyhow};
+use plotters::coord::Shift;
+use plotters::coord::ranged1d::{Ranged, ValueFormatter};
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::input::Sensor;
+use super::json::NoiseJson;
+use super::report::{Axis, Report};
+use super::table::sig3;
+
+/// The `DejaVu Sans` font, committed with its licence (see `font/README.md`).
+const FONT: &[u8] = include_bytes!("font/DejaVuSans.ttf");
+const FAMILY: &str = "sans-serif";
+/// Plot size, pixels.
+const SIZE: (u32, u32) = (1280, 820);
+
+static REGISTER: Once = Once::new();
+
+fn register_font() {
+    REGISTER.call_once(|| {
+        // The bytes are a valid TrueType font (checked by the plot tests).
+        let _ = plotters::style::register_font(FAMILY, FontStyle::Normal, FONT);
+        let _ = plotters::style::register_font(FAMILY, FontStyle::Bold, FONT);
+    });
+}
+
+const AXIS_COLORS: [RGBColor; 3] = [
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(31, 119, 180),
+];
+
+/// How a sensor's curves are shown: scale from the JSON unit and the label.
+fn display(sensor: Sensor, phase: bool) -> (f64, &'static str, &'static str) {
+    match sensor {
+        Sensor::Gyro => (180.0 / std::f64::consts::PI * 3600.0, "°/h", "gyroscope"),
+        Sensor::Accel => (1e6 / host_sim::trace::G_MPS2, "µg", "accelerometer"),
+        Sensor::Mag => (1e3, "nT", "magnetometer"),
+        Sensor::Value if phase => (1.0, "value/s", "series"),
+        Sensor::Value => (1.0, "value", "series"),
+    }
+}
+
+/// Writes `<sensor>.png` and `<sensor>.svg` for every sensor of `report` into `dir`.
+///
+/// # Errors
+/// A file cannot be written.
+pub fn write_plots(report: &Report, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    register_font();
+    let mut written = Vec::new();
+    for sensor in [Sensor::Gyro, Sensor::Accel, Sensor::Mag, Sensor::Value] {
+        let axes: Vec<&Axis> = report
+            .axes
+            .iter()
+            .filter(|a| a.sensor == sensor && !a.curve.points.is_empty())
+            .collect();
+        if axes.is_empty() {
+            continue;
+        }
+        let png = dir.join(format!("{}.png", sensor.file_stem()));
+        let svg = dir.join(format!("{}.svg", sensor.file_stem()));
+        {
+            let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
+            draw(&root, report, sensor, &axes)
+                .with_context(|| format!("{}: cannot draw", png.display()))?;
+            root.present()
+                .map_err(|e| anyhow!("{}: cannot write: {e}", png.display()))?;
+        }
+        {
+            let root = SVGBackend::new(&svg, SIZE).into_drawing_area();
+            draw(&root, report, sensor, &axes)
+                .with_context(|| format!("{}: cannot draw", svg.display()))?;
+            root.present()
+                .map_err(|e| anyhow!("{}: cannot write: {e}", svg.display()))?;
+        }
+        written.push(png);
+        written.push(svg);
+    }
+    Ok(written)
+}
+
+/// A tick label: three significant digits without trailing zeros (`10`, `0.5`, `2e-5`).
+fn tick(v: f64) -> String {
+    let s = sig3(v);
+    match s.split_once('e') {
+        Some((mantissa, exp)) => {
+            let m = mantissa.trim_end_matches('0').trim_end_matches('.');
+            format!("{m}e{exp}")
+        }
+        None if s.contains('.') => s.trim_end_matches('0').trim_end_matches('.').to_owned(),
+        None => s,
+    }
+}
+
+/// Geometric mean (the middle on a log axis) of the values present.
+fn log_middle(values: impl Iterator<Item = f64>) -> Option<f64> {
+    let (mut s, mut n) = (0.0, 0.0);
+    for v in values.filter(|v| v.is_finite() && *v > 0.0) {
+        s += v.ln();
+        n += 1.0;
+    }
+    (n > 0.0).then(|| (s / n).exp())
+}
+
+type Chart<'a, DB, X, Y> = ChartContext<'a, DB, Cartesian2d<X, Y>>;
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    report: &Report,
+    sensor: Sensor,
+    axes: &[&Axis],
+) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
+    let (scale, unit, what) = display(sensor, report.is_phase);
+    let json = report.to_json();
+    root.fill(&WHITE).map_err(err)?;
+
+    // Ranges over every point and bound.
+    let (mut t_lo, mut t_hi, mut y_lo, mut y_hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for a in axes {
+        for p in &a.curve.points {
+            t_lo = t_lo.min(p.point.tau_s);
+            t_hi = t_hi.max(p.point.tau_s);
+            let (lo, hi) = p.interval.unwrap_or((p.point.dev, p.point.dev));
+            y_lo = y_lo.min(lo.max(p.point.dev * 0.05) * scale);
+            y_hi = y_hi.max(hi.min(p.point.dev * 20.0) * scale);
+        }
+    }
+    let x_range = (t_lo / 1.6)..(t_hi * 1.6);
+    // Room at the top for the region labels, at the bottom for the legend.
+    let y_range = (y_lo / 4.0)..(y_hi * 6.0);
+
+    let title = format!(
+        "Allan deviation, {what}: {} ({} samples at {} Hz, {} min)",
+        report.file_name(),
+        report.samples,
+        sig3(report.rate_hz),
+        sig3(report.duration_s() / 60.0)
+    );
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (FAMILY, 26))
+        .margin(18)
+        .x_label_area_size(58)
+        .y_label_area_size(96)
+        .build_cartesian_2d(x_range.clone().log_scale(), y_range.clone().log_scale())
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("averaging time τ [s]")
+        .y_desc(format!("overlapping Allan deviation σ(τ) [{unit}]"))
+        .label_style((FAMILY, 17))
+        .axis_desc_style((FAMILY, 20))
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(200, 200, 200))
+        .draw()
+        .map_err(err)?;
+
+    let entries: Vec<Option<&NoiseJson>> = axes.iter().map(|a| json.noise.get(&a.name)).collect();
+    draw_regions(&mut chart, &entries, &x_range, &y_range).map_err(err)?;
+
+    // Fitted lines first, so the data are drawn over them.
+    for (i, entry) in entries.iter().enumerate() {
+        if let Some(e) = entry {
+            draw_fits(&mut chart, e, scale, (AXIS_COLORS[i % 3], i), &x_range).map_err(err)?;
+        }
+    }
+    for (i, (a, entry)) in axes.iter().zip(&entries).enumerate() {
+        let color = AXIS_COLORS[i % 3];
+        let pts: Vec<(f64, f64)> = a
+            .curve
+            .points
+            .iter()
+            .map(|p| (p.point.tau_s, p.point.dev * scale))
+            .collect();
+        let label = legend_label(&a.name, sensor, *entry);
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
+            .map_err(err)?
+            .label(label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+            });
+        chart
+            .draw_series(
+                pts.iter()
+                    .map(|&(x, y)| Circle::new((x, y), 3, color.filled())),
+            )
+            .map_err(err)?;
+        // Error bars: the confidence interval, with caps (equal widths on the log axis).
+        let bar = color.mix(0.7).stroke_width(1);
+        chart
+            .draw_series(a.curve.points.iter().filter_map(|p| {
+                let (lo, hi) = p.interval?;
+                let (t, lo, hi) = (p.point.tau_s, lo * scale, hi * scale);
+                let (l, r) = (t / 1.05, t * 1.05);
+                Some(PathElement::new(
+                    vec![(l, lo), (r, lo), (t, lo), (t, hi), (l, hi), (r, hi)],
+                    bar,
+                ))
+            }))
+            .map_err(err)?;
+    }
+
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .background_style(WHITE.mix(0.9))
+        .border_style(RGBColor(160, 160, 160))
+        .label_font((FAMILY, 17))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
+fn legend_label(name: &str, sensor: Sensor, e: Option<&NoiseJson>) -> String {
+    let Some(e) = e else {
+        return format!("{name}: constant");
+    };
+    let h = |key: &str, unit: &str| {
+        e.human
+            .get(key)
+            .map_or_else(|| "—".to_owned(), |v| format!("{} {unit}", sig3(*v)))
+    };
+    let body = match sensor {
+        Sensor::Gyro => format!(
+            "N {}   B {}   K {}",
+            h("white_noise_deg_sqrt_h", "°/√h"),
+            h("bias_instability_deg_h", "°/h"),
+            h("random_walk_deg_h_sqrt_h", "°/h/√h")
+        ),
+        Sensor::Accel => format!(
+            "N {}   B {}   K {}",
+            h("white_noise_m_s_sqrt_h", "m/s/√h"),
+            h("bias_instability_ug", "µg"),
+            h("random_walk_m_s_h_sqrt_h", "m/s/h/√h")
+        ),
+        Sensor::Mag | Sensor::Value => format!(
+            "N {}   B {}   K {}",
+            sig3(e.white_noise),
+            sig3(e.bias_instability),
+            e.random_walk.map_or_else(|| "—".to_owned(), sig3)
+        ),
+    };
+    let flag = if e.quality == "ok" {
+        String::new()
+    } else {
+        format!("   ({})", e.quality.replace('_', " ").replace(',', ", "))
+    };
+    format!("{name}:  {body}{flag}")
+}
+
+/// The −1/2 line (solid over its fitted range, dashed beyond), the floor, the +1/2 line,
+/// and the breakpoints where they cross.
+fn draw_fits<DB, X, Y>(
+    chart: &mut Chart<'_, DB, X, Y>,
+    e: &NoiseJson,
+    scale: f64,
+    (color, index): (RGBColor, usize),
+    x_range: &std::ops::Range<f64>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let floor = e.floor * scale;
+    let white = |t: f64| e.white_noise * scale / t.sqrt();
+    let walk = |k: f64, t: f64| k * scale * (t / 3.0).sqrt();
+    let dashed = color.mix(0.6).stroke_width(1);
+    // The fitted range: a broad translucent band under the data, like a highlighter.
+    let solid = color.mix(0.25).stroke_width(10);
+    let line = |f: &dyn Fn(f64) -> f64, a: f64, b: f64| {
+        let n = 24;
+        (0..=n)
+            .map(|i| {
+                let t = a * (b / a).powf(f64::from(i) / f64::from(n));
+                (t, f(t))
+            })
+            .collect::<Vec<_>>()
+    };
+    let w_break = e.breakpoints_tau_s.as_ref().map(|b| b.white_to_flat);
+    let r_break = e
+        .breakpoints_tau_s
+        .as_ref()
+        .and_then(|b| b.flat_to_random_walk);
+    // White noise: dashed from the left edge to the breakpoint, solid over the fit.
+    let w_end = w_break.unwrap_or(x_range.end).min(x_range.end);
+    chart.draw_series(DashedLineSeries::new(
+        line(&white, x_range.start, w_end),
+        6,
+        4,
+        dashed,
+    ))?;
+    if let Some([a, b]) = e.white_noise_fit_tau_s {
+        chart.draw_series(LineSeries::new(line(&white, a, b), solid))?;
+    }
+    // Floor: dashed between the breakpoints, solid over the flat range.
+    let f_start = w_break.unwrap_or(x_range.start).max(x_range.start);
+    let f_end = r_break.unwrap_or(x_range.end).min(x_range.end);
+    if f_start < f_end {
+        chart.draw_series(DashedLineSeries::new(
+            [(f_start, floor), (f_end, floor)],
+            6,
+            4,
+            dashed,
+        ))?;
+    }
+    if let Some([a, b]) = e.flat_tau_s {
+        chart.draw_series(LineSeries::new([(a, floor), (b, floor)], solid))?;
+    }
+    chart.draw_series(std::iter::once(
+        EmptyElement::at((e.floor_tau_s, floor))
+            + Rectangle::new([(-6, -6), (6, 6)], color.stroke_width(2)),
+    ))?;
+    // Random walk.
+    if let Some(k) = e.random_walk {
+        let start = r_break.unwrap_or(x_range.start).max(x_range.start);
+        let f = |t: f64| walk(k, t);
+        chart.draw_series(DashedLineSeries::new(
+            line(&f, start, x_range.end),
+            6,
+            4,
+            dashed,
+        ))?;
+        if let Some([a, b]) = e.random_walk_fit_tau_s {
+            chart.draw_series(LineSeries::new(line(&f, a, b), solid))?;
+        }
+    }
+    // Breakpoints: a diamond where the lines cross, labelled with its τ (each axis's label a
+    // little lower, so they do not overlap).
+    let label_drop = 1.12 * 1.22_f64.powi(index as i32);
+    for t in [w_break, r_break].into_iter().flatten() {
+        if !(x_range.start..x_range.end).contains(&t) {
+            continue;
+        }
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((t, floor)) + diamond(color),
+        ))?;
+        chart.draw_series(std::iter::once(Text::new(
+            format!("{} s", sig3(t)),
+            (t, floor / label_drop),
+            (FAMILY, 15)
+                .into_font()
+                .color(&color)
+                .pos(Pos::new(HPos::Center, VPos::Top)),
+        )))?;
+    }
+    Ok(())
+}
+
+fn diamond(color: RGBColor) -> Polygon<(i32, i32)> {
+    Polygon::new(vec![(0, -7), (7, 0), (0, 7), (-7, 0)], color.filled())
+}
+
+/// Shaded bands for the white-noise, flat and random-walk regions (from the median of the
+/// axes' breakpoints), labelled at the top.
+fn draw_regions<DB, X, Y>(
+    chart: &mut Chart<'_, DB, X, Y>,
+    entries: &[Option<&NoiseJson>],
+    x_range: &std::ops::Range<f64>,
+    y_range: &std::ops::Range<f64>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let present: Vec<&NoiseJson> = entries.iter().flatten().copied().collect();
+    if present.is_empty() {
+        return Ok(());
+    }
+    let clamp = |t: f64| t.clamp(x_range.start, x_range.end);
+    let w_break = log_middle(
+        present
+            .iter()
+            .filter(|e| e.white_noise_fit_tau_s.is_some())
+            .filter_map(|e| e.breakpoints_tau_s.as_ref().map(|b| b.white_to_flat)),
+    );
+    let rw: Vec<f64> = present
+        .iter()
+        .filter_map(|e| {
+            e.breakpoints_tau_s
+                .as_ref()
+                .and_then(|b| b.flat_to_random_walk)
+        })
+        .collect();
+    let r_break = if rw.len() * 2 >= present.len() {
+        log_middle(rw.into_iter())
+    } else {
+        None
+    };
+    let start = x_range.start;
+    let w_end = clamp(w_break.unwrap_or(start));
+    let r_start = clamp(r_break.unwrap_or(x_range.end).max(w_end));
+    let top = y_range.end;
+    let bottom = y_range.start;
+    let label_y = top / 1.7;
+    let bands = [
+        (
+            start,
+            w_end,
+            RGBColor(225, 236, 250),
+            "white noise (slope −½)",
+        ),
+        (
+            w_end,
+            r_start,
+            RGBColor(238, 238, 238),
+            "bias instability (flat)",
+        ),
+        (
+            r_start,
+            x_range.end,
+            RGBColor(252, 236, 222),
+            "random walk (slope +½)",
+        ),
+    ];
+    for (a, b, fill, text) in bands {
+        if b / a < 1.05 {
+            continue;
+        }
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(a, bottom), (b, top)],
+            fill.mix(0.6).filled(),
+        )))?;
+        let style = (FAMILY, 18)
+            .into_font()
+            .color(&RGBColor(70, 70, 70))
+            .pos(Pos::new(HPos::Center, VPos::Center));
+        chart.draw_series(std::iter::once(Text::new(
+            text,
+            ((a * b).sqrt(), label_y),
+            style,
+        )))?;
+    }
+    Ok(())
+}

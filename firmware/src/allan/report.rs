@@ -1,0 +1,267 @@
+//! One analysis: every axis's curve and noise fit, and what is made of them (the JSON, the
+//! table, Kalibr's `imu.yaml`, the filters' [`ImuNoise`]).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use fusion_core::allan::{NoiseFit, Statistic, ci, identify, phase::freq_to_phase_in_place};
+use fusion_core::noise::ImuNoise;
+
+use super::compute::{Curve, Taus, curve};
+use super::input::{Input, Sensor};
+use super::json::{AllanJson, NoiseJson, SeriesJson};
+
+/// How to analyse.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// The taus.
+    pub taus: Taus,
+    /// Confidence level of the intervals (default 1 σ, 0.6827).
+    pub confidence: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            taus: Taus::default(),
+            confidence: ci::ONE_SIGMA,
+        }
+    }
+}
+
+/// One axis's result.
+#[derive(Debug, Clone)]
+pub struct Axis {
+    /// Series name (`gyro_x`, ...).
+    pub name: String,
+    /// The sensor.
+    pub sensor: Sensor,
+    /// The overlapping Allan deviation curve.
+    pub curve: Curve,
+    /// The noise parameters, `None` if the curve is empty (a constant series).
+    pub fit: Option<NoiseFit>,
+}
+
+/// The analysis of one input.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// The input file.
+    pub path: PathBuf,
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Whether the rate was given (else from the timestamps).
+    pub rate_given: bool,
+    /// Samples per axis.
+    pub samples: usize,
+    /// The input held phase.
+    pub is_phase: bool,
+    /// The taus asked for.
+    pub taus: Taus,
+    /// Every axis, in input order.
+    pub axes: Vec<Axis>,
+    /// Warnings about the input.
+    pub warnings: Vec<String>,
+}
+
+/// Analyses every series of `input` (consuming it: each series is integrated to phase in
+/// place and freed once its curve is computed, so memory stays at the data's size).
+#[must_use]
+pub fn analyze(input: Input, options: &Options) -> Report {
+    let mut axes = Vec::with_capacity(input.series.len());
+    for series in input.series {
+        let mut phase = series.values;
+        if !input.is_phase {
+            phase.push(0.0);
+            freq_to_phase_in_place(&mut phase, input.rate_hz);
+        }
+        let c = curve(
+            &phase,
+            input.rate_hz,
+            Statistic::Oadev,
+            &options.taus,
+            options.confidence,
+        );
+        drop(phase);
+        let fit = identify::fit(&c.fit_points());
+        axes.push(Axis {
+            name: series.name,
+            sensor: series.sensor,
+            curve: c,
+            fit,
+        });
+    }
+    Report {
+        path: input.path,
+        rate_hz: input.rate_hz,
+        rate_given: input.rate_given,
+        samples: input.samples,
+        is_phase: input.is_phase,
+        taus: options.taus.clone(),
+        axes,
+        warnings: input.warnings,
+    }
+}
+
+impl Report {
+    /// Duration covered, s.
+    #[must_use]
+    pub fn duration_s(&self) -> f64 {
+        self.samples as f64 / self.rate_hz
+    }
+
+    /// The file name, for titles.
+    #[must_use]
+    pub fn file_name(&self) -> String {
+        self.path.file_name().map_or_else(
+            || self.path.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        )
+    }
+
+    /// The Allan JSON.
+    #[must_use]
+    pub fn to_json(&self) -> AllanJson {
+        let series = self
+            .axes
+            .iter()
+            .map(|a| {
+                let pts = &a.curve.points;
+                SeriesJson {
+                    name: a.name.clone(),
+                    unit: if a.sensor == Sensor::Value && self.is_phase {
+                        "value/s".to_owned()
+                    } else {
+                        a.sensor.unit().to_owned()
+                    },
+                    rate_hz: self.rate_hz,
+                    statistic: a.curve.statistic.name().to_owned(),
+                    tau_s: pts.iter().map(|p| p.point.tau_s).collect(),
+                    adev: pts.iter().map(|p| p.point.dev).collect(),
+                    adev_lo: pts.iter().map(|p| p.interval.map(|i| i.0)).collect(),
+                    adev_hi: pts.iter().map(|p| p.interval.map(|i| i.1)).collect(),
+                    n_terms: pts.iter().map(|p| p.point.n_terms).collect(),
+                    confidence: a.curve.confidence,
+                    edf: pts.iter().map(|p| p.edf).collect(),
+                    noise_alpha: pts.iter().map(|p| p.noise.alpha()).collect(),
+                }
+            })
+            .collect();
+        let noise: BTreeMap<String, NoiseJson> = self
+            .axes
+            .iter()
+            .filter_map(|a| {
+                let fit = a.fit.as_ref()?;
+                Some((a.name.clone(), NoiseJson::new(a.sensor, fit, self.is_phase)))
+            })
+            .collect();
+        AllanJson { series, noise }
+    }
+
+    /// The filters' noise parameters (see [`AllanJson::imu_noise`]), `None` for an input
+    /// that is not an IMU trace.
+    #[must_use]
+    pub fn imu_noise(&self) -> Option<ImuNoise> {
+        self.to_json().imu_noise().ok()
+    }
+
+    /// Kalibr's `imu.yaml`, `None` for an input that is not an IMU trace.
+    ///
+    /// Kalibr takes one value per sensor: the largest of the three axes (the conservative
+    /// choice). Where an axis has no random-walk region its bound is used, and a comment
+    /// says so.
+    #[must_use]
+    pub fn kalibr_yaml(&self) -> Option<String> {
+        let json = self.to_json();
+        let worst = |sensor: &str, f: &dyn Fn(&NoiseJson) -> f64| -> Option<f64> {
+            ["x", "y", "z"]
+                .iter()
+                .map(|a| json.noise.get(&format!("{sensor}_{a}")).map(f))
+                .try_fold(0.0_f64, |acc, v| v.map(|v| acc.max(v)))
+        };
+        let bounded = |sensor: &str| {
+            ["x", "y", "z"].iter().any(|a| {
+                json.noise
+                    .get(&format!("{sensor}_{a}"))
+                    .is_some_and(|e| e.random_walk.is_none())
+            })
+        };
+        let an = worst("accel", &|e| e.white_noise)?;
+        let ak = worst("accel", &NoiseJson::random_walk_or_bound)?;
+        let gn = worst("gyro", &|e| e.white_noise)?;
+        let gk = worst("gyro", &NoiseJson::random_walk_or_bound)?;
+        let note = |b: bool| {
+            if b {
+                "  # upper bound: no +1/2 region in this capture"
+            } else {
+                ""
+            }
+        };
+        let mut y = String::new();
+        let _ = writeln!(
+            y,
+            "# IMU noise for Kalibr, from `reckon allan {}` ({} samples at {:.3} Hz, {:.1} min).",
+            self.file_name(),
+            self.samples,
+            self.rate_hz,
+            self.duration_s() / 60.0
+        );
+        let _ = writeln!(
+            y,
+            "# The largest of the three axes; per-axis values and fitted ranges are in allan.json."
+        );
+        let _ = writeln!(y, "#Accelerometers");
+        let _ = writeln!(
+            y,
+            "accelerometer_noise_density: {an:.6e}  # [m/s^2/sqrt(Hz)] white noise (continuous time)"
+        );
+        let _ = writeln!(
+            y,
+            "accelerometer_random_walk: {ak:.6e}  # [m/s^3/sqrt(Hz)] bias random walk{}",
+            note(bounded("accel"))
+        );
+        let _ = writeln!(y, "#Gyroscopes");
+        let _ = writeln!(
+            y,
+            "gyroscope_noise_density: {gn:.6e}  # [rad/s/sqrt(Hz)] white noise (continuous time)"
+        );
+        let _ = writeln!(
+            y,
+            "gyroscope_random_walk: {gk:.6e}  # [rad/s^2/sqrt(Hz)] bias random walk{}",
+            note(bounded("gyro"))
+        );
+        let _ = writeln!(y, "rostopic: /imu0");
+        let _ = writeln!(y, "update_rate: {:.3}  # [Hz]", self.rate_hz);
+        Some(y)
+    }
+
+    /// The table `reckon allan` prints.
+    #[must_use]
+    pub fn table(&self) -> String {
+        super::table::render(self)
+    }
+
+    /// Writes `allan.json`, `imu.yaml` (for a trace) and the plots (PNG and SVG per sensor)
+    /// into `dir`, creating it. Returns the files written.
+    ///
+    /// # Errors
+    /// The folder or a file cannot be written, or a plot cannot be drawn.
+    pub fn write_outputs(&self, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
+        let mut written = Vec::new();
+        let json_path = dir.join("allan.json");
+        let text = serde_json::to_string_pretty(&self.to_json())?;
+        std::fs::write(&json_path, text + "\n")
+            .with_context(|| format!("{}: cannot write", json_path.display()))?;
+        written.push(json_path);
+        if let Some(yaml) = self.kalibr_yaml() {
+            let p = dir.join("imu.yaml");
+            std::fs::write(&p, yaml).with_context(|| format!("{}: cannot write", p.display()))?;
+            written.push(p);
+        }
+        written.extend(super::plot::write_plots(self, dir)?);
+        Ok(written)
+    }
+}

@@ -1,0 +1,374 @@
+//! `reckon allan` end to end on simulated traces and small files: the JSON on stdout, the
+//! files it writes, the table, and its errors.
+
+use std::path::{Path, PathBuf};
+
+use fusion_core::allan::{Statistic, phase::freq_to_phase_in_place, taus::TauSet};
+use host_sim::errors::SensorErrors;
+use host_sim::quick::{SimSpec, simulate};
+use host_sim::scenario::{self, Options};
+use host_sim::trace::Trace;
+use reckon::allan::AllanJson;
+use serde_json::Value;
+
+/// A stationary simulated trace of `seconds` (datasheet noise, constant temperature).
+fn still_trace(dir: &Path, name: &str, seconds: f64) -> PathBuf {
+    let opts = Options {
+        duration_s: Some(seconds),
+        ..Options::default()
+    };
+    let spec = SimSpec {
+        errors: SensorErrors::datasheet().at_constant_temperature(25.0),
+        ..SimSpec::new(scenario::build("stationary", &opts).unwrap(), 5)
+    };
+    simulate(&spec).write(dir, name, &spec).unwrap()
+}
+
+/// Runs `reckon allan <args>` and returns (stdout, stderr), or the error as `reckon` prints it.
+fn reckon_allan(args: &[&str]) -> Result<(String, String), String> {
+    assert_eq!(args[0], "allan");
+    let a = reckon::commands::allan::parse(&args[1..]).map_err(|e| e.to_string())?;
+    let (mut out, mut err) = (Vec::new(), Vec::new());
+    reckon::commands::allan::run_to(&a, &mut out, &mut err).map_err(|e| format!("{e:#}"))?;
+    Ok((
+        String::from_utf8(out).unwrap(),
+        String::from_utf8(err).unwrap(),
+    ))
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// PNG width and height from its IHDR chunk.
+fn png_size(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", path.display());
+    let be = |i: usize| u32::from_be_bytes(bytes[i..i + 4].try_into().unwrap());
+    (be(16), be(20))
+}
+
+/// `reckon allan TRACE --json --out DIR` on a 4-minute simulated trace: (stdout, stderr,
+/// trace, output folder).
+fn run_json(dir: &Path) -> (String, String, PathBuf, PathBuf) {
+    let csv = still_trace(dir, "still", 240.0);
+    let out_dir = dir.join("out");
+    let (stdout, stderr) = reckon_allan(&[
+        "allan",
+        csv.to_str().unwrap(),
+        "--json",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ])
+    .unwrap();
+    (stdout, stderr, csv, out_dir)
+}
+
+#[test]
+fn json_on_stdout_is_one_object_matching_an_independent_computation() {
+    let dir = tempfile::tempdir().unwrap();
+    let (stdout, stderr, csv, _) = run_json(dir.path());
+
+    // Exactly one JSON object, with the two top-level keys of the contract.
+    let values: Vec<Value> = serde_json::Deserializer::from_str(&stdout)
+        .into_iter()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    assert_eq!(values.len(), 1, "{stdout}");
+    let json = &values[0];
+    let keys: Vec<&String> = json.as_object().unwrap().keys().collect();
+    assert_eq!(keys, ["noise", "series"]);
+    assert!(stderr.contains("wrote allan.json"), "{stderr}");
+
+    let names: Vec<&str> = json["series"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z", "mag_x", "mag_y",
+            "mag_z"
+        ]
+    );
+
+    // gyro_y and accel_z recomputed from the trace with fusion-core directly.
+    let trace = Trace::load(&csv).unwrap();
+    let n = trace.samples.len();
+    let rate = (n - 1) as f64 / trace.duration_s();
+    for (index, name, pick) in [
+        (
+            1,
+            "gyro_y",
+            (|s: &host_sim::trace::ImuSample| s.gyro_rad_s[1]) as fn(&_) -> f64,
+        ),
+        (5, "accel_z", |s| s.accel_mps2[2]),
+    ] {
+        let series = &json["series"][index];
+        assert_eq!(series["name"], name);
+        assert_eq!(series["unit"], if index < 3 { "rad/s" } else { "m/s^2" });
+        assert!((series["rate_hz"].as_f64().unwrap() - rate).abs() < 1e-9 * rate);
+        let mut phase: Vec<f64> = trace.samples.iter().map(pick).collect();
+        phase.push(0.0);
+        freq_to_phase_in_place(&mut phase, rate);
+        let expected: Vec<_> = TauSet::Octave
+            .factors(phase.len())
+            .filter_map(|m| Statistic::Oadev.point(&phase, rate, m))
+            .collect();
+        let (tau, adev, lo, hi) = (
+            floats(&series["tau_s"]),
+            floats(&series["adev"]),
+            floats(&series["adev_lo"]),
+            floats(&series["adev_hi"]),
+        );
+        assert_eq!(tau.len(), expected.len());
+        for (i, p) in expected.iter().enumerate() {
+            assert_eq!(tau[i], p.tau_s);
+            assert!((adev[i] - p.dev).abs() <= 1e-12 * p.dev, "{name} {i}");
+            assert_eq!(series["n_terms"][i].as_u64().unwrap() as usize, p.n_terms);
+            assert!(lo[i] < adev[i] && adev[i] < hi[i], "{name} {i}");
+        }
+        let entry = &json["noise"][name];
+        for key in [
+            "white_noise",
+            "bias_instability",
+            "random_walk",
+            "units",
+            "quality",
+        ] {
+            assert!(entry.get(key).is_some(), "{name} lacks {key}");
+        }
+    }
+    assert_eq!(
+        json["noise"]["gyro_x"]["units"]["white_noise"],
+        "rad/s/sqrt(Hz)"
+    );
+    assert_eq!(
+        json["noise"]["accel_x"]["units"]["random_walk"],
+        "m/s^3/sqrt(Hz)"
+    );
+    assert!(json["noise"]["gyro_x"]["white_noise_deg_sqrt_h"].is_f64());
+    assert!(json["noise"]["accel_x"]["bias_instability_ug"].is_f64());
+}
+
+#[test]
+fn writes_the_json_kalibr_yaml_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let (stdout, _, csv, out_dir) = run_json(dir.path());
+    let json: Value = serde_json::from_str(&stdout).unwrap();
+    let trace = Trace::load(&csv).unwrap();
+    let rate = (trace.samples.len() - 1) as f64 / trace.duration_s();
+
+    // The same JSON, Kalibr's yaml, and readable plots.
+    let file: Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("allan.json")).unwrap())
+            .unwrap();
+    assert_eq!(file, json);
+    let parsed = AllanJson::read(&out_dir.join("allan.json")).unwrap();
+    let noise = parsed.imu_noise().unwrap();
+    let gx = &parsed.noise["gyro_x"];
+    assert_eq!(noise.gyro.noise_density[0], gx.white_noise as f32);
+    assert_eq!(noise.gyro.random_walk[0], gx.random_walk_or_bound() as f32);
+
+    let yaml = std::fs::read_to_string(out_dir.join("imu.yaml")).unwrap();
+    let field = |key: &str| -> f64 {
+        let line = yaml
+            .lines()
+            .find(|l| l.starts_with(&format!("{key}:")))
+            .unwrap_or_else(|| panic!("imu.yaml lacks {key}:\n{yaml}"));
+        line[key.len() + 1..]
+            .split('#')
+            .next()
+            .unwrap()
+            .trim()
+            .parse()
+            .unwrap()
+    };
+    let worst = |sensor: &str, f: &dyn Fn(&reckon::allan::NoiseJson) -> f64| {
+        ["x", "y", "z"]
+            .iter()
+            .map(|a| f(&parsed.noise[&format!("{sensor}_{a}")]))
+            .fold(0.0, f64::max)
+    };
+    let rel = |a: f64, b: f64| (a - b).abs() <= 1e-6 * b;
+    assert!(rel(
+        field("gyroscope_noise_density"),
+        worst("gyro", &|e| e.white_noise)
+    ));
+    assert!(rel(
+        field("accelerometer_noise_density"),
+        worst("accel", &|e| e.white_noise)
+    ));
+    assert!(rel(
+        field("gyroscope_random_walk"),
+        worst("gyro", &reckon::allan::NoiseJson::random_walk_or_bound)
+    ));
+    assert!(rel(
+        field("accelerometer_random_walk"),
+        worst("accel", &reckon::allan::NoiseJson::random_walk_or_bound)
+    ));
+    assert!((field("update_rate") - rate).abs() < 1e-3);
+
+    for sensor in ["gyro", "accel", "mag"] {
+        assert_eq!(
+            png_size(&out_dir.join(format!("{sensor}.png"))),
+            (1280, 820)
+        );
+        let svg = std::fs::read_to_string(out_dir.join(format!("{sensor}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg"), "{sensor}.svg");
+        assert!(
+            svg.contains("white noise (slope −½)"),
+            "{sensor}.svg has no region label"
+        );
+        assert!(
+            svg.contains(&format!("{sensor}_x:")),
+            "{sensor}.svg has no legend"
+        );
+    }
+}
+
+#[test]
+fn table_names_every_axis_with_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = still_trace(dir.path(), "short", 30.0);
+    let (stdout, _) = reckon_allan(&[
+        "allan",
+        csv.to_str().unwrap(),
+        "--taus",
+        "decade",
+        "--out",
+        dir.path().join("o").to_str().unwrap(),
+    ])
+    .unwrap();
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert!(lines[0].starts_with("reckon allan: short.csv:"), "{stdout}");
+    assert!(lines[0].contains("decade taus"), "{stdout}");
+    assert!(lines[1].starts_with("axis"), "{stdout}");
+    for (i, axis) in [
+        "gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z",
+    ]
+    .iter()
+    .enumerate()
+    {
+        assert!(lines[2 + i].starts_with(axis), "{stdout}");
+    }
+    assert!(
+        lines[2].contains("°/√h") && lines[2].contains("rad/s/√Hz"),
+        "{stdout}"
+    );
+    assert!(
+        lines[5].contains("m/s/√h") && lines[5].contains("µg"),
+        "{stdout}"
+    );
+    // 30 s is far too short to see the bias random walk.
+    assert!(lines[2].contains("no_random_walk_region"), "{stdout}");
+}
+
+#[test]
+fn one_column_files_need_a_rate_and_accept_phase() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("values.txt");
+    // The NBS14 1000-point set (NIST SP 1065): n₀ = 1234567890, nᵢ₊₁ = 16807·nᵢ mod 2³¹−1.
+    let mut n: u64 = 1_234_567_890;
+    let mut freq = Vec::new();
+    for _ in 0..1000 {
+        freq.push(n as f64 / 2_147_483_647.0);
+        n = n * 16_807 % 2_147_483_647;
+    }
+    let text: String = freq.iter().map(|v| v.to_string() + "\n").collect();
+    std::fs::write(&path, text).unwrap();
+    let p = path.to_str().unwrap();
+    let out = dir.path().join("o");
+    let o = out.to_str().unwrap();
+
+    let e = reckon_allan(&["allan", p, "--out", o]).unwrap_err();
+    assert!(e.contains("--rate"), "{e}");
+
+    let (stdout, _) = reckon_allan(&[
+        "allan", p, "--rate", "1", "--taus", "1,10,100", "--json", "--out", o,
+    ])
+    .unwrap();
+    let json: Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(json["series"][0]["name"], "value");
+    assert_eq!(floats(&json["series"][0]["tau_s"]), [1.0, 10.0, 100.0]);
+    // NIST SP 1065 Table 32: OADEV 0.2922319, 0.09159953, 0.03241343.
+    for (got, want) in floats(&json["series"][0]["adev"])
+        .iter()
+        .zip([0.2922319, 0.09159953, 0.03241343])
+    {
+        assert!((got - want).abs() < 1e-6 * want, "{got} vs {want}");
+    }
+    assert_eq!(
+        json["noise"]["value"]["units"]["white_noise"],
+        "value/sqrt(Hz)"
+    );
+    assert!(
+        !out.join("imu.yaml").exists(),
+        "no Kalibr file for a non-IMU series"
+    );
+    assert!(out.join("value.png").exists() && out.join("value.svg").exists());
+
+    // The same data as phase, [0, cumsum(y − ȳ)], gives the same deviations with --phase.
+    let mean = freq.iter().sum::<f64>() / 1000.0;
+    let mut x = 0.0;
+    let mut phase_text = String::from("0\n");
+    for y in &freq {
+        x += y - mean;
+        phase_text += &(x.to_string() + "\n");
+    }
+    let phase_path = dir.path().join("phase.txt");
+    std::fs::write(&phase_path, phase_text).unwrap();
+    let (stdout, _) = reckon_allan(&[
+        "allan",
+        phase_path.to_str().unwrap(),
+        "--rate",
+        "1",
+        "--phase",
+        "--taus",
+        "1,10,100",
+        "--json",
+        "--out",
+        o,
+    ])
+    .unwrap();
+    let json: Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(json["series"][0]["unit"], "value/s");
+    for (got, want) in floats(&json["series"][0]["adev"])
+        .iter()
+        .zip([0.2922319, 0.09159953, 0.03241343])
+    {
+        assert!((got - want).abs() < 1e-6 * want, "{got} vs {want}");
+    }
+}
+
+#[test]
+fn bad_input_is_an_error_naming_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("broken.csv");
+    let header = "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]";
+    std::fs::write(
+        &csv,
+        format!("{header}\n0,0,0,0,0,0,9.8\n5000000,0,0,0,0,0,9.8\n10000000,0,0,oops,0,0,9.8\n"),
+    )
+    .unwrap();
+    let out = dir.path().join("o");
+    let e = reckon_allan(&[
+        "allan",
+        csv.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+    .unwrap_err();
+    assert!(e.contains("broken.csv:4"), "{e}");
+    assert!(e.contains("\"oops\""), "{e}");
+    assert!(!out.exists(), "nothing written for a bad input");
+
+    let e = reckon_allan(&["allan", "x.csv", "--taus", "weekly"]).unwrap_err();
+    assert!(e.contains("weekly"), "{e}");
+}
