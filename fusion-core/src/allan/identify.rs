@@ -18,21 +18,21 @@
 //! 2. The **white-noise region** is the longest run of segments with slope in
 //!    −1/2 ± [`SLOPE_TOLERANCE`] (the earliest if several are as long). Low-pass filtered
 //!    samples (the ICM-20948's DLPF) bend the first taus away from −1/2; that part is not in
-//!    the run. `N` is the EDF-weighted mean of ln(σ·√τ) over every point of the curve in
-//!    the run's τ range.
+//!    the run. `N` is the mean of ln(σ·√τ) over the run's thinned points, one weight per
+//!    octave (the huge EDF of the shortest taus would otherwise pull the line towards the
+//!    filter's bend), after dropping end points more than [`FIT_TRIM`] off the line.
 //! 3. The **floor** `σ_min` is the lowest point at or after the white region's start among
 //!    those with at least [`MIN_FLOOR_EDF`] degrees of freedom (the last taus, with few, often
 //!    dip by chance), and `B` = `σ_min`/0.664. The flat range reported extends from it over
 //!    the thinned points where the curve, smoothed over three points, has a slope within
-//!    ±[`FLAT_TOLERANCE`]. If it spans less than [`MIN_FLAT_SPAN`] in
-//!    τ, the fit is flagged [`Quality::NO_FLAT_REGION`]: the minimum is then just where the
+//!    ±[`FLAT_TOLERANCE`]. If it spans less than [`MIN_FLAT_SPAN`] in τ, the fit is flagged [`Quality::NO_FLAT_REGION`]: the minimum is then just where the
 //!    white-noise and random-walk lines cross, and `B` an upper bound. If no reliable point
 //!    follows the floor, the curve may still be falling: `B` is again an upper bound and the
 //!    fit is flagged [`Quality::NO_MINIMUM`] instead.
 //! 4. The **random-walk region** is the longest run, after the flat range, of segments with
 //!    slope in +1/2 ± [`SLOPE_TOLERANCE`] whose last point lies significantly above the
 //!    flat range (its [`RISE_CONFIDENCE`] lower confidence bound is above the range's
-//!    EDF-weighted mean level); `K` is the EDF-weighted mean of ln(σ·√(3/τ)) over it.
+//!    EDF-weighted mean level); `K` is the mean of ln(σ·√(3/τ)) over it, fitted like `N`.
 //! 5. A region that is missing sets a [`Quality`] flag. `N` then falls back to the highest
 //!    −1/2 line touching the curve (max σ√τ before the minimum) and `K` to `None`;
 //!    [`NoiseFit::random_walk_bound`] is always the strongest random walk the curve allows,
@@ -46,6 +46,8 @@ use super::ci;
 pub const SLOPE_TOLERANCE: f64 = 0.2;
 /// The flicker floor factor: `σ_min` = 0.664·B.
 pub const FLOOR_FACTOR: f64 = 0.664;
+/// Largest distance (in ln σ, about 6 %) of a fitted line's end points from it.
+pub const FIT_TRIM: f64 = 0.06;
 /// Slopes within this distance of 0 count as flat.
 pub const FLAT_TOLERANCE: f64 = 0.25;
 /// Confidence with which the last point of a random-walk region must lie above the floor.
@@ -230,8 +232,7 @@ pub fn fit(curve: &[FitPoint]) -> Option<NoiseFit> {
     }
 
     let (white_noise, white_noise_tau_s) = if let Some(run) = white {
-        let range = t.tau_range(run);
-        let n = weighted_log_mean(curve, range, |p| p.dev * sqrt(p.tau_s));
+        let (n, range) = t.line_fit(run, |p| p.dev * sqrt(p.tau_s));
         (n, Some(range))
     } else {
         quality |= Quality::NO_WHITE_NOISE_REGION;
@@ -249,8 +250,7 @@ pub fn fit(curve: &[FitPoint]) -> Option<NoiseFit> {
     let flat_level = weighted_log_mean(curve, flat_tau_s, |p| p.dev).max(floor);
     let (random_walk, random_walk_tau_s) = if let Some(run) = t.random_walk_run(rw_from, flat_level)
     {
-        let range = t.tau_range(run);
-        let k = weighted_log_mean(curve, range, |p| p.dev * sqrt(3.0 / p.tau_s));
+        let (k, range) = t.line_fit(run, |p| p.dev * sqrt(3.0 / p.tau_s));
         (Some(k), Some(range))
     } else {
         quality |= Quality::NO_RANDOM_WALK_REGION;
@@ -337,9 +337,33 @@ impl<'a> Thinned<'a> {
         (self.smoothed_ln_dev(b) - self.smoothed_ln_dev(a)) / dt
     }
 
-    /// τ range covered by the segments `first..=last`.
-    fn tau_range(&self, (first, last): (usize, usize)) -> (f64, f64) {
-        (self.point(first).tau_s, self.point(last + 1).tau_s)
+    /// A line of fixed slope through the thinned points of segments `first..=last`: the mean
+    /// of ln f(p) over them, one weight per point (per octave), so the many degrees of
+    /// freedom of the shortest taus do not pull the line towards where a low-pass filter
+    /// bends the curve. End points more than [`FIT_TRIM`] off the line are dropped (while
+    /// two points remain) and the line refitted. Returns exp(mean) and the τ range used.
+    fn line_fit(
+        &self,
+        (first, last): (usize, usize),
+        f: impl Fn(&FitPoint) -> f64,
+    ) -> (f64, (f64, f64)) {
+        let ln = |k: usize| log(f(self.point(k)));
+        let (mut a, mut b) = (first, last + 1);
+        loop {
+            let mean = (a..=b).map(ln).sum::<f64>() / (b - a + 1) as f64;
+            if b - a < 2 {
+                return (exp(mean), (self.point(a).tau_s, self.point(b).tau_s));
+            }
+            let (ra, rb) = ((ln(a) - mean).abs(), (ln(b) - mean).abs());
+            if ra.max(rb) <= FIT_TRIM {
+                return (exp(mean), (self.point(a).tau_s, self.point(b).tau_s));
+            }
+            if ra >= rb {
+                a += 1;
+            } else {
+                b -= 1;
+            }
+        }
     }
 
     /// The longest run of +1/2 segments from segment `from` on whose last point is clearly
