@@ -233,7 +233,7 @@ impl DeadReckoningSettings {
     pub fn bias_random_walk(&self) -> [f32; 3] {
         let k_a = max3(self.noise.accel.random_walk);
         let tilt = crate::noise::G_MPS2 * max3(self.noise.gyro.noise_density);
-        let h = libm::hypotf(k_a, tilt);
+        let h = libm::sqrtf(k_a * k_a + tilt * tilt);
         [h, h, k_a]
     }
 
@@ -552,7 +552,7 @@ impl<A: Attitude> DeadReckoning<A> {
             * libm::sqrtf(TILT_ERROR_MEMORY_S);
         self.settings
             .bias_random_walk()
-            .map(|k| libm::hypotf(k, rot))
+            .map(|k| libm::sqrtf(k * k + rot * rot))
     }
 
     fn navigate(
@@ -584,6 +584,10 @@ impl<A: Attitude> DeadReckoning<A> {
         let b = Vector3::new(0.5 * dt_s * dt_s, dt_s, 0.0);
         let n_a = self.settings.accel_density();
         let k_b = self.bias_walk(w);
+        // Q = N_a²·(white-acceleration part) + K²·(bias-walk part), the parts shared by the
+        // three axes (process_noise::position_velocity_bias, split).
+        let q_accel = process_noise::position_velocity_bias(dt_s, n_a, 0.0);
+        let q_walk = process_noise::position_velocity_bias(dt_s, 0.0, 1.0);
         let mut axes = self.axes;
         for (i, kf) in axes.iter_mut().enumerate() {
             if unaccelerated {
@@ -591,7 +595,7 @@ impl<A: Attitude> DeadReckoning<A> {
                 x[2] += handoff[i];
                 kf.set_state(x)?;
             }
-            let q = process_noise::position_velocity_bias(dt_s, n_a, k_b[i]);
+            let q = q_accel + q_walk * (k_b[i] * k_b[i]);
             kf.predict_with_input(&f, &b, &Vector1::new(u[i]), &q)?;
         }
         let zero_velocity = unaccelerated && self.gate_zero_velocity(&mut axes, dt_s)?;
@@ -624,18 +628,22 @@ impl<A: Attitude> DeadReckoning<A> {
         axes: &mut [KalmanFilter<f32, 3>; 3],
         dt_s: f32,
     ) -> Result<bool, EstimatorError> {
-        let (h, r) = self.zupt_model();
-        let mut nis = 0.0;
-        for kf in axes.iter() {
-            nis += kf.innovation(&Vector1::new(0.0), &h, &r)?.nis;
-        }
+        // NIS of `v = 0` per axis: v² / (P_vv + R), with H = [0, 1, 0].
+        let r = self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps;
+        let nis: f32 = axes
+            .iter()
+            .map(|kf| {
+                let v = kf.state()[1];
+                v * v / (kf.covariance()[(1, 1)] + r)
+            })
+            .sum();
         if nis < self.settings.zupt_gate {
             return Ok(true);
         }
         let walk = self.settings.coast_velocity_walk_mps;
         let extra = Matrix3::from_diagonal(&Vector3::new(0.0, walk * walk * dt_s, 0.0));
         for kf in axes.iter_mut() {
-            kf.predict(&Matrix3::identity(), &extra)?;
+            kf.add_process_noise(&extra)?;
         }
         Ok(false)
     }

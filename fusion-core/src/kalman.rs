@@ -105,7 +105,21 @@ pub struct KalmanFilter<T: RealField + Copy, const N: usize> {
     p: SMatrix<T, N, N>,
 }
 
+/// True when every entry is finite. The sum is finite exactly then, unless finite entries
+/// are large enough to overflow it, which only the slow path has to sort out.
+#[inline]
 fn all_finite<T: RealField + Copy, const R: usize, const C: usize>(m: &SMatrix<T, R, C>) -> bool {
+    let mut sum = T::zero();
+    for v in m.iter() {
+        sum += *v;
+    }
+    sum.is_finite() || all_finite_slow(m)
+}
+
+#[cold]
+fn all_finite_slow<T: RealField + Copy, const R: usize, const C: usize>(
+    m: &SMatrix<T, R, C>,
+) -> bool {
     m.iter().all(|v| T::is_finite(v))
 }
 
@@ -298,22 +312,103 @@ impl<T: RealField + Copy, const N: usize> KalmanFilter<T, N> {
         r: &SMatrix<T, M, M>,
         gate: Option<T>,
     ) -> Result<Innovation<T, M>, KalmanError> {
+        if M == 1 {
+            // One measurement: S is a number, and the same Joseph form needs no factorisation.
+            let i =
+                self.update_scalar(z[0], &h.fixed_rows::<1>(0).into_owned(), r[(0, 0)], gate)?;
+            return Ok(Innovation {
+                residual: SVector::repeat(i.residual[0]),
+                covariance: SMatrix::repeat(i.covariance[(0, 0)]),
+                nis: i.nis,
+                accepted: i.accepted,
+            });
+        }
         let (mut innovation, chol) = self.innovation_and_factor(z, h, r)?;
         if gate.is_some_and(|g| innovation.nis > g) {
             innovation.accepted = false;
             return Ok(innovation);
         }
         // K = P Hᵀ S⁻¹, computed as (S⁻¹ H P)ᵀ since S and P are symmetric.
-        let k: SMatrix<T, N, M> = chol.solve(&(h * self.p)).transpose();
+        let hp = h * self.p;
+        let k: SMatrix<T, N, M> = chol.solve(&hp).transpose();
         let x = self.x + k * innovation.residual;
-        let i_kh = SMatrix::<T, N, N>::identity() - k * h;
-        let p = symmetrize(&(i_kh * self.p * i_kh.transpose() + k * r * k.transpose()));
+        // Joseph form (I − KH) P (I − KH)ᵀ + K R Kᵀ, each product by I − KH taken as a rank-M
+        // correction: A = (I − KH) P = P − K (H P), then A (I − KH)ᵀ = A − (A Hᵀ) Kᵀ.
+        let a = self.p - k * hp;
+        let p = symmetrize(&(a - (a * h.transpose()) * k.transpose() + k * r * k.transpose()));
         if !all_finite(&x) || !all_finite(&p) {
             return Err(KalmanError::NonFinite);
         }
         self.x = x;
         self.p = p;
         Ok(innovation)
+    }
+
+    /// Update with one scalar measurement `z = h x + v`, `v ~ N(0, r)`, in Joseph form, with an
+    /// optional NIS gate (as [`KalmanFilter::update_gated`], which calls this for `M = 1`).
+    ///
+    /// # Errors
+    /// [`KalmanError::NonFinite`] for a non-finite input or result,
+    /// [`KalmanError::NotPositiveDefinite`] if `S = h P hᵀ + r` is not positive.
+    pub fn update_scalar(
+        &mut self,
+        z: T,
+        h: &SMatrix<T, 1, N>,
+        r: T,
+        gate: Option<T>,
+    ) -> Result<Innovation<T, 1>, KalmanError> {
+        if !(z + r).is_finite() || !all_finite(h) {
+            return Err(KalmanError::NonFinite);
+        }
+        let hp = h * self.p;
+        let s = hp.dot(h) + r;
+        if !s.is_finite() {
+            return Err(KalmanError::NonFinite);
+        }
+        if s <= T::zero() {
+            return Err(KalmanError::NotPositiveDefinite);
+        }
+        let y = z - h.dot(&self.x.transpose());
+        let nis = y * y / s;
+        let mut innovation = Innovation {
+            residual: SVector::<T, 1>::new(y),
+            covariance: SMatrix::<T, 1, 1>::new(s),
+            nis,
+            accepted: true,
+        };
+        if !nis.is_finite() {
+            return Err(KalmanError::NonFinite);
+        }
+        if gate.is_some_and(|g| nis > g) {
+            innovation.accepted = false;
+            return Ok(innovation);
+        }
+        let k: SVector<T, N> = hp.transpose() / s;
+        let x = self.x + k * y;
+        // Joseph form as in `update_gated`: A = (I − k h) P, then A (I − k h)ᵀ + k r kᵀ.
+        let a = self.p - k * hp;
+        let ah = a * h.transpose();
+        let p = symmetrize(&(a - ah * k.transpose() + k * k.transpose() * r));
+        if !all_finite(&x) || !all_finite(&p) {
+            return Err(KalmanError::NonFinite);
+        }
+        self.x = x;
+        self.p = p;
+        Ok(innovation)
+    }
+
+    /// Adds `q` to the covariance (extra process noise without a transition, e.g. a velocity
+    /// uncertainty that grows while a measurement is refused).
+    ///
+    /// # Errors
+    /// [`KalmanError::NonFinite`] if `q` or the result is not finite.
+    pub fn add_process_noise(&mut self, q: &SMatrix<T, N, N>) -> Result<(), KalmanError> {
+        let p = symmetrize(&(self.p + q));
+        if !all_finite(&p) {
+            return Err(KalmanError::NonFinite);
+        }
+        self.p = p;
+        Ok(())
     }
 }
 
@@ -435,6 +530,34 @@ mod tests {
         }
         let eig = kf.covariance().symmetric_eigenvalues();
         assert!(eig.iter().all(|&l| l >= 0.0), "{eig}");
+    }
+
+    #[test]
+    fn sequential_scalar_updates_equal_one_joint_update() {
+        // Independent measurements (diagonal R) can be applied one at a time: the scalar
+        // path twice must give what the factorised two-row path gives at once.
+        let p0 = Matrix3::new(2.0, 0.3, 0.1, 0.3, 1.0, 0.2, 0.1, 0.2, 0.5);
+        let x0 = Vector3::new(0.1_f64, -0.2, 0.3);
+        let h = nalgebra::Matrix2x3::new(1.0, 0.0, 0.5, 0.0, 1.0, -1.0);
+        let z = Vector2::new(0.4, -0.1);
+        let r = Matrix2::new(0.3, 0.0, 0.0, 0.2);
+        let mut joint = KalmanFilter::new(x0, p0).unwrap();
+        joint.update(&z, &h, &r).unwrap();
+        let mut seq = KalmanFilter::new(x0, p0).unwrap();
+        for i in 0..2 {
+            seq.update_scalar(z[i], &h.fixed_rows::<1>(i).into_owned(), r[(i, i)], None)
+                .unwrap();
+        }
+        assert!((joint.state() - seq.state()).norm() < 1e-12);
+        assert!((joint.covariance() - seq.covariance()).norm() < 1e-12);
+        // Extra process noise adds to the covariance only.
+        let before = *seq.state();
+        seq.add_process_noise(&Matrix3::identity()).unwrap();
+        assert_eq!(*seq.state(), before);
+        assert!(
+            seq.add_process_noise(&(Matrix3::identity() * f64::NAN))
+                .is_err()
+        );
     }
 
     struct Cv(f64);
