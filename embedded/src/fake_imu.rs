@@ -1,7 +1,9 @@
 //! A tiny stand-in for the ICM-20948 on the bus, so the program exercises the real driver
 //! without hardware: it answers `WHO_AM_I = 0xEA`, runs slave-4 transfers to an AK09916
 //! (`WIA1 = 0x48`, `WIA2 = 0x09`), holds a board lying flat in its data registers, and
-//! streams that sample through its FIFO.
+//! streams that sample through its FIFO ([`FakeImu::new`]), or a board that is pushed back
+//! and forth along x with sensor noise ([`FakeImu::moving`]), so the estimators downstream
+//! take both their still and their moving paths.
 
 use embedded_hal::i2c::{ErrorKind, ErrorType, I2c, Operation};
 
@@ -18,6 +20,8 @@ const I2C_SLV4_DI: u8 = 0x17; // bank 3
 const PACKET: [u8; 12] = [0, 0, 0, 0, 0x20, 0, 0, 0, 0, 0, 0, 0];
 /// Packets "produced" between two FIFO reads.
 const PACKETS_PER_READ: u16 = 4;
+/// Samples per second of the default configuration (dividers 4: 1125 / 5 Hz).
+const RATE_HZ: u32 = 225;
 
 /// The fake chip: four banks of registers and a read pointer.
 pub struct FakeImu {
@@ -26,6 +30,12 @@ pub struct FakeImu {
     pointer: u8,
     fifo_bytes_left: u16,
     fifo_phase: usize,
+    /// The packet being read out of the FIFO.
+    packet: [u8; 12],
+    /// `Some(k)`: the FIFO streams the moving board, `k` = packets produced so far.
+    moving: Option<u32>,
+    /// Noise generator state (an LCG).
+    noise: u32,
 }
 
 impl FakeImu {
@@ -42,7 +52,56 @@ impl FakeImu {
             pointer: 0,
             fifo_bytes_left: 0,
             fifo_phase: 0,
+            packet: PACKET,
+            moving: None,
+            noise: 0x2545_f491,
         }
+    }
+
+    /// A board lying flat, pushed along x and back every 8 s: still 2 s, +0.5 m/s² for 1 s,
+    /// −0.5 m/s² for 1 s (it stops 0.5 m further on), then the mirror image back. It turns
+    /// about z (0.2 rad/s, then back) while it moves, the gyroscope has a 0.3 °/s offset, and
+    /// both sensors get white noise about the ICM-20948's at 225 Hz (2 mg and 0.11 °/s RMS).
+    pub fn moving() -> Self {
+        Self {
+            moving: Some(0),
+            ..Self::new()
+        }
+    }
+
+    /// The `k`-th packet of the moving board, at ±4 g (8192 LSB/g) and ±500 °/s
+    /// (65.5 LSB per °/s).
+    fn next_moving_packet(&mut self, k: u32) -> [u8; 12] {
+        // Within each 4 s half of the cycle: seconds 0-1 still, 2 accelerating, 3 braking.
+        let phase = k % (8 * RATE_HZ);
+        let sign = if phase < 4 * RATE_HZ { 1 } else { -1 };
+        // 0.5 m/s² = 418 LSB, 0.2 rad/s = 751 LSB, 0.3 °/s = 20 LSB.
+        let (ax, wz) = match (phase % (4 * RATE_HZ)) / RATE_HZ {
+            2 => (418, 751),
+            3 => (-418, -751),
+            _ => (0, 0),
+        };
+        let accel = [sign * ax, 0, 8192];
+        let gyro = [20, -20, sign * wz + 20];
+        let mut packet = [0; 12];
+        for (i, bytes) in packet.chunks_exact_mut(2).enumerate() {
+            let counts = if i < 3 {
+                accel[i] + self.noise_counts(28)
+            } else {
+                gyro[i - 3] + self.noise_counts(13)
+            };
+            bytes.copy_from_slice(&(counts as i16).to_be_bytes());
+        }
+        packet
+    }
+
+    /// Uniform noise in `-half..=half` counts (RMS `half / √3`).
+    fn noise_counts(&mut self, half: i32) -> i32 {
+        self.noise = self
+            .noise
+            .wrapping_mul(1_664_525)
+            .wrapping_add(1_013_904_223);
+        (self.noise >> 16) as i32 % (2 * half + 1) - half
     }
 
     fn write(&mut self, bytes: &[u8]) {
@@ -82,7 +141,13 @@ impl FakeImu {
             *b = match (self.bank, reg) {
                 (0, FIFO_R_W) => {
                     self.fifo_bytes_left = self.fifo_bytes_left.saturating_sub(1);
-                    let v = PACKET[self.fifo_phase];
+                    if self.fifo_phase == 0
+                        && let Some(k) = self.moving
+                    {
+                        self.packet = self.next_moving_packet(k);
+                        self.moving = Some(k.wrapping_add(1));
+                    }
+                    let v = self.packet[self.fifo_phase];
                     self.fifo_phase = (self.fifo_phase + 1) % PACKET.len();
                     v
                 }

@@ -1,21 +1,34 @@
-//! Links imu-driver and fusion-core on a Cortex-M4F and runs them on a sample loop, so a
-//! hidden `std` or `alloc` dependency fails the build and the footprint can be measured.
+//! The whole reckon pipeline on a Cortex-M4F: imu-driver's FIFO capture, the quaternion AHRS
+//! (with magnetometer) and the 3-D default dead-reckoning estimator, sample by sample.
 //!
-//! The IMU is a small fake on the bus ([`fake_imu`]), so the driver's real code paths run:
-//! bring-up, polled reads, FIFO capture and decoding, then tilt from fusion-core.
+//! It proves that imu-driver and fusion-core need neither `std` nor `alloc` (no allocator is
+//! linked: a hidden `Vec` or `Box` fails the link), and it is what the footprint figures in
+//! the README are measured on (`bash bench/footprint.sh`).
+//!
+//! The IMU is a small fake on the bus ([`fake_imu`]) moving like a board pushed back and forth,
+//! so the driver's real code paths run (bring-up, FIFO count/read/decode, a polled read for
+//! the magnetometer) and the estimators take their still and their moving branches.
+//!
+//! With `--features qemu` (run under `qemu-system-arm -M mps2-an386`) it paints the free
+//! stack first, runs [`QEMU_SECONDS`] of samples without waiting, then prints through
+//! semihosting how deep the stack went and what the estimator ended with, and exits.
 
 #![no_std]
 #![no_main]
 
 mod fake_imu;
+#[cfg(feature = "qemu")]
+mod stack;
 
 use core::hint::black_box;
 
 use cortex_m_rt::entry;
 use embedded_hal::delay::DelayNs;
-use fusion_core::tilt::roll_pitch_from_accel;
-use imu_driver::{Address, Config, Icm20948, Sample};
+use fusion_core::ahrs::{Ahrs, AhrsSettings};
+use fusion_core::dead_reckoning::{DeadReckoning, DeadReckoningSettings};
+use imu_driver::{Address, Config, Icm20948};
 use nalgebra::Vector3;
+#[cfg(not(feature = "qemu"))]
 use panic_halt as _;
 
 /// Busy-wait delay for a core clock of `CPU_HZ` (16 MHz: an STM32F4 on its internal
@@ -30,32 +43,62 @@ impl DelayNs for SpinDelay {
     }
 }
 
-/// FIFO packets read per loop: half the FIFO, so a late loop still loses nothing.
-const BATCH: usize = 21;
+/// FIFO packets read per loop: half the FIFO, so a late loop still loses nothing. They are
+/// decoded one at a time from the raw bytes (12 per packet) rather than into an array of
+/// decoded samples (88 bytes each).
+pub const BATCH: usize = 21;
+
+/// Seconds of sensor time the QEMU run processes before it reports.
+#[cfg(feature = "qemu")]
+pub const QEMU_SECONDS: u32 = 40;
 
 #[entry]
 fn main() -> ! {
+    #[cfg(feature = "qemu")]
+    stack::paint();
+
     let mut delay = SpinDelay;
-    let mut imu = Icm20948::new(fake_imu::FakeImu::new(), Address::Default);
+    let mut imu = Icm20948::new(fake_imu::FakeImu::moving(), Address::Default);
     if imu.init(&mut delay, &Config::default()).is_err() || imu.enable_fifo().is_err() {
         panic!("ICM-20948 bring-up failed");
     }
     let mut buf = [0_u8; BATCH * 12];
-    let mut samples = [Sample::default(); BATCH];
-    let period_s = imu.sample_period_s() as f32;
-    let mut t_s = 0.0_f32;
+    let decoder = imu.fifo_decoder();
+    let period_s = imu.sample_period_s();
+    let period_ns = period_s * 1e9;
+    let mut ahrs = Ahrs::new(AhrsSettings::default());
+    let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
+    let mut mag_ut = None;
+    let mut processed = 0_u32;
+    let mut still = 0_u32;
+    let mut max_x_m = 0.0_f32;
+
     loop {
+        // The magnetometer's latest field, by one polled read per loop (as `reckon run`).
         if let Ok(s) = imu.read_sample() {
-            let rp = roll_pitch_from_accel(&Vector3::from(s.accel_mps2));
-            black_box((rp, s.mag.map(|m| m.field_ut)));
+            mag_ut = s.mag.map(|m| Vector3::from(m.field_ut));
         }
-        if let Ok(read) = imu.read_fifo_samples(&mut buf, &mut samples, None) {
-            for s in &samples[..read.packets] {
-                t_s = s.index as f32 * period_s;
-                black_box(roll_pitch_from_accel(&Vector3::from(s.accel_mps2)));
+        if let Ok(read) = imu.read_fifo(&mut buf, None) {
+            for s in decoder.samples(&buf[..read.bytes], read.first_index) {
+                let t_ns = (s.index as f64 * period_ns) as i64;
+                let gyro = Vector3::from(s.gyro_rad_s);
+                let accel = Vector3::from(s.accel_mps2);
+                black_box(ahrs.update(gyro, accel, mag_ut, period_s as f32));
+                if let Ok(e) = dr.update(t_ns, s.gyro_rad_s, s.accel_mps2) {
+                    still += u32::from(e.still);
+                    max_x_m = max_x_m.max(e.position_m[0]);
+                    black_box(e);
+                }
+                processed += 1;
             }
         }
-        black_box(t_s);
+        black_box((ahrs.quaternion(), processed, still, max_x_m));
+
+        #[cfg(feature = "qemu")]
+        if processed >= QEMU_SECONDS * 225 {
+            stack::report(&ahrs, &dr, processed, still, max_x_m);
+        }
+        #[cfg(not(feature = "qemu"))]
         delay.delay_ms(20);
     }
 }
