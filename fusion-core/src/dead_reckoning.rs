@@ -23,6 +23,9 @@
 //! 7. while unaccelerated, `a` measures the bias (`b = a`, `R = N_a²/dt`); and if the filter's
 //!    velocity is consistent with zero (chi-square gate on the joint NIS of the three axes)
 //!    each axis is updated with the measurement `v = 0` (a zero-velocity update, ZUPT).
+//!    While moving, `a` is a weak measurement of the bias too (a hand-moved board's linear
+//!    acceleration, 0.3 m/s² RMS over 0.5 s: `R = σ²·τ/dt`), which matters only where the
+//!    filter knows its tilt to be poor.
 //!
 //! An IMU cannot tell a still board from one gliding at constant velocity: the gate is what
 //! keeps a glide from being stopped, and a velocity uncertainty that grows while a still-
@@ -42,13 +45,14 @@
 //! `Q` comes from [`ImuNoise`] (a `reckon allan --json` result, or [`ImuNoise::DATASHEET`])
 //! through [`process_noise::position_velocity_bias`]: the white acceleration noise `N_a` (the
 //! largest body axis) and a bias random walk `K` per axis with
-//! `K² = K_a² + (g·N_g)² + (g·ε·|ω|)²·3 s` horizontally and `K² = K_a² + (g·ε·|ω|)²·3 s`
-//! vertically: the accelerometer's own random walk `K_a`, the tilt random walk from the gyro's
-//! angle random walk `N_g` leaking gravity, and the tilt error that rotations at rate `|ω|`
-//! make from the gyro's scale and cross-axis error `ε`
+//! `K² = K_a² + (g·N_g)² + (g·ε·|ω|)²·3 s + (g·c·|Δω|)²·dt` horizontally (the same without
+//! the `N_g` term vertically): the accelerometer's own random walk `K_a`, the tilt random
+//! walk from the gyro's angle random walk `N_g` leaking gravity, the tilt error that rotations
+//! at rate `|ω|` make from the gyro's scale and cross-axis error `ε`
 //! ([`DeadReckoningSettings::gyro_scale_error`], systematic over a move, hence a 3 s
-//! correlation time). The initial bias variance is `B_a² + σ_level²`. Nothing is tuned per
-//! recording.
+//! correlation time), and the rotation the samples do not resolve, a fraction `c` of the rate
+//! change `|Δω|` between samples ([`DeadReckoningSettings::unresolved_rotation`]). The initial
+//! bias variance is `B_a² + σ_level²`. Nothing is tuned per recording.
 //!
 //! # Frames
 //! Body frame as printed on the HAT; navigation frame ENU with its origin where navigation
@@ -82,6 +86,8 @@
 mod attitude;
 
 pub use attitude::{Attitude, LevelledGyro, Planar};
+
+use core::ops::AddAssign as _;
 
 use nalgebra::{Matrix1, Matrix1x3, Matrix3, UnitQuaternion, Vector1, Vector3};
 
@@ -181,6 +187,19 @@ pub struct DeadReckoningSettings {
     /// accelerometer's white noise as its error). Default on: a glide or a stop then refines
     /// the bias, which is what bounds the vertical drift between stops.
     pub bias_from_unaccelerated: bool,
+    /// Fraction of the change of rate between two samples that becomes tilt error: the rate
+    /// is known only at the samples, so the angle turned in between is uncertain by up to a
+    /// quarter of `|Δω|·dt`. Default `1/(4√3)` ≈ 0.144 (uniform over that range). This is
+    /// what makes the filter distrust its tilt when a 10 Hz recording rocks.
+    pub unresolved_rotation: f32,
+    /// RMS linear acceleration of a board moved by hand, m/s². While it moves, the ENU
+    /// acceleration is also a weak measurement of the bias with this error (correlated over
+    /// [`DeadReckoningSettings::moving_accel_memory_s`]): it bounds the gravity leak where
+    /// the tilt is known to be poor, and does nothing where the tilt is good. Default
+    /// 0.3 m/s² (the lab's pushes); 0 turns it off.
+    pub moving_accel_sigma_mps2: f32,
+    /// Correlation time of that linear acceleration, s (how long a push lasts). Default 0.5.
+    pub moving_accel_memory_s: f32,
     /// Up to this many exact repeats of a sample in a row are dropped as a poller reading the
     /// sensor faster than it updates (the lab's pollers repeat a sample at most twice); a
     /// longer run is a signal that really is constant (a saturated axis, a noise-free
@@ -204,6 +223,9 @@ impl Default for DeadReckoningSettings {
             zupt_gate: 16.27,
             coast_velocity_walk_mps: 0.02,
             bias_from_unaccelerated: true,
+            moving_accel_sigma_mps2: 0.3,
+            unresolved_rotation: 0.144_337_57,
+            moving_accel_memory_s: 0.5,
             gyro_scale_error: 0.02,
             max_duplicates: 3,
             level_sigma_mps2: 0.005,
@@ -545,14 +567,16 @@ impl<A: Attitude> DeadReckoning<A> {
 
     /// Bias random-walk densities per ENU axis for a step turning at `w` rad/s: rotation turns
     /// the gyro's scale and cross-axis errors into tilt error, which leaks gravity.
-    fn bias_walk(&self, w: [f32; 3]) -> [f32; 3] {
+    fn bias_walk(&self, w: [f32; 3], dw_rad_s: f32, dt_s: f32) -> [f32; 3] {
         let rot = crate::noise::G_MPS2
             * self.settings.gyro_scale_error
             * Vector3::from(w).norm()
             * libm::sqrtf(TILT_ERROR_MEMORY_S);
+        let alias = crate::noise::G_MPS2 * self.settings.unresolved_rotation * dw_rad_s;
+        let extra = rot * rot + alias * alias * dt_s;
         self.settings
             .bias_random_walk()
-            .map(|k| libm::sqrtf(k * k + rot * rot))
+            .map(|k| libm::sqrtf(k * k + extra))
     }
 
     fn navigate(
@@ -570,23 +594,28 @@ impl<A: Attitude> DeadReckoning<A> {
         // Trapezoidal rate over the interval: second-order accurate, which matters when the
         // board turns between samples of a 10 Hz recording.
         let w_mid = [0, 1, 2].map(|i| 0.5 * (w[i] + self.w_prev[i]));
+        let dw = Vector3::from(w) - Vector3::from(self.w_prev);
         self.w_prev = w;
         let f_b = Vector3::from(accel_mps2);
-        let q_gyro =
-            self.attitude.q_nb() * UnitQuaternion::from_scaled_axis(Vector3::from(w_mid) * dt_s);
+        // Only a levelling step corrects the attitude beyond the gyro.
+        let q_gyro = unaccelerated.then(|| {
+            self.attitude.q_nb() * UnitQuaternion::from_scaled_axis(Vector3::from(w_mid) * dt_s)
+        });
         self.attitude.update(w_mid, accel_mps2, dt_s, unaccelerated);
         let a_nav = self.nav_accel(accel_mps2);
         // Whatever the attitude corrected on its own (levelling) moved gravity's leak out of
         // the acceleration; move it out of the bias estimate too, so the two never fight.
-        let handoff = a_nav - (q_gyro * f_b - Vector3::new(0.0, 0.0, self.gravity_mps2));
+        let handoff = q_gyro.map_or_else(Vector3::zeros, |q| {
+            a_nav - (q * f_b - Vector3::new(0.0, 0.0, self.gravity_mps2))
+        });
         let u = (a_nav + self.a_nav_prev) * 0.5;
         let f = transition(dt_s);
         let b = Vector3::new(0.5 * dt_s * dt_s, dt_s, 0.0);
         let n_a = self.settings.accel_density();
-        let k_b = self.bias_walk(w);
+        let k_b = self.bias_walk(w, dw.norm(), dt_s);
         // Q = N_a²·(white-acceleration part) + K²·(bias-walk part), the parts shared by the
         // three axes (process_noise::position_velocity_bias, split).
-        let q_accel = process_noise::position_velocity_bias(dt_s, n_a, 0.0);
+        let q_accel = process_noise::white_noise_acceleration(dt_s, n_a);
         let q_walk = process_noise::position_velocity_bias(dt_s, 0.0, 1.0);
         let mut axes = self.axes;
         for (i, kf) in axes.iter_mut().enumerate() {
@@ -595,7 +624,8 @@ impl<A: Attitude> DeadReckoning<A> {
                 x[2] += handoff[i];
                 kf.set_state(x)?;
             }
-            let q = q_accel + q_walk * (k_b[i] * k_b[i]);
+            let mut q = q_walk * (k_b[i] * k_b[i]);
+            q.fixed_view_mut::<2, 2>(0, 0).add_assign(&q_accel);
             kf.predict_with_input(&f, &b, &Vector1::new(u[i]), &q)?;
         }
         let zero_velocity = unaccelerated && self.gate_zero_velocity(&mut axes, dt_s)?;
@@ -688,6 +718,11 @@ impl<A: Attitude> DeadReckoning<A> {
             }
             if unaccelerated && self.settings.bias_from_unaccelerated {
                 kf.update(&Vector1::new(a_nav[i]), &hb, &rb)?;
+            } else if !unaccelerated && self.settings.moving_accel_sigma_mps2 > 0.0 {
+                let sm = self.settings.moving_accel_sigma_mps2;
+                let rm =
+                    Matrix1::new(sm * sm * self.settings.moving_accel_memory_s / dt_s.max(1e-6));
+                kf.update(&Vector1::new(a_nav[i]), &hb, &rm)?;
             }
             if i >= first_constrained {
                 kf.update(&zero, &h, &rc)?;

@@ -119,6 +119,7 @@ fn shared_dead_reckoning_table() {
         LABELS.map(|l| format!("{l}: back / peak m")).join(" | ")
     );
     let mut wins = [0usize; 2];
+    let mut rts_wins = [0usize; 2];
     let mut pct = Vec::new();
     let mut seed_pct = Vec::new();
     for r in &rows {
@@ -143,8 +144,9 @@ fn shared_dead_reckoning_table() {
             .iter()
             .map(|x| geometry_error(*x, r.stated_m))
             .collect();
-        for (i, w) in wins.iter_mut().enumerate() {
-            *w += usize::from(g[2] < g[i]);
+        for i in 0..2 {
+            wins[i] += usize::from(g[2] < g[i]);
+            rts_wins[i] += usize::from(g[3] < g[i]);
         }
         if let Some(d) = r.travelled_m {
             pct.push(100.0 * r.runs[2].0 / d);
@@ -153,10 +155,13 @@ fn shared_dead_reckoning_table() {
     }
     let n = rows.len();
     println!(
-        "default beats seed (Q = 0.1·I) on {}/{n} and seed (Q = I) on {}/{n} traces (geometry error); \
-         median back-at-start error {:.0}% of the distance travelled (seed: {:.0}%) over {} traces",
+        "default beats seed (Q = 0.1·I) on {}/{n} and seed (Q = I) on {}/{n} traces (geometry error), \
+         smoothed on {}/{n} and {}/{n}; median back-at-start error {:.0}% of the distance travelled \
+         (seed: {:.0}%) over {} traces",
         wins[0],
         wins[1],
+        rts_wins[0],
+        rts_wins[1],
         median(pct.clone()),
         median(seed_pct),
         pct.len()

@@ -168,3 +168,49 @@ fn square_3d() {
     assert!(m[1].back_m <= 0.10, "{:?}", m[1]);
     assert_smoother_helps("square 3-D", &m);
 }
+
+/// `Q` from a `reckon allan --json` result instead of the datasheet: ten minutes of this
+/// simulated part lying still, analysed, written and read back as the Allan JSON, then the
+/// there-and-back trips with the measured noise.
+#[test]
+fn tuned_from_an_allan_json() {
+    use fusion_core::dead_reckoning::DeadReckoningSettings;
+    use reckon::allan::{AllanJson, Input, Options as AllanOptions, analyze};
+    use reckon::dead_reckoning::Estimator;
+
+    let still = scenario::build(
+        "stationary",
+        &ScenarioOptions {
+            duration_s: Some(600.0),
+            ..ScenarioOptions::default()
+        },
+    )
+    .unwrap();
+    let out = simulate(&SimSpec::new(still, 0));
+    let input = Input::from_samples(std::path::Path::new("still.csv"), &out.imu, None).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("allan.json");
+    let json = analyze(input, &AllanOptions::default()).to_json();
+    std::fs::write(&path, serde_json::to_string(&json).unwrap()).unwrap();
+    let noise = AllanJson::read(&path).unwrap().imu_noise().unwrap();
+    let datasheet = fusion_core::noise::ImuNoise::DATASHEET;
+    println!("measured: {noise:?}");
+    // The simulated part has the datasheet's white noise: the analysis finds it again.
+    let n = noise.accel.noise_density[0] / datasheet.accel.noise_density[0];
+    assert!(
+        (0.7..1.4).contains(&n),
+        "accel white noise {n}× the datasheet's"
+    );
+    let options = Options {
+        estimator: Estimator::Default(DeadReckoningSettings::with_noise(noise)),
+        ..Options::default()
+    };
+    for (speed, bound_m) in [(Speed::Fast, 0.03), (Speed::Slow, 0.12)] {
+        let m = evaluate("there-and-back", &self::speed(speed), &options);
+        println!(
+            "there-and-back {speed:?}, Allan-tuned: {:.2} cm",
+            m.back_m * 100.0
+        );
+        assert!(m.back_m <= bound_m, "{speed:?}: {m:?}");
+    }
+}
