@@ -84,21 +84,40 @@ pub fn lag1(phase: &[f64], m: usize) -> Option<Identified> {
     if k < MIN_POINTS {
         return None;
     }
-    let z = |i: usize| phase[i * m];
-    let trend = QuadraticFit::of(k, z)?;
-    // One pass: lag-1 sums of the residuals and their first and second differences.
+    // The decimated points, every m-th phase point.
+    let points = || phase.iter().step_by(m).copied();
+    let trend = QuadraticFit::of(k, points())?;
+    // One pass: lag-1 sums of the residuals and of their first and second differences.
     let mut sums = [Lag1Sums::default(); 3];
-    let mut window = [0.0_f64; 3]; // last three residuals, newest last
-    for i in 0..k {
-        let e = z(i) - trend.at(i);
-        window = [window[1], window[2], e];
-        sums[0].push(e);
-        if i >= 1 {
-            sums[1].push(window[2] - window[1]);
+    let (mut e1, mut d1) = (0.0, 0.0); // previous residual and previous first difference
+    for (i, (zi, u)) in points().zip(trend.grid()).enumerate() {
+        let e = zi - trend.at(u);
+        let d = e - e1;
+        match i {
+            0 => sums[0].first(e),
+            1 => {
+                sums[0].push(e1, e);
+                sums[1].first(d);
+            }
+            2 => {
+                sums[0].push(e1, e);
+                sums[1].push(d1, d);
+                sums[2].first(d - d1);
+            }
+            _ => {
+                sums[0].push(e1, e);
+                sums[1].push(d1, d);
+                let dd = d - d1;
+                sums[2].push(sums[2].last, dd);
+            }
         }
-        if i >= 2 {
-            sums[2].push(window[2] - 2.0 * window[1] + window[0]);
-        }
+        e1 = e;
+        d1 = d;
+    }
+    // A series that is a quadratic (a constant, a ramp) has no noise to identify: only
+    // rounding is left after the fit.
+    if sums[0].sum_sq <= 1e-24 * trend.sum_sq {
+        return None;
     }
     for (d, s) in (0_u32..).zip(&sums) {
         let r1 = s.r1()?;
@@ -129,12 +148,20 @@ struct Lag1Sums {
 }
 
 impl Lag1Sums {
-    fn push(&mut self, w: f64) {
-        if self.n == 0.0 {
-            self.first = w;
-        } else {
-            self.sum_lag1 += self.last * w;
-        }
+    fn first(&mut self, w: f64) {
+        *self = Self {
+            n: 1.0,
+            sum: w,
+            sum_sq: w * w,
+            sum_lag1: 0.0,
+            first: w,
+            last: w,
+        };
+    }
+
+    /// Adds `w`, which follows `previous`.
+    fn push(&mut self, previous: f64, w: f64) {
+        self.sum_lag1 += previous * w;
         self.n += 1.0;
         self.sum += w;
         self.sum_sq += w * w;
@@ -157,32 +184,44 @@ impl Lag1Sums {
 /// Least-squares quadratic through `k` points, in the variable u = 2i/(k−1) − 1 ∈ [−1, 1].
 struct QuadraticFit {
     c: [f64; 3],
-    k: f64,
+    k: usize,
+    /// Σz², the scale rounding is judged against.
+    sum_sq: f64,
 }
 
 impl QuadraticFit {
-    fn of(k: usize, z: impl Fn(usize) -> f64) -> Option<Self> {
+    /// The fit to the `k` values of `z`. The grid is symmetric, so Σu = Σu³ = 0 and
+    /// Σu², Σu⁴ have closed forms; only the three moments of `z` need a pass.
+    fn of(k: usize, z: impl Iterator<Item = f64>) -> Option<Self> {
         let kf = k as f64;
-        let u = |i: usize| 2.0 * i as f64 / (kf - 1.0) - 1.0;
-        let mut g = [[0.0_f64; 3]; 3];
+        let s2 = kf * (kf + 1.0) / (3.0 * (kf - 1.0));
+        let s4 =
+            kf * (kf + 1.0) * (3.0 * kf * kf - 7.0) / (15.0 * (kf - 1.0) * (kf - 1.0) * (kf - 1.0));
         let mut b = [0.0_f64; 3];
-        for i in 0..k {
-            let ui = u(i);
-            let basis = [1.0, ui, ui * ui];
-            let zi = z(i);
-            for r in 0..3 {
-                b[r] += basis[r] * zi;
-                for c in 0..3 {
-                    g[r][c] += basis[r] * basis[c];
-                }
-            }
+        let mut sum_sq = 0.0;
+        let fit = Self {
+            c: [0.0; 3],
+            k,
+            sum_sq: 0.0,
+        };
+        for (zi, u) in z.zip(fit.grid()) {
+            b[0] += zi;
+            b[1] += zi * u;
+            b[2] += zi * u * u;
+            sum_sq += zi * zi;
         }
+        let g = [[kf, 0.0, s2], [0.0, s2, 0.0], [s2, 0.0, s4]];
         let c = solve3(g, b)?;
-        Some(Self { c, k: kf })
+        Some(Self { c, k, sum_sq })
     }
 
-    fn at(&self, i: usize) -> f64 {
-        let u = 2.0 * i as f64 / (self.k - 1.0) - 1.0;
+    /// The grid u₀ … u_{k−1}.
+    fn grid(&self) -> impl Iterator<Item = f64> {
+        let step = 2.0 / (self.k as f64 - 1.0);
+        (0..self.k).map(move |i| i as f64 * step - 1.0)
+    }
+
+    fn at(&self, u: f64) -> f64 {
         self.c[0] + u * (self.c[1] + u * self.c[2])
     }
 }
