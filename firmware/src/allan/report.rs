@@ -193,7 +193,7 @@ impl Report {
         let gk = worst("gyro", &NoiseJson::random_walk_or_bound)?;
         let note = |b: bool| {
             if b {
-                "  # upper bound: no +1/2 region in this capture"
+                "; upper bound: no +1/2 region in this capture"
             } else {
                 ""
             }
