@@ -1,7 +1,7 @@
 //! Criterion benchmarks: Allan deviation, batch (slice) and streaming.
 //!
 //! `cargo bench -p fusion-core --bench allan`. The side-by-side comparison with allantools
-//! is `bench/allantools/compare.sh`.
+//! is `bash bench/allantools/run.sh speed`.
 #![expect(
     missing_docs,
     reason = "criterion's macros generate undocumented items"
