@@ -1,10 +1,11 @@
 //! The lab's figures, drawn with plotters as PNG files: position per axis against time, the
 //! trajectory in the plane, and the error against the distance travelled.
 //!
-//! Text needs a TrueType font: the first of `$RECKON_FONT` and the usual `DejaVu`, `Liberation`
-//! and `Noto` paths that exists is used (`sudo apt-get install fonts-dejavu-core` if none).
+//! Text needs a TrueType font. Every plot of reckon (`replay`, `demo`, `allan`) uses the one
+//! [`register_font`] registers: `DejaVu Sans`, compiled in from `firmware/assets/` so any machine
+//! draws the same plots, or the file `$RECKON_FONT` names.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 use anyhow::{Context, bail};
@@ -45,44 +46,50 @@ pub const AXIS_COLORS: [RGBColor; 3] = [
 /// Colour of ground truth.
 pub const TRUTH_COLOR: RGBColor = RGBColor(60, 60, 60);
 
-const FONT_PATHS: [&str; 6] = [
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-    "/usr/share/fonts/truetype/noto/NotoSans-Regular.ttf",
-    "/usr/share/fonts/noto/NotoSans-Regular.ttf",
-];
+/// The font family every plot names (in the SVG files too).
+pub const FONT_FAMILY: &str = "sans-serif";
 
-/// Registers a system font for plotters once; the path used, or an error saying what to
-/// install.
-///
-/// # Errors
-/// No font was found.
-pub fn ensure_font() -> anyhow::Result<PathBuf> {
-    static FONT: OnceLock<Result<PathBuf, String>> = OnceLock::new();
-    FONT.get_or_init(|| {
-        let candidates = std::env::var_os("RECKON_FONT")
-            .map(PathBuf::from)
-            .into_iter()
-            .chain(FONT_PATHS.iter().map(PathBuf::from));
-        for p in candidates {
-            if let Ok(bytes) = std::fs::read(&p) {
-                // plotters keeps fonts for the life of the process.
-                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
-                    return Ok(p);
+/// `DejaVu Sans` 2.37, committed unmodified with its licence in `firmware/assets/`.
+const EMBEDDED_FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+/// Registers the plots' font with plotters as [`FONT_FAMILY`], once per process, and says
+/// which it is: the TrueType file `$RECKON_FONT` names when it is set and loads (otherwise a
+/// warning and the embedded font), else the embedded `DejaVu Sans`.
+pub fn register_font() -> &'static str {
+    static SOURCE: OnceLock<String> = OnceLock::new();
+    SOURCE.get_or_init(|| {
+        if let Some(path) = std::env::var_os("RECKON_FONT") {
+            let path = Path::new(&path);
+            match std::fs::read(path) {
+                Ok(bytes) => {
+                    // plotters keeps fonts for the life of the process.
+                    let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                    if register_as_family(bytes) {
+                        return path.display().to_string();
+                    }
+                    eprintln!(
+                        "reckon: warning: RECKON_FONT={} is not a TrueType font; using the \
+                         embedded DejaVu Sans",
+                        path.display()
+                    );
                 }
+                Err(e) => eprintln!(
+                    "reckon: warning: RECKON_FONT={}: {e}; using the embedded DejaVu Sans",
+                    path.display()
+                ),
             }
         }
-        Err(
-            "no TrueType font found for the plots (install fonts-dejavu-core, or set \
-             RECKON_FONT to a .ttf file)"
-                .to_owned(),
-        )
+        // The embedded bytes are a valid font (`the_embedded_font_loads` checks it).
+        register_as_family(EMBEDDED_FONT);
+        "embedded DejaVu Sans".to_owned()
     })
-    .clone()
-    .map_err(|e| anyhow::anyhow!(e))
+}
+
+/// Registers `font` as the normal and the bold face of [`FONT_FAMILY`]; false when it is not
+/// a TrueType font.
+fn register_as_family(font: &'static [u8]) -> bool {
+    plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, font).is_ok()
+        && plotters::style::register_font(FONT_FAMILY, FontStyle::Bold, font).is_ok()
 }
 
 fn bounds(points: impl Iterator<Item = (f64, f64)>) -> Option<(f64, f64, f64, f64)> {
@@ -106,9 +113,9 @@ fn pad(lo: f64, hi: f64) -> (f64, f64) {
 /// Draws `chart` into the PNG file `path` (1000 × 600 pixels).
 ///
 /// # Errors
-/// No font, no finite point, or the file cannot be written.
+/// No finite point, or the file cannot be written.
 pub fn draw(chart: &Chart<'_>, path: &Path) -> anyhow::Result<()> {
-    ensure_font()?;
+    register_font();
     let Some((x0, x1, y0, y1)) = bounds(chart.series.iter().flat_map(|s| s.points.iter().copied()))
     else {
         bail!("nothing to plot in {}", path.display());
@@ -127,7 +134,7 @@ pub fn draw(chart: &Chart<'_>, path: &Path) -> anyhow::Result<()> {
     let err = |e: &dyn std::fmt::Display| anyhow::anyhow!("drawing {}: {e}", path.display());
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let mut c = ChartBuilder::on(&root)
-        .caption(&chart.title, ("sans-serif", 24))
+        .caption(&chart.title, (FONT_FAMILY, 24))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(70)
@@ -136,7 +143,7 @@ pub fn draw(chart: &Chart<'_>, path: &Path) -> anyhow::Result<()> {
     c.configure_mesh()
         .x_desc(chart.x_label)
         .y_desc(chart.y_label)
-        .label_style(("sans-serif", 15))
+        .label_style((FONT_FAMILY, 15))
         .draw()
         .map_err(|e| err(&e))?;
     for s in &chart.series {
@@ -156,7 +163,7 @@ pub fn draw(chart: &Chart<'_>, path: &Path) -> anyhow::Result<()> {
     c.configure_series_labels()
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
-        .label_font(("sans-serif", 15))
+        .label_font((FONT_FAMILY, 15))
         .draw()
         .map_err(|e| err(&e))?;
     root.present()
@@ -169,11 +176,14 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_embedded_font_loads() {
+        assert!(
+            plotters::style::register_font("reckon-test", FontStyle::Normal, EMBEDDED_FONT).is_ok()
+        );
+    }
+
+    #[test]
     fn draws_a_png() {
-        if ensure_font().is_err() {
-            eprintln!("no font on this machine: skipping the drawing itself");
-            return;
-        }
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("p.png");
         let chart = Chart {

@@ -130,10 +130,8 @@ fn runtime_record_then_replay_reproduces_the_truth() {
     }
     assert_eq!(j["final_position_m"].as_array().unwrap().len(), 3);
     assert!(j["truth"]["final_error_m"].is_number());
-    if reckon::plots::ensure_font().is_ok() {
-        for f in ["position.png", "trajectory.png", "error_vs_distance.png"] {
-            assert!(Path::new(&out.join(f)).exists(), "{f}");
-        }
+    for f in ["position.png", "trajectory.png", "error_vs_distance.png"] {
+        assert!(Path::new(&out.join(f)).exists(), "{f}");
     }
 
     // The command itself, end to end.

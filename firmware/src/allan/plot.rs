@@ -6,7 +6,6 @@
 //! usually read in); the JSON keeps SI units.
 
 use std::path::{Path, PathBuf};
-use std::sync::Once;
 
 use anyhow::{Context, anyhow};
 use plotters::coord::Shift;
@@ -18,22 +17,10 @@ use super::input::Sensor;
 use super::json::NoiseJson;
 use super::report::{Axis, Report};
 use super::table::sig3;
+use crate::plots::{FONT_FAMILY as FAMILY, register_font};
 
-/// The `DejaVu Sans` font, committed with its licence (see `font/README.md`).
-const FONT: &[u8] = include_bytes!("font/DejaVuSans.ttf");
-const FAMILY: &str = "sans-serif";
 /// Plot size, pixels.
 const SIZE: (u32, u32) = (1280, 820);
-
-static REGISTER: Once = Once::new();
-
-fn register_font() {
-    REGISTER.call_once(|| {
-        // The bytes are a valid TrueType font (checked by the plot tests).
-        let _ = plotters::style::register_font(FAMILY, FontStyle::Normal, FONT);
-        let _ = plotters::style::register_font(FAMILY, FontStyle::Bold, FONT);
-    });
-}
 
 const AXIS_COLORS: [RGBColor; 3] = [
     RGBColor(214, 39, 40),

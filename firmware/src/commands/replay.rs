@@ -151,7 +151,7 @@ pub fn replay(
 /// Writes estimates.csv and the plots into `dir`; returns the files written.
 ///
 /// # Errors
-/// A file cannot be written (a missing font only skips the plots, with a warning).
+/// A file cannot be written.
 pub fn write_outputs(r: &Replay, dir: &Path, plots_too: bool) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let csv = dir.join("estimates.csv");
@@ -166,10 +166,6 @@ pub fn write_outputs(r: &Replay, dir: &Path, plots_too: bool) -> anyhow::Result<
         .with_context(|| format!("writing {}", csv.display()))?;
     let mut written = vec![csv];
     if !plots_too {
-        return Ok(written);
-    }
-    if let Err(e) = plots::ensure_font() {
-        eprintln!("reckon: warning: plots skipped: {e}");
         return Ok(written);
     }
     let truth = r.truth.as_ref().map(|t| Truth::new(t));
