@@ -334,7 +334,7 @@ fn run_default<A: Attitude + Clone>(
     let mut moving = vec![false; first.len()];
     let mut next_moving_ns: Option<i64> = None;
     for (k, p) in first.iter().enumerate().rev() {
-        if !p.unaccelerated {
+        if !p.unaccelerated && !p.zero_velocity {
             next_moving_ns = Some(p.t_ns);
         }
         moving[k] = next_moving_ns.is_some_and(|t| t - p.t_ns <= lead_ns);

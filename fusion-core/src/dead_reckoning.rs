@@ -23,6 +23,13 @@
 //! 7. while unaccelerated, `a` measures the bias (`b = a`, `R = N_a²/dt`); and if the filter's
 //!    velocity is consistent with zero (chi-square gate on the joint NIS of the three axes)
 //!    each axis is updated with the measurement `v = 0` (a zero-velocity update, ZUPT).
+//!    A board turning on the spot is not still to the detector (its rate is high), yet
+//!    its specific force in ENU stays gravity: when that has held for a detector window
+//!    and the turn between samples is fine enough to tell (`g·|ω|·dt` under the motion
+//!    threshold), the gated zero-velocity update is applied too
+//!    ([`DeadReckoningSettings::zupt_while_turning`]); otherwise the tilt error a turn makes
+//!    (gyro scale and cross-axis errors, the body-fixed accelerometer bias seen at a new
+//!    heading) would be integrated into metres of drift.
 //!    While moving, `a` is a weak measurement of the bias too (a hand-moved board's linear
 //!    acceleration, 0.3 m/s² RMS over 0.5 s: `R = σ²·τ/dt`), which matters only where the
 //!    filter knows its tilt to be poor.
@@ -200,6 +207,14 @@ pub struct DeadReckoningSettings {
     pub moving_accel_sigma_mps2: f32,
     /// Correlation time of that linear acceleration, s (how long a push lasts). Default 0.5.
     pub moving_accel_memory_s: f32,
+    /// Also try zero-velocity updates while the board turns: when the detector refuses only
+    /// because of the rotation (its rate is over [`ZuptSettings::gyro_rad_s`]) and the
+    /// specific force, rotated into ENU, has matched gravity plus the estimated bias for a
+    /// whole detector window, the board is turning on the spot (or gliding, which the gate
+    /// refuses). Without it a turn is integrated blind, and the tilt error that the gyro's
+    /// scale and cross-axis errors and the body-fixed accelerometer bias make during the turn
+    /// leak gravity into the velocity: metres after a 360° turn. Default on.
+    pub zupt_while_turning: bool,
     /// Up to this many exact repeats of a sample in a row are dropped as a poller reading the
     /// sensor faster than it updates (the lab's pollers repeat a sample at most twice); a
     /// longer run is a signal that really is constant (a saturated axis, a noise-free
@@ -226,6 +241,7 @@ impl Default for DeadReckoningSettings {
             moving_accel_sigma_mps2: 0.3,
             unresolved_rotation: 0.144_337_57,
             moving_accel_memory_s: 0.5,
+            zupt_while_turning: true,
             gyro_scale_error: 0.02,
             max_duplicates: 3,
             level_sigma_mps2: 0.005,
@@ -345,6 +361,9 @@ pub struct DeadReckoning<A: Attitude = Ahrs> {
     duplicates: u64,
     /// Exact repeats of the last distinct sample in a row.
     repeats: u32,
+    /// Since when the specific force in ENU has matched gravity plus the bias (ns), and for
+    /// how many samples.
+    quiet_since: Option<(i64, u32)>,
 }
 
 /// `F` of the `[p, v, b]` model for one step of `dt_s`.
@@ -395,6 +414,7 @@ impl<A: Attitude> DeadReckoning<A> {
             },
             duplicates: 0,
             repeats: 0,
+            quiet_since: None,
         }
     }
 
@@ -549,20 +569,33 @@ impl<A: Attitude> DeadReckoning<A> {
         self.attitude.q_nb() * Vector3::from(accel_mps2) - Vector3::new(0.0, 0.0, self.gravity_mps2)
     }
 
-    /// The window cannot see a slow push; the orientation can. Unaccelerated: the detector
-    /// says still and the specific force, rotated into ENU with gravity and the bias removed,
-    /// is within the threshold plus three standard deviations of the bias estimate (so a
-    /// tilt error the filter knows it has does not read as motion for ever).
-    fn is_unaccelerated(&self, zupt: &ZuptState, moving: bool, accel_mps2: [f32; 3]) -> bool {
-        if !zupt.still || moving {
-            return false;
-        }
+    /// The window cannot see a slow push; the orientation can: the specific force, rotated
+    /// into ENU with gravity and the bias removed, is within the threshold plus three
+    /// standard deviations of the bias estimate (so a tilt error the filter knows it has
+    /// does not read as motion for ever). Unaccelerated: this and the detector says still.
+    fn matches_gravity(&self, accel_mps2: [f32; 3]) -> bool {
         let b_nav = Vector3::from([0, 1, 2].map(|i| self.axes[i].state()[2]));
         let residual = self.nav_accel(accel_mps2) - b_nav;
         (0..3).all(|i| {
             let sigma_b = libm::sqrtf(self.axes[i].covariance()[(2, 2)].max(0.0));
             residual[i].abs() < self.settings.moving_accel_mps2 + 3.0 * sigma_b
         })
+    }
+
+    /// The specific force has matched gravity for a whole detector window, and for as many
+    /// samples as the detector needs (at 4 Hz a window holds one sample, and the
+    /// rotation between two is too coarse to tell a turn from a push).
+    fn quiet_for_a_window(&self, t_ns: i64) -> bool {
+        let z = &self.settings.zupt;
+        let window_ns = (z.window_s * 1e9) as i64;
+        self.quiet_since
+            .is_some_and(|(since, n)| t_ns - since >= window_ns && n as usize > z.min_samples)
+    }
+
+    /// The turn between two samples is fine enough for the ENU specific force to tell a turn
+    /// from a push: the gravity it moves, `g·|ω|·dt`, is under the motion threshold.
+    fn resolves_rotation(&self, w: [f32; 3], dt_s: f32) -> bool {
+        crate::noise::G_MPS2 * Vector3::from(w).norm() * dt_s < self.settings.moving_accel_mps2
     }
 
     /// Bias random-walk densities per ENU axis for a step turning at `w` rad/s: rotation turns
@@ -590,7 +623,14 @@ impl<A: Attitude> DeadReckoning<A> {
     ) -> Result<(), EstimatorError> {
         let bias = self.zupt.gyro_bias_rad_s();
         let w = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
-        let unaccelerated = self.is_unaccelerated(&zupt, moving, accel_mps2);
+        let quiet = !moving && self.matches_gravity(accel_mps2);
+        self.quiet_since = quiet.then(|| self.quiet_since.map_or((t_ns, 1), |(t, n)| (t, n + 1)));
+        let unaccelerated = zupt.still && quiet;
+        let turning = self.settings.zupt_while_turning
+            && !zupt.still
+            && zupt.gyro_rms_rad_s > self.settings.zupt.gyro_rad_s
+            && self.quiet_for_a_window(t_ns)
+            && self.resolves_rotation(w, dt_s);
         // Trapezoidal rate over the interval: second-order accurate, which matters when the
         // board turns between samples of a 10 Hz recording.
         let w_mid = [0, 1, 2].map(|i| 0.5 * (w[i] + self.w_prev[i]));
@@ -628,7 +668,8 @@ impl<A: Attitude> DeadReckoning<A> {
             q.fixed_view_mut::<2, 2>(0, 0).add_assign(&q_accel);
             kf.predict_with_input(&f, &b, &Vector1::new(u[i]), &q)?;
         }
-        let zero_velocity = unaccelerated && self.gate_zero_velocity(&mut axes, dt_s)?;
+        let zero_velocity =
+            (unaccelerated || turning) && self.gate_zero_velocity(&mut axes, dt_s)?;
         let records = self.measure(&mut axes, a_nav, dt_s, unaccelerated, zero_velocity)?;
         self.axes = axes;
         self.a_nav_prev = a_nav;

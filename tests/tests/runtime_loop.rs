@@ -92,19 +92,13 @@ fn runtime_loop_every_scenario_through_the_driver() {
             "{name}: {duration_s:.1} s, final position error {err:.3} m, tilt {:.2}°",
             last.tilt_deg
         );
-        // Rotating in place or tilting by 90° currently throws the dead-reckoning estimator
-        // off (reported on the board: its accelerometer bias is kept in ENU); the loop's job
-        // there is the attitude, checked below.
         // A gross-error bound (units, timestamps, frames): 15% of the path, 10 cm at least.
         let bound = (0.15 * src.scenario().trajectory.path_length_m()).max(0.1);
-        let translates = !matches!(name, "tilt-steps" | "rotate-in-place");
-        if translates {
-            assert!(
-                err < bound,
-                "{name}: final position {:?}, truth {p_true:?}, bound {bound} m",
-                last.position_m
-            );
-        }
+        assert!(
+            err < bound,
+            "{name}: final position {:?}, truth {p_true:?}, bound {bound} m",
+            last.position_m
+        );
         let q = truth.q_nb.quaternion();
         let true_tilt = reckon::estimate::tilt_deg([q.w, q.i, q.j, q.k].map(|v| v as f32));
         assert!(
@@ -114,7 +108,7 @@ fn runtime_loop_every_scenario_through_the_driver() {
         );
         // Every scenario ends at rest; the zero-velocity detector says so where the estimator
         // has kept its velocity error small (not after 30 s of motion without a stop).
-        if translates && name != "figure-eight" {
+        if name != "figure-eight" {
             assert!(last.stationary(), "{name}: {last:?}");
         }
     }
