@@ -6,8 +6,9 @@
     python compare.py report RESULTS LOAD CORES   # the tables, from the collected results
 
 Tasks: kf3, kf9 (filterpy KalmanFilter predict + update, the lab's [p, v, a] model),
-ahrs (imufusion Ahrs: update_no_magnetometer and update), allan-octave, allan-all
-(allantools.oadev, data_type="freq"). Every input is generated here from a seeded numpy
+ahrs (imufusion Ahrs: update_no_magnetometer and update). Allan deviation against
+allantools is timed by bench/allantools/run.sh speed, which compare.sh calls and whose
+figures the report includes. Every input is generated here from a seeded numpy
 generator and written as little-endian f64 (or CSV for the AHRS), and reckon's harness
 (fusion-core/benches/compare.rs) reads the very same files.
 """
@@ -20,9 +21,6 @@ import numpy as np
 
 KF_STEPS = 10_000
 KF_DT_S = 0.01
-ALLAN_RATE_HZ = 1000.0
-ALLAN_N = 1_800_000  # 30 minutes at 1 kHz
-ALLAN_ALL_N = 200_000
 AHRS_N = 20_000
 G = 9.80665
 
@@ -37,13 +35,6 @@ def gen(out: Path):
     (a + rng.normal(0.0, 0.02, KF_STEPS)).astype("<f8").tofile(out / "kf_z.f64")
     a3 = np.stack([a, 0.5 * a, 0.1 * a], axis=1) + rng.normal(0.0, 0.02, (KF_STEPS, 3))
     a3.astype("<f8").tofile(out / "kf9_z.f64")
-
-    # Allan: a gyro-like rate (rad/s): white noise, a bias random walk, an offset.
-    white = rng.normal(0.0, 2.6e-4 * np.sqrt(ALLAN_RATE_HZ), ALLAN_N)
-    walk = np.cumsum(rng.normal(0.0, 3e-5 / np.sqrt(ALLAN_RATE_HZ), ALLAN_N))
-    y = 0.01 + white + walk
-    y.astype("<f8").tofile(out / "allan_1800k.f64")
-    y[:ALLAN_ALL_N].astype("<f8").tofile(out / "allan_200k.f64")
 
     # AHRS, 100 Hz: a slow tumble with hand-held accelerations and sensor noise. Columns
     # gx gy gz [rad/s], ax ay az [m/s^2], mx my mz [uT], dt [s].
@@ -204,21 +195,6 @@ def time_task(task, d, repeats):
         for mode in ("ahrs6", "ahrs9"):
             s = best(repeats, lambda: run_ahrs(mode, inputs))
             result(mode, s / n * 1e9, "ns")
-    elif task in ("allan-octave", "allan-all"):
-        import allantools
-
-        all_taus = task == "allan-all"
-        y = np.fromfile(d / ("allan_200k.f64" if all_taus else "allan_1800k.f64"), dtype="<f8")
-        taus = "all" if all_taus else "octave"
-        out = {}
-
-        def run():
-            out["r"] = allantools.oadev(y, rate=ALLAN_RATE_HZ, data_type="freq", taus=taus)
-
-        s = best(repeats, run)
-        name = "allan_all" if all_taus else "allan_octave"
-        result(name, s, "s")
-        print(f"# allantools {name}: {len(y)} samples, {len(out['r'][0])} taus", flush=True)
     else:
         raise SystemExit(f"unknown task {task}")
 
@@ -262,8 +238,8 @@ def report(path, load, cores):
         ("  3-D seed preset, whole step per sample", "python.kf9", "filterpy", "reckon.seed3d", "f32"),
         ("AHRS update, 6-axis", "python.ahrs6", "imufusion (from Python)", "reckon.ahrs6", "f32"),
         ("AHRS update, 9-axis", "python.ahrs9", "imufusion (from Python)", "reckon.ahrs9", "f32"),
-        ("OADEV octave taus, 1.8 M samples", "python.allan_octave", "allantools", "reckon.allan_octave", "1 thread"),
-        ("OADEV all taus, 2e5 samples", "python.allan_all", "allantools", "reckon.allan_all", "1 thread"),
+        ("OADEV octave taus, 1.8 M samples ¹", "python.allan_octave", "allantools", "reckon.allan_octave", "1 thread"),
+        ("OADEV all taus, 2e5 samples ¹", "python.allan_all", "allantools", "reckon.allan_all", "1 thread"),
         ("default estimator per sample (AHRS+ZUPT+KF)", None, "", "reckon.estimator", "f32"),
         ("ZUPT detector per sample", None, "", "reckon.zupt", "f32"),
     ]
@@ -277,6 +253,9 @@ def report(path, load, cores):
             f"{pv / rv:.1f}x" if pv is not None else "")
         print(f"{label:<44} {ptext:<32} {fmt_time(rv, ru) + ' (' + note + ')':<24} {ratio:>6}")
 
+    if get("python.allan_octave")[0] is not None:
+        print("¹ bash bench/allantools/run.sh speed (the Allan owner's comparison, curves checked equal; "
+              "best of 5 / one run)")
     print(f"\n{'instructions per update (callgrind)':<44} {'reckon':>10} {'other':>12}  (other)")
     crows = [
         ("3-state KF predict+update, f64", "kf3_f64", "count.python.kf3", "filterpy on CPython"),

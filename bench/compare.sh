@@ -2,16 +2,17 @@
 # reckon side by side with the Python tools the lab relies on, on the same machine and the
 # same data, in one command:
 #
-#   bash bench/compare.sh            # everything (several minutes; allantools "all" ~30 s)
-#   bash bench/compare.sh --quick    # fewer repeats, no taus=all
+#   bash bench/compare.sh            # everything (about 10 minutes on a loaded 2-core machine)
+#   bash bench/compare.sh --quick    # fewer repeats, no Allan and no filterpy cross-check
 #
 # 1. Creates a virtual environment from bench/requirements.txt (pinned filterpy, allantools,
 #    imufusion, numpy) in bench/.venv, or in $RECKON_BENCH_VENV, on first use.
-# 2. Writes the shared inputs (bench/compare.py gen): Kalman measurements, a 1.8 M-sample
-#    rate series at 1 kHz (its first 2e5 for taus=all), an AHRS motion with magnetometer.
+# 2. Writes the shared inputs (bench/compare.py gen): Kalman measurements and an AHRS motion
+#    with magnetometer.
 # 3. Times each tool and reckon's equivalent (fusion-core/benches/compare.rs) on them: best
 #    of several runs, in CPU time of the running thread (wall-clock time on a loaded machine
-#    also counts the waits for a core), and prints the ratios.
+#    also counts the waits for a core), and prints the ratios. Allan deviation against
+#    allantools is the Allan owner's bash bench/allantools/run.sh speed, called here.
 # 4. Counts instructions per update with valgrind --tool=callgrind (repeatable on a busy
 #    machine): reckon's Kalman steps, seed presets, ZUPT detector and default estimator; the
 #    same filterpy and imufusion calls (CPython, from the difference of two step counts); and
@@ -63,15 +64,27 @@ results=$work/results.txt
 record() { grep '^result ' | tee -a "$results" >&2 || true; }
 
 step "timing (best of $repeats, CPU time): $(uptime | sed 's/.*load average/load average/')"
-for task in kf3 kf9 ahrs allan-octave; do
+for task in kf3 kf9 ahrs; do
     "$py" "$here/compare.py" time "$task" "$data" "$repeats" | record
     "$harness" time "$task" "$data" "$repeats" | record
 done
 "$harness" time estimator "$data" "$repeats" | record
+
+# Allan deviation: the Allan owner's side-by-side (octave taus on 1.8e6 samples, every tau on
+# 2e5; allantools' taus=all takes about half a minute), CPU times taken into the table.
+allan_out=$work/allantools-speed.txt
 if [ "$quick" -eq 0 ]; then
-    step "taus=all on 2e5 samples (allantools takes about half a minute)"
-    "$py" "$here/compare.py" time allan-all "$data" 1 | record
-    "$harness" time allan-all "$data" 1 | record
+    step "Allan vs allantools: bash bench/allantools/run.sh speed"
+    if RECKON_BENCH_VENV=$venv bash "$here/allantools/run.sh" speed > "$allan_out" 2> "$work/allan.log"; then
+        awk '/^octave OADEV/ { b = "allan_octave" } /^all-tau OADEV/ { b = "allan_all" }
+             b && ($1 == "allantools" || $1 == "reckon") && !seen[b $1]++ {
+                 v = $2; if ($3 == "ms") v /= 1000
+                 printf "result %s.%s %.6e s\n", ($1 == "reckon" ? "reckon" : "python"), b, v }' \
+            "$allan_out" | record
+    else
+        cat "$work/allan.log" "$allan_out" >&2
+        echo "compare.sh: bench/allantools/run.sh speed failed" >&2
+    fi
 fi
 
 # The Kalman owner's own side-by-side (bench/filterpy/run compare: filterpy's median wall time
@@ -131,6 +144,11 @@ awk '/^x-io Fusion/ { printf "result count.fusion_c.ahrs6 %s instructions\nresul
 
 echo
 "$py" "$here/compare.py" report "$results" "$(uptime | sed 's/.*load average: //')" "$(nproc)"
+if [ -s "$allan_out" ]; then
+    echo
+    echo "bash bench/allantools/run.sh speed (the Allan owner's comparison):"
+    sed 's/^/    /' "$allan_out"
+fi
 if [ -n "$filterpy_line" ]; then
     echo
     echo "bench/filterpy/run compare (wall clock, median; the Kalman owner's check): $filterpy_line"

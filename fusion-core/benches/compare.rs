@@ -17,9 +17,10 @@
 //! - `estimator`: the default dead-reckoning estimator (`DeadReckoning::update`: AHRS, ZUPT
 //!   detector, three Kalman filters) and the ZUPT detector alone, per sample of a simulated
 //!   `square` (host-sim, datasheet noise, 225 Hz);
-//! - `ahrs`: `Ahrs::update` without and with the magnetometer over `ahrs.csv`;
-//! - `allan-octave`: `freq_to_phase` + octave-tau OADEV of `allan_1800k.f64` at 1 kHz;
-//! - `allan-all`: every tau of `allan_200k.f64` at 1 kHz.
+//! - `ahrs`: `Ahrs::update` without and with the magnetometer over `ahrs.csv`.
+//!
+//! Allan deviation against allantools is timed by its owner's `bash bench/allantools/run.sh
+//! speed` (reckon's full analysis path, curves checked equal), which `bench/compare.sh` calls.
 //!
 //! `count` runs each step through an `#[inline(never)] step_<name>` function so callgrind's
 //! `--toggle-collect=*step_<name>*` counts exactly the steps.
@@ -29,7 +30,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use fusion_core::ahrs::{Ahrs, AhrsSettings};
-use fusion_core::allan::{Statistic, phase, taus::TauSet};
 use fusion_core::dead_reckoning::{DeadReckoning, DeadReckoningSettings};
 use fusion_core::kalman::KalmanFilter;
 use fusion_core::seed::{Seed, SeedDims, SeedSettings};
@@ -39,8 +39,6 @@ use nalgebra::{RealField, SMatrix, SVector, Vector3};
 
 /// Sample period of the Kalman inputs, s (the lab's 100 Hz).
 const KF_DT_S: f64 = 0.01;
-/// Rate of the Allan inputs, Hz.
-const ALLAN_RATE_HZ: f64 = 1000.0;
 
 fn read_f64(path: &Path) -> Vec<f64> {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -250,20 +248,6 @@ fn result(name: &str, value: f64, unit: &str) {
     println!("result reckon.{name} {value:.6e} {unit}");
 }
 
-fn octave_curve(x: &[f64]) -> usize {
-    TauSet::Octave
-        .factors(x.len())
-        .filter_map(|m| Statistic::Oadev.point(x, ALLAN_RATE_HZ, m))
-        .count()
-}
-
-fn all_curve(x: &[f64]) -> usize {
-    TauSet::All
-        .factors(x.len())
-        .filter_map(|m| Statistic::Oadev.point(x, ALLAN_RATE_HZ, m))
-        .count()
-}
-
 fn time_kf3(dir: &Path, repeats: usize) {
     let z = read_f64(&dir.join("kf_z.f64"));
     let z64: Vec<_> = z.iter().map(|&v| SVector::<f64, 1>::new(v)).collect();
@@ -369,39 +353,12 @@ fn time_ahrs(dir: &Path, repeats: usize) {
     result("ahrs9", ns, "ns");
 }
 
-fn time_allan(task: &str, dir: &Path, repeats: usize) {
-    let (file, all) = if task == "allan-all" {
-        ("allan_200k.f64", true)
-    } else {
-        ("allan_1800k.f64", false)
-    };
-    let y = read_f64(&dir.join(file));
-    let mut buf = Vec::with_capacity(y.len() + 1);
-    let mut points = 0;
-    let ns = best_ns_per_op(repeats, 1, || {
-        // From the rate samples, as allantools.oadev(y, data_type="freq") starts.
-        buf.clear();
-        buf.extend_from_slice(&y);
-        buf.push(0.0);
-        phase::freq_to_phase_in_place(&mut buf, ALLAN_RATE_HZ);
-        points = if all {
-            all_curve(&buf)
-        } else {
-            octave_curve(&buf)
-        };
-    });
-    let name = if all { "allan_all" } else { "allan_octave" };
-    result(name, ns * 1e-9, "s");
-    println!("# reckon {name}: {} samples, {points} taus", y.len());
-}
-
 fn time(task: &str, dir: &Path, repeats: usize) {
     match task {
         "kf3" => time_kf3(dir, repeats),
         "kf9" => time_kf9(dir, repeats),
         "estimator" => time_estimator(repeats),
         "ahrs" => time_ahrs(dir, repeats),
-        "allan-octave" | "allan-all" => time_allan(task, dir, repeats),
         other => panic!("unknown task {other}"),
     }
 }
