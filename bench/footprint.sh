@@ -10,7 +10,8 @@
 #     RAM), .bss (RAM);
 #   - that no allocator is linked (no __rust_alloc / __rg_alloc / malloc / _sbrk symbol);
 #   - the stack high-water mark, measured by painting the free RAM and running 40 s of samples
-#     under qemu-system-arm -M mps2-an386 (the `qemu` feature; Debian: qemu-system-arm);
+#     under qemu-system-arm -M mps2-an386 (the `qemu` feature; Debian: qemu-system-arm): the
+#     deeper of the set-up (bring-up, constructors) and the sample loop, each shown;
 # and checks the targets at opt-level "s": flash < 64 KiB, RAM (.data + .bss + stack
 # high-water, less the fake chip's register file, which stands in for the hardware) < 8 KiB.
 # Needs the thumbv7em-none-eabihf rustup target and llvm-size/llvm-nm (or rust-size/rust-nm).
@@ -38,7 +39,7 @@ if [ -z "$qemu" ] && [ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null; then
 fi
 
 bin_dir=target/thumbv7em-none-eabihf
-declare -A sec stack heap
+declare -A sec stack stack_setup stack_loop heap
 
 section() { # elf name -> bytes
     "$size_tool" -A "$1" | awk -v s="$2" '$1 == s { print $2; found = 1 } END { if (!found) print 0 }'
@@ -73,6 +74,8 @@ for opt in s 3; do
         }
         echo "$out" | sed 's/^/    /'
         stack[$opt]=$(echo "$out" | awk '$1 == "stack_high_water_bytes" { print $2 }')
+        stack_setup[$opt]=$(echo "$out" | awk '$1 == "stack_setup_bytes" { print $2 }')
+        stack_loop[$opt]=$(echo "$out" | awk '$1 == "stack_loop_bytes" { print $2 }')
         fake=$(echo "$out" | awk '$1 == "size_of_fake_chip_bytes" { print $2 }')
     else
         echo "==> no qemu-system-arm: stack high-water not measured (apt-get install qemu-system-arm)"
@@ -96,6 +99,8 @@ for opt in s 3; do
     fi
 done
 printf '%-22s %12s %12s\n' "flash (all above)" "${flash[s]}" "${flash[3]}"
+printf '%-22s %12s %12s\n' "  stack, set-up" "${stack_setup[s]:-n/a}" "${stack_setup[3]:-n/a}"
+printf '%-22s %12s %12s\n' "  stack, sample loop" "${stack_loop[s]:-n/a}" "${stack_loop[3]:-n/a}"
 printf '%-22s %12s %12s\n' "stack high-water" "${stack[s]:-n/a}" "${stack[3]:-n/a}"
 printf '%-22s %12s %12s\n' "RAM (less fake chip)" "${ram[s]:-n/a}" "${ram[3]:-n/a}"
 printf '%-22s %12s %12s\n' "heap" "${heap[s]:-none}" "${heap[3]:-none}"

@@ -10,8 +10,9 @@
 //! the magnetometer) and the estimators take their still and their moving branches.
 //!
 //! With `--features qemu` (run under `qemu-system-arm -M mps2-an386`) it paints the free
-//! stack first, runs [`QEMU_SECONDS`] of samples without waiting, then prints through
-//! semihosting how deep the stack went and what the estimator ended with, and exits.
+//! stack first, notes how deep the set-up went and paints again, runs [`QEMU_SECONDS`] of
+//! samples without waiting, then prints through semihosting how deep the stack went (set-up
+//! and loop) and what the estimator ended with, and exits.
 
 #![no_std]
 #![no_main]
@@ -68,6 +69,12 @@ fn main() -> ! {
     let period_ns = period_s * 1e9;
     let mut ahrs = Ahrs::new(AhrsSettings::default());
     let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
+    // How deep the set-up (bring-up and the estimators' constructors) went, before any sample.
+    // Then paint again, so the final figure is the sample loop's alone.
+    #[cfg(feature = "qemu")]
+    let setup_stack_bytes = stack::high_water_bytes();
+    #[cfg(feature = "qemu")]
+    stack::paint();
     let mut mag_ut = None;
     let mut processed = 0_u32;
     let mut still = 0_u32;
@@ -96,7 +103,7 @@ fn main() -> ! {
 
         #[cfg(feature = "qemu")]
         if processed >= QEMU_SECONDS * 225 {
-            stack::report(&ahrs, &dr, processed, still, max_x_m);
+            stack::report(&ahrs, &dr, setup_stack_bytes, processed, still, max_x_m);
         }
         #[cfg(not(feature = "qemu"))]
         delay.delay_ms(20);

@@ -59,13 +59,23 @@ pub fn high_water_bytes() -> usize {
     top() - addr
 }
 
-/// Prints the stack high-water mark, the state sizes and the estimator's result, and ends
-/// the QEMU run (exit status 0).
-pub fn report(ahrs: &Ahrs, dr: &DeadReckoning, processed: u32, still: u32, max_x_m: f32) -> ! {
-    let used = high_water_bytes();
+/// Prints the stack high-water mark (the deeper of the set-up's, `setup_bytes`, and the
+/// sample loop's, measured since `main` painted again after the set-up), the state sizes and
+/// the estimator's result, and ends the QEMU run (exit status 0).
+pub fn report(
+    ahrs: &Ahrs,
+    dr: &DeadReckoning,
+    setup_bytes: usize,
+    processed: u32,
+    still: u32,
+    max_x_m: f32,
+) -> ! {
+    let loop_bytes = high_water_bytes();
     let e = dr.estimate();
     let q = ahrs.quaternion();
-    hprintln!("stack_high_water_bytes {}", used);
+    hprintln!("stack_high_water_bytes {}", setup_bytes.max(loop_bytes));
+    hprintln!("stack_setup_bytes {}", setup_bytes);
+    hprintln!("stack_loop_bytes {}", loop_bytes);
     hprintln!("stack_painted_bytes {}", top() - bottom());
     hprintln!("size_of_ahrs_bytes {}", size_of::<Ahrs>());
     hprintln!(
