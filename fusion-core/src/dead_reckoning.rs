@@ -342,12 +342,29 @@ struct Last {
     accel: [f32; 3],
 }
 
-/// The default dead-reckoning estimator over an orientation source `A`.
+/// The default dead-reckoning estimator over an orientation source `A`, with a
+/// zero-velocity detector window of up to `W` samples ([`Zupt`]).
+///
+/// The window is [`ZuptSettings::window_s`] long but holds at most `W` samples (32 bytes
+/// each): the default 256 covers 0.2 s up to 1.28 kHz; a device at 225 Hz needs 45, so
+/// `DeadReckoning<Ahrs, 64>` (2 KiB of window instead of 8 KiB) loses nothing there. With
+/// fewer samples than the duration needs, the window is the latest `W` samples.
+///
+/// ```
+/// use fusion_core::ahrs::{Ahrs, AhrsSettings};
+/// use fusion_core::dead_reckoning::{DeadReckoning, DeadReckoningSettings};
+///
+/// let dr = DeadReckoning::<Ahrs, 64>::with_window(
+///     DeadReckoningSettings::default(),
+///     Ahrs::new(AhrsSettings::default()),
+/// );
+/// assert!(size_of_val(&dr) + 6 * 1024 <= size_of::<DeadReckoning>());
+/// ```
 #[derive(Debug, Clone)]
-pub struct DeadReckoning<A: Attitude = Ahrs> {
+pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     settings: DeadReckoningSettings,
     attitude: A,
-    zupt: Zupt,
+    zupt: Zupt<W>,
     axes: [KalmanFilter<f32, 3>; 3],
     last: Option<Last>,
     first_ns: Option<i64>,
@@ -392,9 +409,22 @@ impl DeadReckoning<Ahrs> {
 }
 
 impl<A: Attitude> DeadReckoning<A> {
-    /// An estimator over the orientation source `attitude`.
+    /// An estimator over the orientation source `attitude` (detector window of up to 256
+    /// samples).
     #[must_use]
     pub fn with_attitude(settings: DeadReckoningSettings, attitude: A) -> Self {
+        Self::with_window(settings, attitude)
+    }
+}
+
+impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
+    /// An estimator over the orientation source `attitude`, with a detector window of up to
+    /// `W` samples (name `W` with the type: `DeadReckoning::<Ahrs, 64>::with_window`).
+    ///
+    /// # Panics
+    /// If `W < 2` (as [`Zupt::new`]).
+    #[must_use]
+    pub fn with_window(settings: DeadReckoningSettings, attitude: A) -> Self {
         let kf = KalmanFilter::new(Vector3::zeros(), Matrix3::zeros()).expect("finite constants");
         Self {
             settings,
@@ -438,7 +468,7 @@ impl<A: Attitude> DeadReckoning<A> {
 
     /// The zero-velocity detector.
     #[must_use]
-    pub fn zupt(&self) -> &Zupt {
+    pub fn zupt(&self) -> &Zupt<W> {
         &self.zupt
     }
 

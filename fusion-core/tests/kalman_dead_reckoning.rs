@@ -70,6 +70,36 @@ fn rates_from_10_hz_to_1_khz() {
     }
 }
 
+/// A 64-sample detector window (2 KiB instead of 8 KiB, for a device) holds the whole 0.2 s
+/// window at the default 225 Hz: the estimate is the default's.
+#[test]
+fn a_64_sample_window_is_enough_at_225_hz() {
+    use fusion_core::ahrs::{Ahrs, AhrsSettings};
+    let (samples, _) = fast_there_and_back(ChipConfig::default(), 2);
+    let settings = DeadReckoningSettings::default();
+    let mut big = DeadReckoning::new(settings);
+    let mut small =
+        DeadReckoning::<Ahrs, 64>::with_window(settings, Ahrs::new(AhrsSettings::default()));
+    assert!(size_of_val(&small) + 6 * 1024 <= size_of_val(&big));
+    let mut still = 0;
+    for s in &samples {
+        let (g, a) = (f32x3(s.gyro_rad_s), f32x3(s.accel_mps2));
+        let (eb, es) = (
+            big.update(s.t_ns, g, a).unwrap(),
+            small.update(s.t_ns, g, a).unwrap(),
+        );
+        assert_eq!(eb.still, es.still, "{}", s.t_ns);
+        still += usize::from(es.still);
+        for i in 0..3 {
+            assert!(
+                (eb.position_m[i] - es.position_m[i]).abs() < 1e-3,
+                "{eb:?} {es:?}"
+            );
+        }
+    }
+    assert!(still > samples.len() / 4, "{still}");
+}
+
 #[test]
 fn jittery_timestamps_cost_little() {
     let (samples, truth) = fast_there_and_back(ChipConfig::default(), 4);
