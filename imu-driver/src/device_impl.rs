@@ -185,8 +185,10 @@ where
         self.bank = Some(Bank::B0);
         delay.delay_ms(RESET_DELAY_MS);
         self.write_reg(Register::PWR_MGMT_1, BitFlags::CLKSEL_AUTO)?;
+        self.regs.pwr_mgmt_1 = BitFlags::CLKSEL_AUTO;
         // LP_CONFIG resets to 0x40: the auxiliary master duty-cycled. All continuous.
         self.write_reg(Register::LP_CONFIG, 0x00)?;
+        self.regs.lp_config = 0x00;
         delay.delay_ms(WAKE_DELAY_MS);
 
         if config.magnetometer.is_on() {

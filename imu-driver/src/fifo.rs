@@ -7,7 +7,7 @@
 //! delivered, the FIFO is reset (which restarts it on a packet boundary), and the samples
 //! dropped in between are counted as lost.
 
-use embedded_hal::i2c::I2c;
+use embedded_hal::i2c::{Error as _, ErrorKind, I2c, NoAcknowledgeSource};
 
 use crate::register_address::{BitFlags, Register};
 use crate::sample::Sample;
@@ -18,6 +18,11 @@ use crate::{Error, FifoState, Icm20948};
 /// depending on DMP feature-set", and this driver does not use the DMP). With the default
 /// 12-byte packets it holds 42 samples: 187 ms at 225 Hz.
 pub const FIFO_SIZE_BYTES: usize = 512;
+
+/// The chip did not acknowledge its address: nothing was transferred.
+fn address_nack<I: I2c>(e: &I::Error) -> bool {
+    e.kind() == ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address)
+}
 
 /// What one [`read_fifo`](Icm20948::read_fifo) did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -39,6 +44,10 @@ pub struct FifoRead {
     pub lost_samples: u32,
     /// Whole packets left in the FIFO because the buffer was full (no overflow).
     pub pending_packets: usize,
+    /// A previous read failed in the middle of its burst, so bytes may have left the FIFO
+    /// unseen: the FIFO was reset before this read (a new packet boundary) and what it held
+    /// is counted in `lost_samples` (estimated as for an overflow).
+    pub resynchronised: bool,
 }
 
 impl FifoRead {
@@ -135,6 +144,8 @@ where
         self.pulse_fifo_reset()?;
         self.fifo.next_index = 0;
         self.fifo.pending_packets = 0;
+        self.fifo.resync = false;
+        self.fifo.unread_s = 0.0;
         Ok(())
     }
 
@@ -162,9 +173,18 @@ where
     /// samples fewer than the clock produced is also treated as an overflow, should the
     /// chip's flag not be set.
     ///
+    /// Bus faults never misalign a packet either. A count larger than the FIFO, or larger
+    /// than the clock can have produced since the previous read (a corrupted transfer), is
+    /// read again and the smaller of the two believed; with the time, no more packets are
+    /// read than the clock can have produced (plus 1 and 6 % for the host's timing). If the data burst fails, some bytes may already have left the FIFO, so
+    /// the next call resets the FIFO first and reports the samples it held as lost
+    /// ([`FifoRead::resynchronised`]); a failure that the chip did not acknowledge at its
+    /// address (`NoAcknowledge(Address)`: nothing was transferred) needs no reset. The time
+    /// of failed calls counts towards the next estimate of lost samples.
+    ///
     /// # Errors
     /// [`Error::InvalidConfig`] if the FIFO is not enabled or `buf` cannot hold one packet;
-    /// [`Error::I2c`] on a bus error (the FIFO keeps what was not read).
+    /// [`Error::I2c`] on a bus error.
     pub fn read_fifo(
         &mut self,
         buf: &mut [u8],
@@ -182,15 +202,49 @@ where
             return Err(Error::InvalidConfig(ConfigError::BurstTooShort(packet)));
         }
 
-        let count = usize::from(self.fifo_count()?);
-        // Samples the sensor produced since the previous read, by its corrected clock.
-        let produced = match since_last_read_s {
-            Some(t) if t.is_finite() && t > 0.0 => {
-                Some(crate::round_i64(f64::from(t) * f64::from(self.odr_hz())) as u64)
-            }
+        let since_s = match since_last_read_s {
+            Some(t) if t.is_finite() && t > 0.0 => Some(t + self.fifo.unread_s),
             _ => None,
         };
-        let whole = count / packet;
+        let result = self.read_fifo_inner(buf, packet, since_s);
+        match &result {
+            Ok(_) => self.fifo.unread_s = 0.0,
+            Err(_) => {
+                if let Some(t) = since_last_read_s.filter(|t| t.is_finite() && *t > 0.0) {
+                    self.fifo.unread_s += t;
+                }
+            }
+        }
+        result
+    }
+
+    fn read_fifo_inner(
+        &mut self,
+        buf: &mut [u8],
+        packet: usize,
+        since_s: Option<f32>,
+    ) -> Result<FifoRead, Error<E>> {
+        // Samples the sensor produced since the previous read, by its corrected clock.
+        let produced =
+            since_s.map(|t| crate::round_i64(f64::from(t) * f64::from(self.odr_hz())) as u64);
+        if self.fifo.resync {
+            return self.resynchronise(produced);
+        }
+        let mut count = usize::from(self.fifo_count()?);
+        // At most the packets the clock can have produced, with a margin for the host's
+        // timing: reading past the end of the FIFO returns garbage, reading less is always
+        // safe (the rest waits for the next read).
+        let most = produced.map_or(usize::MAX, |p| {
+            let p = p.saturating_add(self.fifo.pending_packets as u64);
+            usize::try_from(p.saturating_add(1 + p / 16)).unwrap_or(usize::MAX)
+        });
+        // More than the FIFO holds or the clock produced: a corrupted transfer. Read it
+        // again and believe the smaller (a count too small only delays packets).
+        if count > FIFO_SIZE_BYTES || count / packet > most {
+            count = count.min(usize::from(self.fifo_count()?));
+        }
+        let count = count.min(FIFO_SIZE_BYTES);
+        let whole = (count / packet).min(most);
         let no_room = count + packet > FIFO_SIZE_BYTES;
         // Overflow: the chip says so, or (in case its flag is not to be trusted) a full FIFO
         // holds at least two samples fewer than the clock produced.
@@ -203,7 +257,14 @@ where
         let bytes = packets * packet;
         let chunk = self.max_burst_len / packet * packet;
         for part in buf[..bytes].chunks_mut(chunk) {
-            self.read_regs(Register::FIFO_R_W, part)?;
+            if let Err(e) = self.read_regs(Register::FIFO_R_W, part) {
+                // Unless the chip never acknowledged, bytes may have been popped unseen.
+                let untouched = matches!(&e, Error::I2c(b) if address_nack::<I2C>(b));
+                if !untouched {
+                    self.fifo.resync = true;
+                }
+                return Err(e);
+            }
         }
 
         let first_index = self.fifo.next_index;
@@ -255,6 +316,25 @@ where
         self.fifo_decoder()
             .decode_into(&buf[..read.bytes], read.first_index, out);
         Ok(read)
+    }
+
+    /// After a failed burst: resets the FIFO, so the next packet starts on a boundary, and
+    /// counts what it held (and what was left pending) as lost.
+    fn resynchronise(&mut self, produced: Option<u64>) -> Result<FifoRead, Error<E>> {
+        self.pulse_fifo_reset()?;
+        self.fifo.resync = false;
+        let lost = produced
+            .unwrap_or(0)
+            .saturating_add(self.fifo.pending_packets as u64);
+        let first_index = self.fifo.next_index.saturating_add(lost);
+        self.fifo.pending_packets = 0;
+        self.fifo.next_index = first_index;
+        Ok(FifoRead {
+            first_index,
+            lost_samples: u32::try_from(lost).unwrap_or(u32::MAX),
+            resynchronised: true,
+            ..FifoRead::default()
+        })
     }
 
     /// `FIFO_RST`: assert, then release.

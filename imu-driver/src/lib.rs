@@ -20,6 +20,8 @@
 //!   [`Icm20948::data_ready`].
 //! - Write measured biases into the offset registers and read them back. See
 //!   [`Icm20948::cancel_gyro_bias`] and [`Icm20948::accel_offsets`].
+//! - Check that the chip still runs as configured (a brown-out resets it to sleep) and that
+//!   the magnetometer still answers. See [`Icm20948::health`].
 //! - Give the bus back. See [`Icm20948::destroy`].
 //!
 //! ## The device
@@ -91,6 +93,7 @@
 mod config;
 mod device_impl;
 mod fifo;
+mod health;
 mod magnetometer;
 pub mod offsets;
 mod register_address;
@@ -103,6 +106,7 @@ pub use crate::config::{
 };
 pub use crate::device_impl::{RESET_DELAY_MS, TIMEBASE_FRACTION_PER_LSB, WAKE_DELAY_MS};
 pub use crate::fifo::{FIFO_SIZE_BYTES, FifoRead};
+pub use crate::health::Health;
 pub use crate::magnetometer::AUX_POLL_INTERVAL_US;
 pub use crate::sample::{Decoder, FifoLayout, MagSample, Sample};
 pub use crate::types::{Address, ConfigError, Error};
@@ -128,6 +132,8 @@ pub struct Icm20948<I2C> {
 /// The configuration registers the driver read-modify-writes, as last written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Registers {
+    pwr_mgmt_1: u8,
+    lp_config: u8,
     user_ctrl: u8,
     gyro_divider: u8,
     gyro_config_1: u8,
@@ -142,6 +148,8 @@ struct Registers {
 impl Registers {
     /// Reset values (DS-000189 §7–§10).
     const RESET: Self = Self {
+        pwr_mgmt_1: 0x41,
+        lp_config: 0x40,
         user_ctrl: 0x00,
         gyro_divider: 0x00,
         gyro_config_1: 0x01,
@@ -155,13 +163,18 @@ impl Registers {
 }
 
 /// Where the FIFO capture stands.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct FifoState {
     enabled: bool,
     /// Index of the next packet to be read.
     next_index: u64,
     /// Whole packets left in the FIFO by the last read (buffer full).
     pending_packets: usize,
+    /// A FIFO burst failed part-way: bytes may have been popped, so the FIFO must be reset
+    /// before it is read again.
+    resync: bool,
+    /// Time covered by reads that failed since the last one that succeeded, s.
+    unread_s: f32,
 }
 
 impl FifoState {
@@ -169,6 +182,8 @@ impl FifoState {
         enabled: false,
         next_index: 0,
         pending_packets: 0,
+        resync: false,
+        unread_s: 0.0,
     };
 }
 

@@ -127,6 +127,7 @@ impl BitFlags {
     pub(crate) const FIFO_OVERFLOW: u8 = 0x1F;
     // I2C_MST_STATUS
     pub(crate) const I2C_SLV4_DONE: u8 = 1 << 6;
+    pub(crate) const I2C_SLV0_NACK: u8 = 1 << 0;
     pub(crate) const I2C_SLV4_NACK: u8 = 1 << 4;
     // FIFO_EN_1
     pub(crate) const SLV_0_FIFO_EN: u8 = 1 << 0;

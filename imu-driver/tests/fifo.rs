@@ -232,11 +232,16 @@ fn overflow_without_a_time_reports_a_lower_bound() {
 }
 
 #[test]
-fn the_count_is_13_bits_and_any_count_is_survived() {
+fn the_count_is_13_bits_and_an_impossible_count_is_read_again() {
     let (mut dev, mut i2c) = fifo_device();
     i2c.update_expectations(&[
         rd(B0::FIFO_COUNTH, &[0xE0, 0x18]), // reserved bits set: 24 bytes
         rd(B0::FIFO_COUNTH, &[0xFF, 0xFF]), // 8191: more than the FIFO can hold
+        rd(B0::FIFO_COUNTH, &[0x00, 0x18]), // read again: 24
+        rd(B0::FIFO_R_W, &packets(0, 2)),
+        // Twice impossible: taken as a full FIFO.
+        rd(B0::FIFO_COUNTH, &[0x1F, 0xFF]),
+        rd(B0::FIFO_COUNTH, &[0x1F, 0xFF]),
         rd(B0::INT_STATUS_2, &[0x00]),
         rd(B0::FIFO_R_W, &packets(0, 2)),
     ]);
@@ -244,24 +249,66 @@ fn the_count_is_13_bits_and_any_count_is_survived() {
     let mut buf = [0; 24];
     let read = dev.read_fifo(&mut buf, None).unwrap();
     assert_eq!(read.packets, 2);
+    let read = dev.read_fifo(&mut buf, None).unwrap();
+    assert_eq!((read.packets, read.pending_packets), (2, 40));
     destroy_i2c(dev);
 }
 
 #[test]
-fn a_bus_error_during_the_data_read_keeps_the_index() {
+fn a_count_the_clock_cannot_have_produced_is_read_again() {
+    let (mut dev, mut i2c) = fifo_device();
+    // 20 ms at 225 Hz: 4.5 samples. A flipped bit 8 says 24 + 256 bytes (23 packets).
+    i2c.update_expectations(&[count(24 + 256), count(24), rd(B0::FIFO_R_W, &packets(0, 2))]);
+    let mut buf = [0; 512];
+    let read = dev.read_fifo(&mut buf, Some(0.02)).unwrap();
+    assert_eq!((read.packets, read.overflow), (2, false));
+    destroy_i2c(dev);
+}
+
+#[test]
+fn a_failed_burst_resets_the_fifo_before_the_next_read_and_counts_what_it_held() {
     let (mut dev, mut i2c) = fifo_device();
     i2c.update_expectations(&[
         count(24),
         rd(B0::FIFO_R_W, &packets(0, 2)).with_error(ErrorKind::Other),
+        // The next read: the FIFO may have lost bytes unseen, so it is reset first.
+        wr(B0::FIFO_RST, &[0x1F]),
+        wr(B0::FIFO_RST, &[0x00]),
+        count(12),
+        rd(B0::FIFO_R_W, &packets(100, 1)),
+    ]);
+    let mut buf = [0; 512];
+    assert_eq!(
+        dev.read_fifo(&mut buf, Some(0.1)),
+        Err(Error::I2c(ErrorKind::Other))
+    );
+    // 0.1 s + 0.02 s since the last good read at 225 Hz: 27 samples.
+    let read = dev.read_fifo(&mut buf, Some(0.02)).unwrap();
+    assert!(read.resynchronised && !read.overflow);
+    assert_eq!(
+        (read.packets, read.lost_samples, read.first_index),
+        (0, 27, 27)
+    );
+    let read = dev.read_fifo(&mut buf, Some(0.005)).unwrap();
+    assert!(!read.resynchronised);
+    assert_eq!((read.packets, read.first_index), (1, 27));
+    destroy_i2c(dev);
+}
+
+#[test]
+fn a_burst_the_chip_never_acknowledged_keeps_the_fifo_and_the_index() {
+    let nack = ErrorKind::NoAcknowledge(embedded_hal::i2c::NoAcknowledgeSource::Address);
+    let (mut dev, mut i2c) = fifo_device();
+    i2c.update_expectations(&[
+        count(24),
+        rd(B0::FIFO_R_W, &packets(0, 2)).with_error(nack),
         count(24),
         rd(B0::FIFO_R_W, &packets(0, 2)),
     ]);
     let mut buf = [0; 512];
-    assert_eq!(
-        dev.read_fifo(&mut buf, None),
-        Err(Error::I2c(ErrorKind::Other))
-    );
-    assert_eq!(dev.read_fifo(&mut buf, None).unwrap().first_index, 0);
+    assert_eq!(dev.read_fifo(&mut buf, None), Err(Error::I2c(nack)));
+    let read = dev.read_fifo(&mut buf, None).unwrap();
+    assert_eq!((read.first_index, read.resynchronised), (0, false));
     destroy_i2c(dev);
 }
 
