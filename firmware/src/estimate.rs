@@ -2,6 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Gaps in the samples up to this long are bridged (the next sample is integrated over the
+/// whole gap); longer ones restart the estimators ([`Flags::ESTIMATOR_RESTARTED`]), s.
+pub const BRIDGE_MAX_S: f64 = 0.5;
+
 /// Status bits of an [`Estimate`] (the `flags` field of every stream format).
 ///
 /// Bit values are part of the stream format (README, "The stream"); never renumber them.
@@ -14,7 +18,8 @@ impl Flags {
     pub const STATIONARY: Self = Self(1 << 0);
     /// The samples come from the simulated ICM-20948, not hardware.
     pub const SIMULATED: Self = Self(1 << 1);
-    /// Samples were lost (FIFO overflow or a read error) since the previous estimate.
+    /// Samples were lost (FIFO overflow, a failed read, a device reset) since the previous
+    /// estimate.
     pub const SAMPLES_LOST: Self = Self(1 << 2);
     /// Repeated samples were dropped since the previous estimate.
     pub const SAMPLES_DUPLICATED: Self = Self(1 << 3);
@@ -26,12 +31,29 @@ impl Flags {
     pub const GYRO_SATURATED: Self = Self(1 << 6);
     /// The magnetometer is used for heading.
     pub const MAG_IN_USE: Self = Self(1 << 7);
+    /// The IMU reset itself (a brown-out, say) and was set up again since the previous
+    /// estimate; the samples missed are in `lost` (and [`Self::SAMPLES_LOST`] is set).
+    pub const DEVICE_RESET: Self = Self(1 << 8);
+    /// Samples were missing for longer than [`BRIDGE_MAX_S`]: the estimators started again
+    /// (attitude from the accelerometer, position and heading carried on from before).
+    /// Shorter gaps are bridged: the next sample is integrated over the whole gap.
+    pub const ESTIMATOR_RESTARTED: Self = Self(1 << 9);
+    /// The IMU's data registers were frozen (stuck data) since the previous estimate; those
+    /// samples were not used.
+    pub const STUCK_DATA: Self = Self(1 << 10);
+    /// A corrupted sample (a value jumping away and back, e.g. a flipped bit on the bus) was
+    /// seen since the previous estimate and not used.
+    pub const IMPLAUSIBLE_SAMPLE: Self = Self(1 << 11);
+    /// The magnetometer does not answer: no heading from it until it does.
+    pub const MAG_LOST: Self = Self(1 << 12);
+    /// Bus transactions failed and were retried since the previous estimate.
+    pub const BUS_RETRIES: Self = Self(1 << 13);
 
     /// No flag set.
     pub const NONE: Self = Self(0);
 
     /// Every flag with its name, in bit order (for text output and docs).
-    pub const NAMES: [(Self, &'static str); 8] = [
+    pub const NAMES: [(Self, &'static str); 14] = [
         (Self::STATIONARY, "stationary"),
         (Self::SIMULATED, "simulated"),
         (Self::SAMPLES_LOST, "samples_lost"),
@@ -40,6 +62,12 @@ impl Flags {
         (Self::ACCEL_SATURATED, "accel_saturated"),
         (Self::GYRO_SATURATED, "gyro_saturated"),
         (Self::MAG_IN_USE, "mag_in_use"),
+        (Self::DEVICE_RESET, "device_reset"),
+        (Self::ESTIMATOR_RESTARTED, "estimator_restarted"),
+        (Self::STUCK_DATA, "stuck_data"),
+        (Self::IMPLAUSIBLE_SAMPLE, "implausible_sample"),
+        (Self::MAG_LOST, "mag_lost"),
+        (Self::BUS_RETRIES, "bus_retries"),
     ];
 
     /// True when every bit of `other` is set.

@@ -243,8 +243,12 @@ where
         if count > FIFO_SIZE_BYTES || count / packet > most {
             count = count.min(usize::from(self.fifo_count()?));
         }
-        let count = count.min(FIFO_SIZE_BYTES);
-        let whole = (count / packet).min(most);
+        // Nothing beyond that is believed, not even a full FIFO (so a corrupted count cannot
+        // pass for an overflow either).
+        let count = count
+            .min(FIFO_SIZE_BYTES)
+            .min(most.saturating_mul(packet).saturating_add(packet - 1));
+        let whole = count / packet;
         let no_room = count + packet > FIFO_SIZE_BYTES;
         // Overflow: the chip says so, or (in case its flag is not to be trusted) a full FIFO
         // holds at least two samples fewer than the clock produced.

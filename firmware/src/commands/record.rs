@@ -13,7 +13,8 @@ use serde_json::{Value, json};
 use crate::config::Config;
 use crate::io::StopFlag;
 use crate::pipeline::device::DeviceArgs;
-use crate::pipeline::{Flow, ImuSource, LoopSummary, SourceInfo, drive};
+use crate::pipeline::events::EventLog;
+use crate::pipeline::{Counters, Flow, ImuSource, LoopSummary, Reading, SourceInfo, drive};
 use crate::provenance::{TracePaths, common_fields, rfc3339_utc};
 
 /// Arguments of `reckon record`.
@@ -100,7 +101,31 @@ pub fn read_truth_json(path: &Path) -> anyhow::Result<GroundTruth> {
     serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}:{}: {e}", path.display(), e.line()))
 }
 
-/// Records `source` into `paths` until `stop` or `duration`, flushing every second.
+/// The CSV and the truth file reach the disk at least this often; the sidecar is rewritten
+/// (atomically) as often, with the counts so far.
+pub const FLUSH_INTERVAL: Duration = Duration::from_secs(1);
+
+/// Puts the counts of a recording into its sidecar.
+fn note_counts(sidecar: &mut Sidecar, summary_like: (&Counters, f64), events: &EventLog) {
+    let (c, duration_s) = summary_like;
+    let extra = &mut sidecar.extra;
+    extra.insert("sample_count".into(), c.samples.into());
+    extra.insert("lost_samples".into(), c.lost.into());
+    extra.insert("duplicated_samples".into(), c.duplicated.into());
+    extra.insert("read_errors".into(), c.read_errors.into());
+    extra.insert("duration_s".into(), duration_s.into());
+    extra.insert("faults".into(), c.faults_json());
+    extra.insert("events".into(), events.to_json());
+    if events.dropped() > 0 {
+        extra.insert("events_not_listed".into(), events.dropped().into());
+    }
+}
+
+/// Records `source` into `paths` until `stop` or `duration`, flushing every
+/// [`FLUSH_INTERVAL`]: the CSV and truth file to the disk (`fdatasync`), and the sidecar,
+/// rewritten atomically with the counts and events so far and `status: "recording"`. A
+/// recording killed by anything, SIGKILL or a power cut included, keeps every row up to the
+/// last flush and a sidecar that says what it is.
 ///
 /// # Errors
 /// The files exist or cannot be written, or the device fails.
@@ -112,74 +137,28 @@ pub fn record(
     stop: &StopFlag,
     progress: &ProgressBar,
 ) -> anyhow::Result<RecordSummary> {
-    let file = DurableFile::create_new(&paths.csv)
-        .with_context(|| format!("cannot create {}", paths.csv.display()))?;
-    // The simulator knows the truth: one row per IMU row, same timestamps.
-    let mut truth_writer = if source.scenario().is_some() {
-        let f = DurableFile::create_new(&paths.truth)
-            .with_context(|| format!("cannot create {}", paths.truth.display()))?;
-        Some(TruthWriter::new(f).with_context(|| format!("writing {}", paths.truth.display()))?)
-    } else {
-        None
-    };
-    let truth_err = |e: io::Error| anyhow::anyhow!("writing {}: {e}", paths.truth.display());
-    // The optional columns are those the first sample has; a later sample missing one
-    // repeats the previous value (the magnetometer is sampled and held anyway).
-    let mut file = Some(file);
-    let mut writer: Option<TraceWriter<DurableFile>> = None;
-    let mut held = host_sim::trace::ImuSample::default();
+    let mut files = TraceFiles::create(paths, source.scenario().is_some())?;
     // A sidecar from the start, so a killed recording still says what it is.
     sidecar
         .extra
         .insert("status".into(), Value::String("recording".into()));
     sidecar.write_atomic(&paths.sidecar)?;
-
-    let io_err = |e: io::Error| anyhow::anyhow!("writing {}: {e}", paths.csv.display());
     let mut last_flush = Instant::now();
-    let mut temps = (None::<f64>, None::<f64>, 0.0, 0u64);
-    let loop_summary = drive(source, stop, duration, |batch, counters, source| {
-        for r in batch {
-            let mut s = r.sample;
-            if writer.is_none() {
-                let columns = Columns {
-                    mag: s.mag_ut.is_some(),
-                    temp: s.temp_c.is_some(),
-                };
-                let f = file
-                    .take()
-                    .ok_or_else(|| anyhow::anyhow!("trace file gone"))?;
-                writer = Some(TraceWriter::new(f, columns).map_err(io_err)?);
-            }
-            let Some(w) = writer.as_mut() else {
-                continue;
-            };
-            s.mag_ut = s.mag_ut.or(held.mag_ut);
-            s.temp_c = s.temp_c.or(held.temp_c);
-            held = s;
-            w.write(&s).map_err(io_err)?;
-            if let Some(tw) = truth_writer.as_mut() {
-                let t = source.truth(r).ok_or_else(|| {
-                    anyhow::anyhow!("the simulator has no truth for sample {}", r.index)
-                })?;
-                tw.write(&t).map_err(truth_err)?;
-            }
-            if let Some(t) = s.temp_c {
-                temps.0.get_or_insert(t);
-                temps.1 = Some(t);
-                temps.2 += t;
-                temps.3 += 1;
-            }
+    let mut events = EventLog::new();
+    let loop_summary = drive(source, stop, duration, |batch, source| {
+        let counters = batch.counters;
+        for r in batch.readings {
+            events.push(r);
+            files.write(r, source)?;
         }
-        if let Some(w) = writer.as_mut()
-            && last_flush.elapsed() >= Duration::from_secs(1)
-        {
-            w.flush().map_err(io_err)?;
-            if let Some(tw) = truth_writer.as_mut() {
-                tw.flush().map_err(truth_err)?;
-            }
+        if last_flush.elapsed() >= FLUSH_INTERVAL {
+            files.flush()?;
+            let t_s = batch.readings.last().map_or(0.0, |r| r.sample.t_s());
+            note_counts(sidecar, (counters, t_s), &events);
+            sidecar.write_atomic(&paths.sidecar)?;
             last_flush = Instant::now();
         }
-        if let Some(last) = batch.last() {
+        if let Some(last) = batch.readings.last() {
             progress.set_position(last.sample.t_ns.max(0) as u64 / 1_000_000);
             progress.set_message(format!(
                 "{} samples, {} lost, {} duplicated",
@@ -188,30 +167,131 @@ pub fn record(
         }
         Ok(Flow::Continue)
     })?;
-    if let Some(tw) = truth_writer {
-        tw.into_inner().map_err(truth_err)?;
-    }
-    match writer {
-        Some(w) => {
-            w.into_inner().map_err(io_err)?;
-        }
-        // No sample at all: still a valid (empty) trace.
-        None => {
-            if let Some(f) = file {
-                TraceWriter::new(f, Columns::default())
-                    .and_then(TraceWriter::into_inner)
-                    .map_err(io_err)?;
-            }
-        }
-    }
-    let temperature_c = match temps {
-        (Some(a), Some(b), sum, n) if n > 0 => Some((a, b, sum / n as f64)),
-        _ => None,
-    };
+    let temperature_c = files.finish()?;
+    note_counts(
+        sidecar,
+        (&loop_summary.counters, loop_summary.sensor_time_s),
+        &events,
+    );
     Ok(RecordSummary {
         loop_summary,
         temperature_c,
     })
+}
+
+/// The trace CSV and, for the simulator, its truth file, as they are written.
+struct TraceFiles<'a> {
+    paths: &'a TracePaths,
+    /// The CSV before its first row (the columns are those the first sample has).
+    file: Option<DurableFile>,
+    writer: Option<TraceWriter<DurableFile>>,
+    truth: Option<TruthWriter<DurableFile>>,
+    /// The previous row: a sample missing an optional value repeats it (the magnetometer is
+    /// sampled and held anyway).
+    held: host_sim::trace::ImuSample,
+    /// Die temperature: first, last, sum, count.
+    temps: (Option<f64>, Option<f64>, f64, u64),
+}
+
+impl<'a> TraceFiles<'a> {
+    fn create(paths: &'a TracePaths, with_truth: bool) -> anyhow::Result<Self> {
+        let file = DurableFile::create_new(&paths.csv)
+            .with_context(|| format!("cannot create {}", paths.csv.display()))?;
+        // The simulator knows the truth: one row per IMU row, same timestamps.
+        let truth = if with_truth {
+            let f = DurableFile::create_new(&paths.truth)
+                .with_context(|| format!("cannot create {}", paths.truth.display()))?;
+            Some(
+                TruthWriter::new(f)
+                    .with_context(|| format!("writing {}", paths.truth.display()))?,
+            )
+        } else {
+            None
+        };
+        Ok(Self {
+            paths,
+            file: Some(file),
+            writer: None,
+            truth,
+            held: host_sim::trace::ImuSample::default(),
+            temps: (None, None, 0.0, 0),
+        })
+    }
+
+    fn csv_err(&self, e: &io::Error) -> anyhow::Error {
+        anyhow::anyhow!("writing {}: {e}", self.paths.csv.display())
+    }
+
+    fn truth_err(&self, e: &io::Error) -> anyhow::Error {
+        anyhow::anyhow!("writing {}: {e}", self.paths.truth.display())
+    }
+
+    fn write(&mut self, r: &Reading, source: &dyn ImuSource) -> anyhow::Result<()> {
+        let mut s = r.sample;
+        if let Some(f) = self.file.take() {
+            let columns = Columns {
+                mag: s.mag_ut.is_some(),
+                temp: s.temp_c.is_some(),
+            };
+            let mut w = TraceWriter::new(f, columns).map_err(|e| self.csv_err(&e))?;
+            // The header on disk at once: even a recording killed now is a valid trace.
+            w.flush().map_err(|e| self.csv_err(&e))?;
+            self.writer = Some(w);
+        }
+        s.mag_ut = s.mag_ut.or(self.held.mag_ut);
+        s.temp_c = s.temp_c.or(self.held.temp_c);
+        self.held = s;
+        if let Some(w) = self.writer.as_mut()
+            && let Err(e) = w.write(&s)
+        {
+            return Err(self.csv_err(&e));
+        }
+        if let Some(tw) = self.truth.as_mut() {
+            let t = source.truth(r).ok_or_else(|| {
+                anyhow::anyhow!("the simulator has no truth for sample {}", r.index)
+            })?;
+            if let Err(e) = tw.write(&t) {
+                return Err(self.truth_err(&e));
+            }
+        }
+        if let Some(t) = s.temp_c {
+            self.temps.0.get_or_insert(t);
+            self.temps.1 = Some(t);
+            self.temps.2 += t;
+            self.temps.3 += 1;
+        }
+        Ok(())
+    }
+
+    /// Rows so far to the disk.
+    fn flush(&mut self) -> anyhow::Result<()> {
+        if let Some(w) = self.writer.as_mut()
+            && let Err(e) = w.flush()
+        {
+            return Err(self.csv_err(&e));
+        }
+        if let Some(tw) = self.truth.as_mut()
+            && let Err(e) = tw.flush()
+        {
+            return Err(self.truth_err(&e));
+        }
+        Ok(())
+    }
+
+    /// Flushes and closes; the die temperature at the first and last sample and the mean.
+    fn finish(mut self) -> anyhow::Result<Option<(f64, f64, f64)>> {
+        self.flush()?;
+        // No sample at all: still a valid (empty) trace.
+        if let Some(f) = self.file.take() {
+            TraceWriter::new(f, Columns::default())
+                .and_then(TraceWriter::into_inner)
+                .map_err(|e| self.csv_err(&e))?;
+        }
+        Ok(match self.temps {
+            (Some(a), Some(b), sum, n) if n > 0 => Some((a, b, sum / n as f64)),
+            _ => None,
+        })
+    }
 }
 
 /// The sidecar of a recording before it starts.
@@ -319,25 +399,23 @@ pub fn run(args: &RecordArgs, config: &Config) -> anyhow::Result<()> {
         &progress,
     );
     progress.finish_and_clear();
-    let summary = summary?;
-    let c = summary.loop_summary.counters;
+    let summary = match summary {
+        Ok(s) => s,
+        Err(e) => {
+            // Say so in the sidecar; the rows up to the last flush are kept.
+            sidecar
+                .extra
+                .insert("status".into(), Value::String("failed".into()));
+            sidecar
+                .extra
+                .insert("error".into(), Value::String(format!("{e:#}")));
+            let _ = sidecar.write_atomic(&paths.sidecar);
+            return Err(e);
+        }
+    };
     sidecar
         .extra
         .insert("status".into(), Value::String("complete".into()));
-    sidecar
-        .extra
-        .insert("sample_count".into(), c.samples.into());
-    sidecar.extra.insert("lost_samples".into(), c.lost.into());
-    sidecar
-        .extra
-        .insert("duplicated_samples".into(), c.duplicated.into());
-    sidecar
-        .extra
-        .insert("read_errors".into(), c.read_errors.into());
-    sidecar.extra.insert(
-        "duration_s".into(),
-        summary.loop_summary.sensor_time_s.into(),
-    );
     if let Some((first, last, mean)) = summary.temperature_c {
         sidecar.extra.insert(
             "temperature_c".into(),

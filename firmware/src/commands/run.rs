@@ -106,6 +106,9 @@ pub struct RunSummary {
     pub loop_summary: LoopSummary,
     /// Estimates written.
     pub estimates: u64,
+    /// Times the estimators started again after a gap longer than
+    /// [`BRIDGE_MAX_S`](crate::estimate::BRIDGE_MAX_S).
+    pub restarts: u64,
 }
 
 /// Runs the estimators over `source` and writes estimates to `out` until `stop`, the end of
@@ -128,13 +131,15 @@ pub fn stream(
     let mut decimator = Decimator::new(rate_hz);
     let mut seq = 0u32;
     let mut seen = crate::pipeline::Counters::default();
-    let loop_summary = drive(source, stop, duration, |batch, counters, _| {
+    let loop_summary = drive(source, stop, duration, |batch, _| {
+        let counters = batch.counters;
         fusion.note(
             counters.lost > seen.lost,
             counters.duplicated > seen.duplicated,
+            counters.retries > seen.retries,
         );
         seen = *counters;
-        for r in batch {
+        for r in batch.readings {
             fusion.update(r);
             if decimator.due(r.sample.t_ns) {
                 let mut e = fusion.take();
@@ -156,6 +161,7 @@ pub fn stream(
     Ok(RunSummary {
         loop_summary,
         estimates: u64::from(seq),
+        restarts: fusion.restarts(),
     })
 }
 
@@ -204,8 +210,12 @@ pub fn run(args: &RunArgs, config: &Config) -> anyhow::Result<()> {
         args.duration,
         &stop,
     )?;
+    let restarts = match summary.restarts {
+        0 => String::new(),
+        n => format!(" ({n} estimator restarts after long gaps)"),
+    };
     eprintln!(
-        "reckon run: {}: {} estimates; {}",
+        "reckon run: {}: {} estimates{restarts}; {}",
         info.description, summary.estimates, summary.loop_summary
     );
     Ok(())

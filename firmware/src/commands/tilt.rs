@@ -207,54 +207,50 @@ pub fn run(args: &TiltArgs, config: &Config) -> anyhow::Result<()> {
     let mut next_line_s = 0.0;
     let mut terminal = interactive.then(ratatui::init);
     let mut out = std::io::stdout().lock();
-    let result = drive(
-        source.as_mut(),
-        &stop,
-        args.duration,
-        |batch, counters, _| {
-            for r in batch {
-                let p = tracker.update(r);
-                if terminal.is_none() && p.t_s >= next_line_s {
-                    // Not a terminal: ten lines a second of sensor time.
-                    next_line_s = p.t_s + 0.1;
-                    writeln!(
-                        out,
-                        "t_s:{:.2} accel_deg:{:.2} gyro_deg:{:.2} fusion_deg:{:.2}",
-                        p.t_s, p.accel_deg, p.gyro_deg, p.fusion_deg
-                    )?;
-                }
-                history.push_back(p);
+    let result = drive(source.as_mut(), &stop, args.duration, |batch, _| {
+        let counters = batch.counters;
+        for r in batch.readings {
+            let p = tracker.update(r);
+            if terminal.is_none() && p.t_s >= next_line_s {
+                // Not a terminal: ten lines a second of sensor time.
+                next_line_s = p.t_s + 0.1;
+                writeln!(
+                    out,
+                    "t_s:{:.2} accel_deg:{:.2} gyro_deg:{:.2} fusion_deg:{:.2}",
+                    p.t_s, p.accel_deg, p.gyro_deg, p.fusion_deg
+                )?;
             }
-            while history
-                .front()
-                .zip(history.back())
-                .is_some_and(|(a, b)| b.t_s - a.t_s > args.window)
-            {
-                history.pop_front();
-            }
-            if let Some(term) = terminal.as_mut()
-                && last_frame.is_none_or(|t| t.elapsed() >= frame_every)
-            {
-                last_frame = Some(Instant::now());
-                let status = format!(
-                    "{description}: {} samples, {} lost, {} duplicated",
-                    counters.samples, counters.lost, counters.duplicated
-                );
-                term.draw(|f| draw(f, &history, args.window, &status))
-                    .context("drawing the terminal")?;
-                while event::poll(Duration::ZERO).context("reading the keyboard")? {
-                    if let Event::Key(k) = event::read().context("reading the keyboard")? {
-                        let ctrl_c = k.code == KeyCode::Char('c')
-                            && k.modifiers.contains(KeyModifiers::CONTROL);
-                        if ctrl_c || matches!(k.code, KeyCode::Char('q') | KeyCode::Esc) {
-                            return Ok(Flow::Stop);
-                        }
+            history.push_back(p);
+        }
+        while history
+            .front()
+            .zip(history.back())
+            .is_some_and(|(a, b)| b.t_s - a.t_s > args.window)
+        {
+            history.pop_front();
+        }
+        if let Some(term) = terminal.as_mut()
+            && last_frame.is_none_or(|t| t.elapsed() >= frame_every)
+        {
+            last_frame = Some(Instant::now());
+            let status = format!(
+                "{description}: {} samples, {} lost, {} duplicated",
+                counters.samples, counters.lost, counters.duplicated
+            );
+            term.draw(|f| draw(f, &history, args.window, &status))
+                .context("drawing the terminal")?;
+            while event::poll(Duration::ZERO).context("reading the keyboard")? {
+                if let Event::Key(k) = event::read().context("reading the keyboard")? {
+                    let ctrl_c =
+                        k.code == KeyCode::Char('c') && k.modifiers.contains(KeyModifiers::CONTROL);
+                    if ctrl_c || matches!(k.code, KeyCode::Char('q') | KeyCode::Esc) {
+                        return Ok(Flow::Stop);
                     }
                 }
             }
-            Ok(Flow::Continue)
-        },
-    );
+        }
+        Ok(Flow::Continue)
+    });
     if terminal.is_some() {
         ratatui::restore();
     }

@@ -6,6 +6,7 @@ use std::sync::{Arc, Mutex};
 use host_sim::clock::{SimClock, SimDelay};
 use host_sim::device::SenseHat;
 use host_sim::errors::SensorErrors;
+use host_sim::faults::{Fault, FaultPlan, Trigger};
 use host_sim::scenario::{Options, Scenario};
 use host_sim::trace::{GroundTruth, TruthSample};
 
@@ -91,6 +92,62 @@ pub struct DeviceArgs {
     /// Output data rate asked of the IMU, Hz [config: device.odr_hz; default 225 (lab: 140.6)].
     #[arg(long, value_name = "HZ")]
     pub odr: Option<f64>,
+    /// Inject a bus fault into the simulator at a simulated time (repeatable), to see what
+    /// reckon does: reset@5s (a brown-out), nack:20@2s and bus-errors:5@2s (transactions),
+    /// overflow@3s (the host stalls), stuck:1s@4s (frozen data registers), mag-gone:2s@3s
+    /// (or mag-gone@3s for good), bit-flips:10@2s (read transfers).
+    #[arg(long = "fault", value_name = "KIND@TIME", requires = "sim", value_parser = parse_fault)]
+    pub faults: Vec<(Trigger, Fault)>,
+}
+
+/// Parses a `--fault`: `KIND[:AMOUNT]@TIME`, TIME and durations as `--duration` takes them.
+///
+/// # Errors
+/// An unknown kind, a missing or malformed amount or time.
+pub fn parse_fault(text: &str) -> Result<(Trigger, Fault), String> {
+    let (what, at) = text
+        .split_once('@')
+        .ok_or_else(|| format!("{text:?}: expected KIND@TIME, e.g. reset@5s"))?;
+    let at = crate::cli::parse_duration(at)?;
+    let trigger = Trigger::AtTimeNs(u64::try_from(at.as_nanos()).unwrap_or(u64::MAX));
+    let (kind, amount) = match what.split_once(':') {
+        Some((k, a)) => (k, Some(a)),
+        None => (what, None),
+    };
+    let count = |a: Option<&str>| -> Result<u32, String> {
+        a.ok_or_else(|| format!("{text:?}: {kind} needs a count, e.g. {kind}:5@2s"))?
+            .parse()
+            .map_err(|_| format!("{text:?}: the count must be a whole number"))
+    };
+    let ns = |a: &str| -> Result<u64, String> {
+        Ok(u64::try_from(crate::cli::parse_duration(a)?.as_nanos()).unwrap_or(u64::MAX))
+    };
+    let fault = match kind {
+        "reset" => Fault::DeviceReset,
+        "overflow" => Fault::FifoOverflow,
+        "nack" => Fault::NackBurst {
+            transactions: count(amount)?,
+        },
+        "bus-errors" => Fault::BusErrors {
+            transactions: count(amount)?,
+        },
+        "bit-flips" => Fault::BitFlips {
+            transactions: count(amount)?,
+        },
+        "stuck" => Fault::StuckData {
+            duration_ns: ns(amount
+                .ok_or_else(|| format!("{text:?}: stuck needs a duration, e.g. stuck:1s@4s"))?)?,
+        },
+        "mag-gone" => Fault::MagDisappears {
+            duration_ns: amount.map(ns).transpose()?,
+        },
+        other => {
+            return Err(format!(
+                "{text:?}: unknown fault {other:?} (reset, nack:N, bus-errors:N, overflow, stuck:D, mag-gone[:D], bit-flips:N)"
+            ));
+        }
+    };
+    Ok((trigger, fault))
 }
 
 /// Parses `0x68`, `68h` or `104`.
@@ -150,8 +207,12 @@ impl DeviceArgs {
                 Pace::Fast => false,
                 Pace::Auto => watched || duration.is_none(),
             };
-            return Ok(Box::new(open_sim(
-                scenario, self.seed, &settings, realtime, duration,
+            let mut faults = FaultPlan::new();
+            for (trigger, fault) in &self.faults {
+                faults.push(*trigger, *fault);
+            }
+            return Ok(Box::new(open_sim_with_faults(
+                scenario, self.seed, &settings, realtime, duration, faults,
             )?));
         }
         #[cfg(target_os = "linux")]
@@ -201,7 +262,13 @@ pub struct SimSource {
     inner: FifoSource<SharedHat, SimDelay, SimClock>,
     hat: HatHandle,
     scenario: Scenario,
+    /// (index, true time s) of the newest samples read.
+    true_times: std::collections::VecDeque<(u64, f64)>,
 }
+
+/// How many of the newest samples [`SimSource`] knows the true time of (the loop hands them
+/// on within a read or two).
+const TRUE_TIMES_KEPT: usize = 1024;
 
 impl SimSource {
     /// The scenario being simulated (its name and the sidecar's ground-truth summary).
@@ -217,12 +284,27 @@ impl ImuSource for SimSource {
     }
 
     fn read(&mut self, out: &mut Vec<Reading>) -> anyhow::Result<ReadReport> {
-        self.inner.read(out)
+        let first = out.len();
+        let report = self.inner.read(out);
+        // The true time of each new sample, while its capture is the chip's current one (a
+        // re-initialised chip numbers its samples from 0 again).
+        if let Ok(hat) = self.hat.lock() {
+            let base = self.inner.index_base();
+            for r in &out[first..] {
+                if let Some(t_s) = hat.fifo_sample_time_s(r.index - base) {
+                    if self.true_times.len() == TRUE_TIMES_KEPT {
+                        self.true_times.pop_front();
+                    }
+                    self.true_times.push_back((r.index, t_s));
+                }
+            }
+        }
+        report
     }
 
     fn truth(&self, r: &Reading) -> Option<TruthSample> {
+        let &(_, t_s) = self.true_times.iter().rev().find(|(i, _)| *i == r.index)?;
         let hat = self.hat.lock().ok()?;
-        let t_s = hat.fifo_sample_time_s(r.index)?;
         Some(hat.truth(t_s).truth(r.sample.t_ns))
     }
 
@@ -242,6 +324,30 @@ pub fn open_sim(
     settings: &DeviceSettings,
     realtime: bool,
     duration: Option<std::time::Duration>,
+) -> Result<SimSource, OpenError> {
+    open_sim_with_faults(
+        scenario,
+        seed,
+        settings,
+        realtime,
+        duration,
+        FaultPlan::new(),
+    )
+}
+
+/// [`open_sim`] with faults scheduled on the simulated bus (`host_sim::faults`), for the
+/// reliability tests and `--fault`. Times are on the simulator's clock, which starts
+/// about 0.2 s (the bring-up) before the first sample.
+///
+/// # Errors
+/// As [`open_sim`].
+pub fn open_sim_with_faults(
+    scenario: &str,
+    seed: u64,
+    settings: &DeviceSettings,
+    realtime: bool,
+    duration: Option<std::time::Duration>,
+    faults: FaultPlan,
 ) -> Result<SimSource, OpenError> {
     // A run longer than the scenario holds still at its end.
     let padded = Options {
@@ -267,6 +373,7 @@ pub fn open_sim(
     }
     // The transaction log would grow without bound over a long run.
     hat.set_logging(false);
+    hat.set_faults(faults);
     let delay = hat.delay();
     let hat = Arc::new(Mutex::new(hat));
     let bus = format!("the simulator (scenario {}, seed {seed})", built.name);
@@ -282,5 +389,6 @@ pub fn open_sim(
         inner,
         hat,
         scenario: built,
+        true_times: std::collections::VecDeque::with_capacity(TRUE_TIMES_KEPT),
     })
 }

@@ -5,10 +5,10 @@
 use fusion_core::ahrs::{Ahrs, AhrsSettings};
 use fusion_core::convention::Euler;
 use fusion_core::dead_reckoning::{DeadReckoning, DeadReckoningSettings, Status};
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 
-use super::Reading;
-use crate::estimate::{Estimate, Flags};
+use super::{GapCause, Reading};
+use crate::estimate::{BRIDGE_MAX_S, Estimate, Flags};
 
 /// Fusion settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,9 +33,19 @@ pub struct Fusion {
     refused: u64,
     /// The AHRS was given the zero-velocity detector's gyro bias and levelled.
     seeded: bool,
+    /// Time of the newest sample the estimators were given.
     last_t_ns: Option<i64>,
-    /// Event flags (lost, repeated, saturated) since the last estimate was taken; the state
-    /// flags of the newest sample are in `latest.flags`.
+    /// Samples were lost or left out since the estimators last saw one.
+    interrupted: bool,
+    /// Times the estimators started again after a long gap.
+    restarts: u64,
+    /// Where the output frame has the current estimators' origin, and how it is turned about
+    /// ENU z against theirs (both zero until a restart).
+    origin_m: [f32; 3],
+    nav_yaw_rad: f32,
+    attitude_yaw_rad: f32,
+    /// Event flags (lost, repeated, saturated, faults) since the last estimate was taken;
+    /// the state flags of the newest sample are in `latest.flags`.
     events: Flags,
     latest: Estimate,
 }
@@ -51,6 +61,11 @@ impl Fusion {
             refused: 0,
             seeded: false,
             last_t_ns: None,
+            interrupted: false,
+            restarts: 0,
+            origin_m: [0.0; 3],
+            nav_yaw_rad: 0.0,
+            attitude_yaw_rad: 0.0,
             events: Flags::NONE,
             latest: Estimate {
                 q_nb: [1.0, 0.0, 0.0, 0.0],
@@ -60,7 +75,37 @@ impl Fusion {
     }
 
     /// Feeds one sample.
+    ///
+    /// A sample marked stuck or implausible is left out. After lost or left-out samples the
+    /// next one bridges the gap (it is integrated over the whole of it) unless the gap is
+    /// longer than [`BRIDGE_MAX_S`]; then the estimators start again from this sample, and
+    /// the output carries on from the last position and heading
+    /// ([`Flags::ESTIMATOR_RESTARTED`]).
     pub fn update(&mut self, r: &Reading) {
+        if r.gap_before > 0 {
+            self.events |= Flags::SAMPLES_LOST;
+            self.interrupted = true;
+            if r.gap_cause == Some(GapCause::DeviceReset) {
+                self.events |= Flags::DEVICE_RESET;
+            }
+        }
+        self.latest.flags.set(Flags::MAG_LOST, r.mag_lost);
+        if r.stuck || r.implausible {
+            self.events |= if r.stuck {
+                Flags::STUCK_DATA
+            } else {
+                Flags::IMPLAUSIBLE_SAMPLE
+            };
+            self.interrupted = true;
+            return;
+        }
+        if std::mem::take(&mut self.interrupted)
+            && self
+                .last_t_ns
+                .is_some_and(|t| (r.sample.t_ns - t) as f64 * 1e-9 > BRIDGE_MAX_S)
+        {
+            self.restart();
+        }
         let s = &r.sample;
         let dt_s = self
             .last_t_ns
@@ -89,8 +134,10 @@ impl Fusion {
                 self.ahrs.set_quaternion(rp.with_yaw(yaw).to_quaternion());
             }
         }
-        let q = self.ahrs.quaternion();
+        let q = Self::turned(self.attitude_yaw_rad) * self.ahrs.quaternion();
         let euler = Euler::from_quaternion(&q).to_degrees();
+        let turn = Self::turned(self.nav_yaw_rad);
+        let origin = Vector3::from(self.origin_m);
         let e = &mut self.latest;
         e.t_ns = u64::try_from(s.t_ns).unwrap_or(0);
         e.q_nb = [q.w, q.i, q.j, q.k];
@@ -98,8 +145,8 @@ impl Fusion {
         e.tilt_deg = fusion_core::tilt::tilt_of_attitude_rad(&q).to_degrees();
         match nav {
             Ok(nav) => {
-                e.position_m = nav.position_m;
-                e.velocity_mps = nav.velocity_mps;
+                e.position_m = (origin + turn * Vector3::from(nav.position_m)).into();
+                e.velocity_mps = (turn * Vector3::from(nav.velocity_mps)).into();
                 e.flags.set(Flags::STATIONARY, nav.still);
                 e.flags.set(
                     Flags::INITIALISING,
@@ -113,16 +160,50 @@ impl Fusion {
             }
         }
         e.flags.set(Flags::SIMULATED, self.settings.simulated);
-        e.flags.set(
-            Flags::MAG_IN_USE,
-            self.settings.use_mag && !flags.heading_unknown,
-        );
+        e.flags
+            .set(Flags::MAG_IN_USE, mag.is_some() && !flags.heading_unknown);
         if r.accel_saturated {
             self.events |= Flags::ACCEL_SATURATED;
         }
         if r.gyro_saturated {
             self.events |= Flags::GYRO_SATURATED;
         }
+    }
+
+    /// A rotation about ENU z by `yaw_rad`.
+    fn turned(yaw_rad: f32) -> UnitQuaternion<f32> {
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_rad)
+    }
+
+    /// New estimators; the output goes on from the current position and heading.
+    fn restart(&mut self) {
+        self.restarts += 1;
+        self.events |= Flags::ESTIMATOR_RESTARTED;
+        tracing::warn!(
+            "no usable samples for more than {BRIDGE_MAX_S} s before t = {:.3} s: the estimators start again",
+            self.latest.t_s()
+        );
+        // The dead-reckoning frame is where its own attitude had body x at its start.
+        let [w, x, y, z] = self.dr.estimate().q_nb;
+        let dr_q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+        self.nav_yaw_rad += Euler::from_quaternion(&dr_q).yaw_rad;
+        self.origin_m = self.latest.position_m;
+        // With the magnetometer the new AHRS finds north itself.
+        self.attitude_yaw_rad = if self.settings.use_mag {
+            0.0
+        } else {
+            self.latest.yaw_deg.to_radians()
+        };
+        self.ahrs = Ahrs::new(AhrsSettings::default());
+        self.dr = DeadReckoning::new(DeadReckoningSettings::default());
+        self.seeded = false;
+        self.last_t_ns = None;
+    }
+
+    /// Times the estimators started again after a gap longer than [`BRIDGE_MAX_S`].
+    #[must_use]
+    pub fn restarts(&self) -> u64 {
+        self.restarts
     }
 
     /// The estimate after the newest sample (without clearing the event flags).
@@ -137,13 +218,17 @@ impl Fusion {
         self.refused
     }
 
-    /// Marks that samples were lost or repeated since the previous estimate.
-    pub fn note(&mut self, lost: bool, duplicated: bool) {
+    /// Marks that samples were lost or repeated, or bus transactions retried, since the
+    /// previous estimate.
+    pub fn note(&mut self, lost: bool, duplicated: bool, retried: bool) {
         if lost {
             self.events |= Flags::SAMPLES_LOST;
         }
         if duplicated {
             self.events |= Flags::SAMPLES_DUPLICATED;
+        }
+        if retried {
+            self.events |= Flags::BUS_RETRIES;
         }
     }
 
