@@ -40,6 +40,9 @@ pub struct Checks {
     spike: Option<(f64, f64)>,
     /// The last sample handed on (the left neighbour of the held one).
     previous: Option<Reading>,
+    /// The last sample handed on that was not implausible (the left neighbour for the spike
+    /// check, so that two corrupted samples in a row are both found).
+    last_good: Option<Reading>,
     held: Option<Reading>,
     /// Identical samples in a row so far (1 = no repeat).
     run: u32,
@@ -59,6 +62,7 @@ impl Checks {
                     )
                 }),
             previous: None,
+            last_good: None,
             held: None,
             run: 0,
         }
@@ -76,6 +80,9 @@ impl Checks {
                     found.implausible += 1;
                 }
                 self.previous = Some(middle);
+                if !middle.implausible {
+                    self.last_good = Some(middle);
+                }
                 out.push(middle);
             }
             self.held = Some(r);
@@ -86,6 +93,7 @@ impl Checks {
     pub fn finish(&mut self, out: &mut Vec<Reading>) {
         if let Some(r) = self.held.take() {
             self.previous = Some(r);
+            self.last_good = Some(r);
             out.push(r);
         }
     }
@@ -104,13 +112,14 @@ impl Checks {
         }
     }
 
-    /// `middle` stands out from both neighbours on one axis (which must be its direct
-    /// neighbours in the sensor's numbering).
+    /// `middle` stands out from both neighbours on one axis (its direct neighbours in the
+    /// sensor's numbering, or on the left the good sample before a corrupted one).
     fn is_spike(&self, middle: &Reading, next: &Reading) -> bool {
-        let (Some((accel_t, gyro_t)), Some(prev)) = (self.spike, self.previous.as_ref()) else {
+        let (Some((accel_t, gyro_t)), Some(prev)) = (self.spike, self.last_good.as_ref()) else {
             return false;
         };
-        if prev.index + 1 != middle.index || middle.index + 1 != next.index {
+        // The left neighbour may be one further back, past a corrupted sample.
+        if middle.index.saturating_sub(prev.index) > 2 || middle.index + 1 != next.index {
             return false;
         }
         let axes = |r: &Reading| {
@@ -174,6 +183,8 @@ mod tests {
         // Bit 14 of accel z at ±4 g: +16384 counts = +19.6 m/s²; bit 15 of a small gyro value.
         batch[7].sample.accel_mps2[2] += 19.6;
         batch[13].sample.gyro_rad_s[0] -= 8.7;
+        // Two in a row: both are found (the left neighbour of 14 is 12, the last good one).
+        batch[14].sample.accel_mps2[0] += 9.8;
         let (a, b) = batch.split_at(8); // the spike is the last of the first batch
         let (out, found) = run(&mut checks(), &[a.to_vec(), b.to_vec()]);
         assert_eq!(out.len(), 20);
@@ -182,8 +193,8 @@ mod tests {
             .filter(|r| r.implausible)
             .map(|r| r.index)
             .collect();
-        assert_eq!(bad, [7, 13]);
-        assert_eq!(found.implausible, 2);
+        assert_eq!(bad, [7, 13, 14]);
+        assert_eq!(found.implausible, 3);
         assert!(out.iter().all(|r| !r.stuck));
     }
 

@@ -302,8 +302,16 @@ impl ImuSource for SimSource {
         report
     }
 
+    fn true_time_s(&self, r: &Reading) -> Option<f64> {
+        self.true_times
+            .iter()
+            .rev()
+            .find(|(i, _)| *i == r.index)
+            .map(|&(_, t)| t)
+    }
+
     fn truth(&self, r: &Reading) -> Option<TruthSample> {
-        let &(_, t_s) = self.true_times.iter().rev().find(|(i, _)| *i == r.index)?;
+        let t_s = self.true_time_s(r)?;
         let hat = self.hat.lock().ok()?;
         Some(hat.truth(t_s).truth(r.sample.t_ns))
     }

@@ -156,6 +156,12 @@ pub trait ImuSource {
     /// The bus failed (the samples already appended are good).
     fn read(&mut self, out: &mut Vec<Reading>) -> anyhow::Result<ReadReport>;
 
+    /// The true time a recent sample was taken at, s, when the source knows it (the
+    /// simulator, whose clock starts about 0.2 s before the first sample).
+    fn true_time_s(&self, _reading: &Reading) -> Option<f64> {
+        None
+    }
+
     /// The ground truth at a sample, when the source knows it (the simulator), stamped with
     /// the sample's `t_ns`.
     fn truth(&self, _reading: &Reading) -> Option<host_sim::trace::TruthSample> {
