@@ -173,11 +173,11 @@ where
     /// samples fewer than the clock produced is also treated as an overflow, should the
     /// chip's flag not be set.
     ///
-    /// Bus faults never misalign a packet either. A count larger than the FIFO, or larger
-    /// than the clock can have produced since the previous read (perhaps a corrupted
-    /// transfer), is read again and the smaller of the two believed; with the time, no more
-    /// packets are read than the clock can have produced (plus 1 and 6 % for the host's
-    /// timing). If the data burst fails, some bytes may already have left the FIFO, so
+    /// Bus faults never misalign a packet either. A count larger than the FIFO, not a whole
+    /// number of packets, or larger than the clock can have produced since the previous read
+    /// (perhaps a corrupted transfer), is read again and the smaller of the two believed;
+    /// with the time, no more packets are read than the clock can have produced (plus 1 and
+    /// 6 % for the host's timing). If the data burst fails, some bytes may already have left the FIFO, so
     /// the next call resets the FIFO first and reports the samples it held as lost
     /// ([`FifoRead::resynchronised`]); a failure that the chip did not acknowledge at its
     /// address (`NoAcknowledge(Address)`: nothing was transferred) needs no reset. The time
@@ -235,15 +235,15 @@ where
         // At most the packets the clock can have produced, with a margin for the host's
         // timing: reading past the end of the FIFO returns garbage, reading less is always
         // safe (the rest waits for the next read).
-        let expected = produced.map(|p| p.saturating_add(self.fifo.pending_packets as u64));
-        let most = expected.map_or(usize::MAX, |p| {
+        let most = produced.map_or(usize::MAX, |p| {
+            let p = p.saturating_add(self.fifo.pending_packets as u64);
             usize::try_from(p.saturating_add(1 + p / 16)).unwrap_or(usize::MAX)
         });
-        // More than the FIFO holds or the clock produced: perhaps a corrupted transfer. Read
-        // it again and believe the smaller (a count too small only delays packets; a true
-        // count only grows between the two reads).
-        let above_expected = expected.is_some_and(|p| (count / packet) as u64 > p);
-        if count > FIFO_SIZE_BYTES || above_expected {
+        // More than the FIFO holds or the clock produced, or not whole packets: perhaps a
+        // corrupted transfer (one flipped bit changes the count by a power of two, never by
+        // whole packets of 12 or 23 bytes). Read it again and believe the smaller (a count
+        // too small only delays packets; a true count only grows between the two reads).
+        if count > FIFO_SIZE_BYTES || count % packet != 0 || count / packet > most {
             count = count.min(usize::from(self.fifo_count()?));
         }
         // Nothing beyond that is believed, not even a full FIFO (so a corrupted count cannot

@@ -65,6 +65,7 @@ fn temperature_and_magnetometer_make_23_byte_packets() {
         rd(B0::INT_STATUS_2, &[0x00]),
         wr(B0::USER_CTRL, &[0x60]),
         count(46 + 5),
+        count(46 + 5), // not whole packets: read again
         rd(B0::FIFO_R_W, &two),
     ]);
     dev.enable_fifo().unwrap();
@@ -85,10 +86,15 @@ fn temperature_and_magnetometer_make_23_byte_packets() {
 fn whole_packets_are_read_in_one_burst_and_a_partial_one_is_left() {
     let (mut dev, mut i2c) = fifo_device();
     i2c.update_expectations(&[
+        // A count that is not whole packets is read again (a flipped bit never changes it
+        // by whole packets); a packet being written is such a count too.
         count(3 * 12 + 7),
+        count(3 * 12 + 8),
         rd(B0::FIFO_R_W, &packets(0, 3)),
         count(2 * 12 + 7),
+        count(2 * 12 + 7),
         rd(B0::FIFO_R_W, &packets(100, 2)),
+        count(5),
         count(5),
     ]);
     let mut buf = [0; 512];
@@ -176,6 +182,7 @@ fn overflow_delivers_the_stored_packets_resets_and_counts_the_loss() {
     let (mut dev, mut i2c) = fifo_device();
     i2c.update_expectations(&[
         count(512), // 42 packets and 8 bytes of a partial one
+        count(512),
         rd(B0::INT_STATUS_2, &[0x01]),
         rd(B0::FIFO_R_W, &packets(0, 42)),
         wr(B0::FIFO_RST, &[0x1F]),
@@ -215,6 +222,7 @@ fn overflow_without_a_time_reports_a_lower_bound() {
     let (mut dev, mut i2c) = fifo_device();
     i2c.update_expectations(&[
         count(512),
+        count(512),
         rd(B0::INT_STATUS_2, &[0x01]),
         rd(B0::FIFO_R_W, &packets(0, 10)),
         wr(B0::FIFO_RST, &[0x1F]),
@@ -228,6 +236,21 @@ fn overflow_without_a_time_reports_a_lower_bound() {
         (read.packets, read.overflow, read.lost_samples),
         (10, true, 33)
     );
+    destroy_i2c(dev);
+}
+
+#[test]
+fn a_count_with_a_flipped_bit_is_read_again_and_no_packet_read_past_the_end() {
+    let (mut dev, mut i2c) = fifo_device();
+    i2c.update_expectations(&[
+        count(0x18 ^ 0x20), // 56: bit 5 flipped on the wire, plausible by size and time
+        count(24),          // read again: the smaller is believed
+        rd(B0::FIFO_R_W, &packets(0, 2)),
+    ]);
+    let mut buf = [0; 512];
+    // 20 ms at 225 Hz: 4.5 samples, so 4 packets would pass the clock check.
+    let read = dev.read_fifo(&mut buf, Some(0.02)).unwrap();
+    assert_eq!((read.packets, read.pending_packets), (2, 0));
     destroy_i2c(dev);
 }
 

@@ -422,12 +422,16 @@ fn bytes_and_transactions_per_sample() {
                     assert_eq!(b, 8 * t / 2 + packet as u64 * o.read);
                 }
                 Mode::ReckonRun => {
-                    // Three per read: the 23-byte sample, the count, the packets.
-                    assert_eq!(t % 3, 0);
-                    assert_eq!(b, 34 * t / 3 + 12 * o.read);
+                    // Three per read: the 23-byte sample, the count, the packets; and every
+                    // fifth read the health check's two (WHO_AM_I..PWR_MGMT_1, 10 bytes, and
+                    // I2C_MST_STATUS, 4 bytes).
+                    let reads = (0..=t / 3)
+                        .find(|r| 3 * r + 2 * (r / 5) == t)
+                        .unwrap_or_else(|| panic!("{t} transactions: {o:?}"));
+                    assert_eq!(b, 34 * reads + 14 * (reads / 5) + 12 * o.read);
                     // A read cycle is the sleep plus its wire time.
                     let want = run_packets_per_read(&bus, odr).unwrap();
-                    let per_read = n / (t as f64 / 3.0);
+                    let per_read = n / reads as f64;
                     assert!((per_read / want - 1.0).abs() < 0.05, "{per_read} vs {want}");
                 }
             }

@@ -12,7 +12,7 @@ use reckon::estimate::{Estimate, Flags};
 use reckon::io::StopFlag;
 use reckon::pipeline::device::{SimSource, open_sim_with_faults};
 use reckon::pipeline::source::DeviceSettings;
-use reckon::pipeline::{Flow, GapCause, ImuSource, LoopSummary, Reading, drive};
+use reckon::pipeline::{Flow, GapCause, LoopSummary, Reading, drive};
 use reckon::stream::binary::FrameDecoder;
 use reckon::stream::{EstimateWriter, Format};
 
