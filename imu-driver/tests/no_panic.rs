@@ -99,3 +99,32 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// The FIFO packet parser on any bytes: whole packets only, one sample each, numbered
+    /// in order, finite values; a trailing partial packet is left alone.
+    #[test]
+    fn the_fifo_packet_parser_takes_any_bytes(
+        bytes in proptest::collection::vec(any::<u8>(), 0..600),
+        temperature in any::<bool>(),
+        magnetometer in any::<bool>(),
+        first in any::<u64>(),
+    ) {
+        let layout = FifoLayout { temperature, magnetometer };
+        let decoder = Decoder::new(&Config::default(), layout);
+        let len = layout.packet_len();
+        let mut out = [Sample::default(); 64];
+        let n = decoder.decode_into(&bytes, first, &mut out);
+        prop_assert_eq!(n, (bytes.len() / len).min(out.len()));
+        for (k, s) in out[..n].iter().enumerate() {
+            prop_assert_eq!(s.index, first.saturating_add(k as u64));
+            prop_assert!(s.accel_mps2.iter().chain(&s.gyro_rad_s).all(|v| v.is_finite()));
+            prop_assert_eq!(s.temp_raw.is_some(), temperature);
+            prop_assert_eq!(s.mag.is_some(), magnetometer);
+        }
+        // One packet exactly, or nothing.
+        prop_assert_eq!(decoder.decode(&bytes, 0).is_some(), bytes.len() == len);
+    }
+}

@@ -142,6 +142,9 @@ impl std::fmt::Display for Summary {
         if let Some(e) = &self.last {
             write!(f, "; last seq {} at t = {:.3} s", e.seq, e.t_s())?;
         }
+        if let Some(at) = s.last_error_at_byte {
+            write!(f, "; last bad data at byte {at}")?;
+        }
         Ok(())
     }
 }

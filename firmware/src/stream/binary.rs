@@ -181,6 +181,9 @@ pub struct DecoderStats {
     pub gaps: u64,
     /// Sequence number of the newest good frame.
     pub last_seq: Option<u32>,
+    /// Byte offset in the stream (from the first byte fed, 0-based) where the newest bad
+    /// chunk, overrun or corrupted frame began.
+    pub last_error_at_byte: Option<u64>,
 }
 
 impl DecoderStats {
@@ -214,6 +217,8 @@ pub struct FrameDecoder {
     pending: usize,
     /// Inside a run of garbage already counted as an overrun.
     in_garbage: bool,
+    /// Bytes fed before the current `feed` input.
+    fed: u64,
     stats: DecoderStats,
 }
 
@@ -231,6 +236,7 @@ impl FrameDecoder {
             acc: CobsAccumulator::new(),
             pending: 0,
             in_garbage: false,
+            fed: 0,
             stats: DecoderStats::default(),
         }
     }
@@ -245,14 +251,18 @@ impl FrameDecoder {
     pub fn feed(&mut self, mut input: &[u8], out: &mut Vec<Estimate>) {
         while !input.is_empty() {
             let before = input.len();
+            // Where the chunk that ends in this step began.
+            let chunk_start = self.fed.saturating_sub(self.pending as u64);
             input = match self.acc.feed::<Frame>(input) {
                 FeedResult::Consumed => {
                     self.pending += before;
+                    self.fed += before as u64;
                     return;
                 }
                 FeedResult::OverFull(rest) => {
                     if !self.in_garbage {
                         self.stats.overruns += 1;
+                        self.stats.last_error_at_byte = Some(chunk_start);
                     }
                     self.in_garbage = true;
                     self.pending = 0;
@@ -262,6 +272,7 @@ impl FrameDecoder {
                     let chunk = self.pending + (before - rest.len());
                     if chunk > 1 && !self.in_garbage {
                         self.stats.bad_frames += 1;
+                        self.stats.last_error_at_byte = Some(chunk_start);
                     }
                     self.in_garbage = false;
                     self.pending = 0;
@@ -270,10 +281,11 @@ impl FrameDecoder {
                 FeedResult::Success { data, remaining } => {
                     self.in_garbage = false;
                     self.pending = 0;
-                    self.accept(data, out);
+                    self.accept(data, chunk_start, out);
                     remaining
                 }
             };
+            self.fed += (before - input.len()) as u64;
         }
     }
 
@@ -281,19 +293,22 @@ impl FrameDecoder {
     pub fn finish(&mut self) {
         if self.pending > 0 && !self.in_garbage {
             self.stats.bad_frames += 1;
+            self.stats.last_error_at_byte = Some(self.fed.saturating_sub(self.pending as u64));
         }
         self.pending = 0;
         self.in_garbage = false;
         self.acc = CobsAccumulator::new();
     }
 
-    fn accept(&mut self, frame: Frame, out: &mut Vec<Estimate>) {
+    fn accept(&mut self, frame: Frame, start: u64, out: &mut Vec<Estimate>) {
         if frame.payload.crc() != frame.crc {
             self.stats.crc_errors += 1;
+            self.stats.last_error_at_byte = Some(start);
             return;
         }
         if frame.payload.version != VERSION || frame.payload.kind != KIND_ESTIMATE {
             self.stats.unsupported += 1;
+            self.stats.last_error_at_byte = Some(start);
             return;
         }
         self.stats.record_frame(frame.payload.seq);
