@@ -10,6 +10,8 @@ use host_sim::trace::{Columns, GroundTruth, Sidecar, TraceWriter, TruthWriter};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
 
+use crate::allan::{LiveNoise, Taus};
+use crate::commands::allan::{self, AllanArgs};
 use crate::config::Config;
 use crate::io::StopFlag;
 use crate::pipeline::device::DeviceArgs;
@@ -24,11 +26,17 @@ Examples:
   reckon record --out still-10min --duration 10m --note \"on the lab bench, 24 °C\"
   reckon record --out walk --note \"6 ft there and back along x\" --truth walk-truth.json
   reckon record --sim there-and-back --out tab --duration 20s
+  reckon record --out still-30min --duration 30m --allan --note \"stationary, for the noise\"
 
 Writes NAME.csv (canonical trace, flushed to disk every second: a kill or power loss loses
 at most the last second) and NAME.json (device settings, ODR and corrected ODR, PLL
 correction, temperature, software, host, start time, note, ground truth). A simulated
 recording also gets NAME.truth.csv. An existing trace is never overwritten unless --force.
+
+The progress line shows the sensor time, what is left, samples, lost samples, die temperature
+and, for a stationary capture, the white noise measured so far (ARW per gyro axis, VRW per
+accelerometer axis). --allan analyses the finished trace as `reckon allan NAME.csv` does:
+the table on stdout and allan.json, imu.yaml and the plots in NAME_allan/.
 
 --truth FILE is a JSON object of what is known of the motion, e.g.
   {\"path\": \"there_and_back\", \"distance_m\": 1.8288, \"returns_to_start\": true}")]
@@ -51,6 +59,13 @@ pub struct RecordArgs {
     /// Overwrite NAME.* if they exist.
     #[arg(long)]
     pub force: bool,
+    /// At the end, run the Allan analysis of the trace (table; files in NAME_allan/).
+    #[expect(
+        clippy::doc_markdown,
+        reason = "--help text, where backticks would show"
+    )]
+    #[arg(long)]
+    pub allan: bool,
 }
 
 /// A file whose `flush` reaches the disk (`fdatasync`), so a power loss loses only what was
@@ -145,11 +160,15 @@ pub fn record(
     sidecar.write_atomic(&paths.sidecar)?;
     let mut last_flush = Instant::now();
     let mut events = EventLog::new();
+    // The white noise so far, for the progress line (refitted once a second).
+    let mut live = LiveNoise::new(source.info().odr_hz);
+    let mut live_line = (Instant::now(), live.estimate().summary());
     let loop_summary = drive(source, stop, duration, |batch, source| {
         let counters = batch.counters;
         for r in batch.readings {
             events.push(r);
             files.write(r, source)?;
+            live.push_sample(&r.sample);
         }
         if last_flush.elapsed() >= FLUSH_INTERVAL {
             files.flush()?;
@@ -159,10 +178,17 @@ pub fn record(
             last_flush = Instant::now();
         }
         if let Some(last) = batch.readings.last() {
+            if live_line.0.elapsed() >= Duration::from_secs(1) {
+                live_line = (Instant::now(), live.estimate().summary());
+            }
+            let temp = last
+                .sample
+                .temp_c
+                .map_or_else(String::new, |t| format!(", {t:.1} °C"));
             progress.set_position(last.sample.t_ns.max(0) as u64 / 1_000_000);
             progress.set_message(format!(
-                "{} samples, {} lost, {} duplicated",
-                counters.samples, counters.lost, counters.duplicated
+                "{} samples, {} lost, {} duplicated{temp}  {}",
+                counters.samples, counters.lost, counters.duplicated, live_line.1
             ));
         }
         Ok(Flow::Continue)
@@ -377,7 +403,7 @@ pub fn run(args: &RecordArgs, config: &Config) -> anyhow::Result<()> {
     let progress = match args.duration {
         Some(d) => ProgressBar::new(d.as_millis() as u64).with_style(
             ProgressStyle::with_template(
-                "{spinner} recording {prefix} [{bar:30}] {percent:>3}% ({elapsed}) {msg}",
+                "{spinner} recording {prefix} [{bar:30}] {percent:>3}% ({elapsed}, {eta} left) {msg}",
             )
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
@@ -429,5 +455,38 @@ pub fn run(args: &RecordArgs, config: &Config) -> anyhow::Result<()> {
         paths.sidecar.display(),
         summary.loop_summary
     );
+    if args.allan {
+        analyse(&paths.csv)?;
+    }
     Ok(())
+}
+
+/// `--allan`: `reckon allan NAME.csv --out NAME_allan` on the finished trace.
+///
+/// # Errors
+/// The trace cannot be analysed or the outputs written (the trace itself is complete).
+fn analyse(csv: &Path) -> anyhow::Result<()> {
+    let args = AllanArgs {
+        input: csv.to_path_buf(),
+        rate: None,
+        taus: Taus::default(),
+        phase: false,
+        json: false,
+        out: Some(allan_dir(csv)),
+    };
+    allan::run(&args).with_context(|| {
+        format!(
+            "the Allan analysis of {} (the trace is complete)",
+            csv.display()
+        )
+    })
+}
+
+/// Where `--allan` writes: `NAME_allan/` next to `NAME.csv`.
+#[must_use]
+pub fn allan_dir(csv: &Path) -> PathBuf {
+    let stem = csv
+        .file_stem()
+        .map_or_else(|| "trace".into(), |s| s.to_string_lossy().into_owned());
+    csv.with_file_name(format!("{stem}_allan"))
 }
