@@ -71,18 +71,25 @@ fn record_allan_writes_the_analysis_next_to_the_trace() {
         assert_eq!(s.n_terms[0] as u64, samples - 1, "{}", s.name);
         assert!(*s.tau_s.last().unwrap() > 10.0, "{}", s.name);
     }
-    // The simulator's datasheet white noise (its default stationary capture), within the
-    // scatter of one minute of data and the few percent its DLPF aliases in.
+    // The simulator's datasheet white noise (its default stationary capture). One minute is
+    // short: the datasheet's bias instability already lifts the curve near τ = 1 s (the
+    // fit says so: `no_minimum`), so only a loose bound holds here; tests/tests/allan_sim.rs
+    // checks N within 10 % on 30-minute captures.
     let configured = [
         ("gyro", TriadErrors::GYRO_DATASHEET.noise_density),
         ("accel", TriadErrors::ACCEL_DATASHEET.noise_density),
     ];
     for (sensor, density) in configured {
+        assert!(
+            j.noise[&format!("{sensor}_x")]
+                .quality
+                .contains("no_minimum")
+        );
         for (axis, want) in ["x", "y", "z"].into_iter().zip(density) {
             let key = format!("{sensor}_{axis}");
             let got = j.noise[&key].white_noise;
             assert!(
-                (got / want - 1.0).abs() < 0.15,
+                (got / want - 1.0).abs() < 0.25,
                 "{key}: N {got:e}, configured {want:e}"
             );
         }
