@@ -56,7 +56,7 @@ fn record_allan_writes_the_analysis_next_to_the_trace() {
             "mag_z"
         ]
     );
-    let sidecar = Sidecar::read(&dir.path().join("still.json")).unwrap();
+    let sidecar = Sidecar::read(dir.path().join("still.json")).unwrap();
     let rate_hz = sidecar.rate_hz.unwrap();
     let samples = sidecar.extra["sample_count"].as_u64().unwrap();
     for s in &j.series {
