@@ -24,9 +24,9 @@
 //!    velocity is consistent with zero (chi-square gate on the joint NIS of the three axes)
 //!    each axis is updated with the measurement `v = 0` (a zero-velocity update, ZUPT).
 //!    A board turning on the spot is not still to the detector (its rate is high), yet
-//!    its specific force in ENU stays gravity: when that has held for a detector window
-//!    and the turn between samples is fine enough to tell (`g·|ω|·dt` under the motion
-//!    threshold), the gated zero-velocity update is applied too
+//!    its specific force in ENU stays gravity: when the board has stopped, that has held
+//!    at every sample since, and the turn between samples is fine enough to tell
+//!    (`g·|ω|·dt` under the motion threshold), the gated zero-velocity update is applied too
 //!    ([`DeadReckoningSettings::zupt_while_turning`]); otherwise the tilt error a turn makes
 //!    (gyro scale and cross-axis errors, the body-fixed accelerometer bias seen at a new
 //!    heading) would be integrated into metres of drift.
@@ -209,9 +209,10 @@ pub struct DeadReckoningSettings {
     pub moving_accel_memory_s: f32,
     /// Also try zero-velocity updates while the board turns: when the detector refuses only
     /// because of the rotation (its rate is over [`ZuptSettings::gyro_rad_s`]) and the
-    /// specific force, rotated into ENU, has matched gravity plus the estimated bias for a
-    /// whole detector window, the board is turning on the spot (or gliding, which the gate
-    /// refuses). Without it a turn is integrated blind, and the tilt error that the gyro's
+    /// specific force, rotated into ENU, has matched gravity plus the estimated bias at every
+    /// sample since the last zero-velocity update, the board is turning on the spot. A turn
+    /// that begins during a move gets none (the gate alone would let a glide be stopped
+    /// once the move has made the velocity uncertain). Without it a turn is integrated blind, and the tilt error that the gyro's
     /// scale and cross-axis errors and the body-fixed accelerometer bias make during the turn
     /// leak gravity into the velocity: metres after a 360° turn. Default on.
     pub zupt_while_turning: bool,
@@ -378,9 +379,9 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     duplicates: u64,
     /// Exact repeats of the last distinct sample in a row.
     repeats: u32,
-    /// Since when the specific force in ENU has matched gravity plus the bias (ns), and for
-    /// how many samples.
-    quiet_since: Option<(i64, u32)>,
+    /// The board has had a zero-velocity update while unaccelerated, and the specific force
+    /// in ENU has matched gravity plus the bias at every sample since.
+    quiet_since_rest: bool,
 }
 
 /// `F` of the `[p, v, b]` model for one step of `dt_s`.
@@ -444,7 +445,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             },
             duplicates: 0,
             repeats: 0,
-            quiet_since: None,
+            quiet_since_rest: false,
         }
     }
 
@@ -612,16 +613,6 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         })
     }
 
-    /// The specific force has matched gravity for a whole detector window, and for as many
-    /// samples as the detector needs (at 4 Hz a window holds one sample, and the
-    /// rotation between two is too coarse to tell a turn from a push).
-    fn quiet_for_a_window(&self, t_ns: i64) -> bool {
-        let z = &self.settings.zupt;
-        let window_ns = (z.window_s * 1e9) as i64;
-        self.quiet_since
-            .is_some_and(|(since, n)| t_ns - since >= window_ns && n as usize > z.min_samples)
-    }
-
     /// The turn between two samples is fine enough for the ENU specific force to tell a turn
     /// from a push: the gravity it moves, `g·|ω|·dt`, is under the motion threshold.
     fn resolves_rotation(&self, w: [f32; 3], dt_s: f32) -> bool {
@@ -654,12 +645,14 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         let bias = self.zupt.gyro_bias_rad_s();
         let w = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
         let quiet = !moving && self.matches_gravity(accel_mps2);
-        self.quiet_since = quiet.then(|| self.quiet_since.map_or((t_ns, 1), |(t, n)| (t, n + 1)));
+        self.quiet_since_rest &= quiet;
         let unaccelerated = zupt.still && quiet;
+        // Turning on the spot: stopped, then turning without a sign of acceleration since
+        // (a turn during a move is not one, however the gate would judge it).
         let turning = self.settings.zupt_while_turning
             && !zupt.still
             && zupt.gyro_rms_rad_s > self.settings.zupt.gyro_rad_s
-            && self.quiet_for_a_window(t_ns)
+            && self.quiet_since_rest
             && self.resolves_rotation(w, dt_s);
         // Trapezoidal rate over the interval: second-order accurate, which matters when the
         // board turns between samples of a 10 Hz recording.
@@ -698,8 +691,12 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             q.fixed_view_mut::<2, 2>(0, 0).add_assign(&q_accel);
             kf.predict_with_input(&f, &b, &Vector1::new(u[i]), &q)?;
         }
-        let zero_velocity =
-            (unaccelerated || turning) && self.gate_zero_velocity(&mut axes, dt_s)?;
+        let zero_velocity = if unaccelerated {
+            self.gate_zero_velocity(&mut axes, dt_s, true)?
+        } else {
+            turning && self.gate_zero_velocity(&mut axes, dt_s, false)?
+        };
+        self.quiet_since_rest |= zero_velocity && unaccelerated;
         let records = self.measure(&mut axes, a_nav, dt_s, unaccelerated, zero_velocity)?;
         self.axes = axes;
         self.a_nav_prev = a_nav;
@@ -722,12 +719,14 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     }
 
     /// Zero velocity only if the filter agrees (a board gliding at constant speed reads like
-    /// a still one): the joint NIS of the three axes against the gate. When refused, the
-    /// velocity uncertainty grows, so that a stop that lasts is eventually believed.
+    /// a still one): the joint NIS of the three axes against the gate. When refused and
+    /// `coast`, the velocity uncertainty grows, so that a stop that lasts is eventually
+    /// believed (not while turning: a turn during a move must not wear the gate down).
     fn gate_zero_velocity(
         &self,
         axes: &mut [KalmanFilter<f32, 3>; 3],
         dt_s: f32,
+        coast: bool,
     ) -> Result<bool, EstimatorError> {
         // NIS of `v = 0` per axis: v² / (P_vv + R), with H = [0, 1, 0].
         let r = self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps;
@@ -740,6 +739,9 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             .sum();
         if nis < self.settings.zupt_gate {
             return Ok(true);
+        }
+        if !coast {
+            return Ok(false);
         }
         let walk = self.settings.coast_velocity_walk_mps;
         let extra = Matrix3::from_diagonal(&Vector3::new(0.0, walk * walk * dt_s, 0.0));
