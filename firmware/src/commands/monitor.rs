@@ -25,7 +25,9 @@ Examples:
   reckon monitor --stdin --print csv < frames.bin > estimates.csv
 
 The summary at the end counts good frames, CRC errors, undecodable chunks (garbage) and
-gaps in the sequence numbers (frames lost on the way).")]
+gaps in the sequence numbers (frames lost on the way). A serial port that goes away (cable
+pulled, adapter reset) is waited for and read again when it comes back; bytes without a
+single frame earn a hint about the baud rate.")]
 pub struct MonitorArgs {
     /// Serial port to read (e.g. /dev/ttyUSB0).
     #[arg(
@@ -120,6 +122,11 @@ pub struct Summary {
     pub last: Option<Estimate>,
     /// Wall-clock time spent, s.
     pub elapsed_s: f64,
+    /// Said once when many bytes arrived and not one frame decoded (a wrong baud rate or
+    /// format, most likely).
+    pub hint: Option<String>,
+    /// Times the serial port went away and came back.
+    pub reconnects: u64,
 }
 
 impl std::fmt::Display for Summary {
@@ -144,6 +151,13 @@ impl std::fmt::Display for Summary {
         }
         if let Some(at) = s.last_error_at_byte {
             write!(f, "; last bad data at byte {at}")?;
+        }
+        if self.reconnects > 0 {
+            write!(
+                f,
+                "; the port went away and came back {} times",
+                self.reconnects
+            )?;
         }
         Ok(())
     }
@@ -180,6 +194,8 @@ pub fn decode_from(
         bytes: 0,
         last: None,
         elapsed_s: 0.0,
+        hint: None,
+        reconnects: 0,
     };
     let mut last_status: Option<Instant> = None;
     let mut ended = false;
@@ -188,6 +204,12 @@ pub fn decode_from(
         if let Some(n) = input.read_timeout(&mut buf).context("reading the stream")? {
             summary.bytes += n as u64;
             decoder.feed(&buf[..n], &mut out);
+            if summary.hint.is_none() {
+                summary.hint = wrong_rate_hint(summary.bytes, &decoder.stats());
+                if let Some(h) = &summary.hint {
+                    eprintln!("reckon monitor: {h}");
+                }
+            }
         } else {
             decoder.finish(&mut out);
             ended = true;
@@ -216,6 +238,103 @@ pub fn decode_from(
         let _ = writeln!(w);
     }
     summary.stats = decoder.stats();
+    summary.elapsed_s = start.elapsed().as_secs_f64();
+    Ok(summary)
+}
+
+/// Bytes after which a stream without a single good frame earns a hint (about ten frames).
+pub const HINT_AFTER_BYTES: u64 = 1024;
+
+/// The hint for a stream that delivers bytes but no frames: at a wrong baud rate a UART
+/// turns every byte into garbage, and a wrong `--format` decodes nothing either.
+#[must_use]
+pub fn wrong_rate_hint(bytes: u64, s: &DecoderStats) -> Option<String> {
+    (bytes >= HINT_AFTER_BYTES && s.frames == 0 && s.errors() > 0).then(|| {
+        format!(
+            "{bytes} bytes and not one valid frame: is the baud rate right (--baud must match \
+             `reckon run --baud`, default 115200) and the format (--format binary|jsonl)?"
+        )
+    })
+}
+
+/// A serial port whose read errors end the session instead of the program (the port went
+/// away: a cable pulled, a USB adapter reset).
+struct Port {
+    inner: Box<dyn serialport::SerialPort>,
+    error: Option<std::io::Error>,
+}
+
+impl TimedRead for Port {
+    fn read_timeout(&mut self, buf: &mut [u8]) -> std::io::Result<Option<usize>> {
+        match self.inner.read_timeout(buf) {
+            Err(e) => {
+                self.error = Some(e);
+                Ok(None)
+            }
+            ok => ok,
+        }
+    }
+}
+
+/// Decodes the serial port `path` until `stop` or `duration`; when the port goes away
+/// (read error), waits for it to come back (polling every 200 ms) and carries on with the
+/// same decoder and counters. A port that is not there at the start is an error.
+///
+/// # Errors
+/// The port cannot be opened at the start, or a sink fails.
+pub fn follow_serial(
+    path: &str,
+    baud: u32,
+    decoder: &mut Decoder,
+    sinks: &mut Sinks<'_>,
+    stop: &StopFlag,
+    duration: Option<Duration>,
+) -> anyhow::Result<Summary> {
+    let start = Instant::now();
+    let left = || duration.map(|d| d.saturating_sub(start.elapsed()));
+    let over = || stop.is_raised() || left().is_some_and(|d| d.is_zero());
+    let mut port = open_serial(path, baud).map_err(|e| serial_error(path, &e))?;
+    let mut total: Option<Summary> = None;
+    loop {
+        let mut input = Port {
+            inner: port,
+            error: None,
+        };
+        let s = decode_from(&mut input, decoder, sinks, stop, left())?;
+        total = Some(match total {
+            None => s,
+            Some(t) => Summary {
+                stats: s.stats,
+                bytes: t.bytes + s.bytes,
+                last: s.last.or(t.last),
+                elapsed_s: 0.0,
+                hint: t.hint.or(s.hint),
+                reconnects: t.reconnects + 1,
+            },
+        });
+        if over() {
+            break;
+        }
+        let why = input
+            .error
+            .map_or_else(|| "end of input".to_owned(), |e| e.to_string());
+        eprintln!(
+            "reckon monitor: {path} went away ({why}); waiting for it to come back (Ctrl-C stops)"
+        );
+        let back = loop {
+            if over() {
+                break None;
+            }
+            std::thread::sleep(Duration::from_millis(200));
+            if let Ok(p) = open_serial(path, baud) {
+                break Some(p);
+            }
+        };
+        let Some(p) = back else { break };
+        eprintln!("reckon monitor: {path} is back");
+        port = p;
+    }
+    let mut summary = total.context("no session")?;
     summary.elapsed_s = start.elapsed().as_secs_f64();
     Ok(summary)
 }
@@ -254,10 +373,10 @@ pub fn status_line(e: Option<&Estimate>, s: &DecoderStats) -> String {
 pub fn run(args: &MonitorArgs) -> anyhow::Result<()> {
     let mut decoder = Decoder::new(args.format)?;
     let stop = StopFlag::from_signals()?;
-    let mut input: Box<dyn TimedRead> = match &args.serial {
-        Some(port) => Box::new(open_serial(port, args.baud).map_err(|e| serial_error(port, &e))?),
-        None => Box::new(PolledFd(std::io::stdin())),
-    };
+    if let Some(port) = &args.serial {
+        // Fail now, before any file is created, if the port is not there.
+        drop(open_serial(port, args.baud).map_err(|e| serial_error(port, &e))?);
+    }
     let source = args.serial.clone().unwrap_or_else(|| "stdin".to_owned());
 
     let mut record = match &args.record {
@@ -300,13 +419,23 @@ pub fn run(args: &MonitorArgs) -> anyhow::Result<()> {
         on_estimate: Some(&mut on_estimate),
         status: if live { Some(&mut stderr) } else { None },
     };
-    let summary = decode_from(
-        input.as_mut(),
-        &mut decoder,
-        &mut sinks,
-        &stop,
-        args.duration,
-    )?;
+    let summary = match &args.serial {
+        Some(port) => follow_serial(
+            port,
+            args.baud,
+            &mut decoder,
+            &mut sinks,
+            &stop,
+            args.duration,
+        )?,
+        None => decode_from(
+            &mut PolledFd(std::io::stdin()),
+            &mut decoder,
+            &mut sinks,
+            &stop,
+            args.duration,
+        )?,
+    };
     if let Some((paths, mut w)) = record {
         w.flush()
             .with_context(|| format!("writing {}", paths.csv.display()))?;
@@ -328,6 +457,7 @@ pub fn run(args: &MonitorArgs) -> anyhow::Result<()> {
                 "gaps": summary.stats.gaps,
                 "missing_frames": summary.stats.missing,
                 "bytes": summary.bytes,
+                "reconnects": summary.reconnects,
             }),
         );
         Sidecar {
