@@ -71,10 +71,9 @@ fn record_allan_writes_the_analysis_next_to_the_trace() {
         assert_eq!(s.n_terms[0] as u64, samples - 1, "{}", s.name);
         assert!(*s.tau_s.last().unwrap() > 10.0, "{}", s.name);
     }
-    // The simulator's datasheet white noise (its default stationary capture). One minute is
-    // short: the datasheet's bias instability already lifts the curve near τ = 1 s (the
-    // fit says so: `no_minimum`), so only a loose bound holds here; tests/tests/allan_sim.rs
-    // checks N within 10 % on 30-minute captures.
+    // The simulator's datasheet white noise (its default stationary capture): one minute is
+    // short (the floor is not reached yet, the fit says so), but N holds within 10 % (the
+    // scatter of a minute of data and the few percent the DLPF aliases in).
     let configured = [
         ("gyro", TriadErrors::GYRO_DATASHEET.noise_density),
         ("accel", TriadErrors::ACCEL_DATASHEET.noise_density),
@@ -89,7 +88,7 @@ fn record_allan_writes_the_analysis_next_to_the_trace() {
             let key = format!("{sensor}_{axis}");
             let got = j.noise[&key].white_noise;
             assert!(
-                (got / want - 1.0).abs() < 0.25,
+                (got / want - 1.0).abs() < 0.10,
                 "{key}: N {got:e}, configured {want:e}"
             );
         }

@@ -20,7 +20,10 @@
 //!    samples (the ICM-20948's DLPF) bend the first taus away from −1/2; that part is not in
 //!    the run. `N` is the mean of ln(σ·√τ) over the run's thinned points, one weight per
 //!    octave (the huge EDF of the shortest taus would otherwise pull the line towards the
-//!    filter's bend), after dropping end points more than [`FIT_TRIM`] off the line.
+//!    filter's bend), after dropping end points more than [`FIT_TRIM`] off the line. Only
+//!    points at least [`WHITE_FLOOR_CLEARANCE`] times above the floor (step 3) count, so
+//!    the floor, which already lifts the −1/2 run where it joins the minimum (a short
+//!    capture has little else), does not lift `N`.
 //! 3. The **floor** `σ_min` is the lowest point at or after the white region's start among
 //!    those with at least [`MIN_FLOOR_EDF`] degrees of freedom (the last taus, with few, often
 //!    dip by chance), and `B` = `σ_min`/0.664. The flat range reported extends from it over
@@ -59,6 +62,9 @@ pub const MIN_FLAT_SPAN: f64 = 16.0;
 /// Fewest equivalent degrees of freedom a point needs to be taken as the floor (about ±25 %
 /// at 1 σ; the last taus of a curve, with fewer, often dip by chance).
 pub const MIN_FLOOR_EDF: f64 = 10.0;
+/// A point counts in the white-noise fit only if its σ is at least this many times the
+/// floor: there the floor adds under 6 % to σ.
+pub const WHITE_FLOOR_CLEARANCE: f64 = 3.0;
 /// Thinned points kept at most (τ spans 1.9^64 then, far beyond any capture).
 const MAX_THINNED: usize = 64;
 
@@ -231,8 +237,12 @@ pub fn fit(curve: &[FitPoint]) -> Option<NoiseFit> {
         quality |= Quality::NO_FLAT_REGION;
     }
 
-    let (white_noise, white_noise_tau_s) = if let Some(run) = white {
-        let (n, range) = t.line_fit(run, |p| p.dev * sqrt(p.tau_s));
+    let (white_noise, white_noise_tau_s) = if let Some((first, mut last)) = white {
+        // Segments first..=last join points first..=last + 1: keep two points at least.
+        while last > first && t.point(last + 1).dev < WHITE_FLOOR_CLEARANCE * floor {
+            last -= 1;
+        }
+        let (n, range) = t.line_fit((first, last), |p| p.dev * sqrt(p.tau_s));
         (n, Some(range))
     } else {
         quality |= Quality::NO_WHITE_NOISE_REGION;
@@ -454,6 +464,37 @@ mod tests {
                 edf: 1e9 / f64::from(1_u32 << i),
             }
         })
+    }
+
+    #[test]
+    fn the_lifted_last_taus_of_a_short_capture_do_not_set_white_noise() {
+        // gyro_z of `reckon record --sim stationary --seed 3 --duration 60s`: the datasheet's
+        // 2.618e-4 rad/s/√Hz white noise, the DLPF bend at the first taus, and the taus from
+        // 0.5 s on lifted 10–20 % by the bias instability and chance (τ s, σ rad/s, EDF).
+        let measured = [
+            (0.004_508_555_978_358_883, 2.696_086e-3, 10415.2),
+            (0.009_017_111_956_717_765, 2.314_307e-3, 7209.8),
+            (0.018_034_223_913_435_53, 1.824_380e-3, 4092.8),
+            (0.036_068_447_826_871_06, 1.371_297e-3, 2231.9),
+            (0.072_136_895_653_742_12, 9.984_345e-4, 1174.5),
+            (0.144_273_791_307_484_24, 6.925_353e-4, 603.1),
+            (0.288_547_582_614_968_5, 5.259_141e-4, 309.7),
+            (0.577_095_165_229_937, 3.867_498e-4, 153.7),
+            (1.154_190_330_459_874, 2.998_018e-4, 75.7),
+            (2.308_380_660_919_748, 2.119_172e-4, 36.8),
+            (4.616_761_321_839_496, 1.422_437e-4, 17.3),
+            (9.233_522_643_678_992, 8.266_623e-5, 7.6),
+            (18.467_045_287_357_983, 6.703_496e-5, 3.0),
+        ];
+        let curve = measured.map(|(tau_s, dev, edf)| FitPoint { tau_s, dev, edf });
+        let f = fit(&curve).unwrap();
+        let (lo, hi) = f.white_noise_tau_s.unwrap();
+        assert!(
+            (f.white_noise / 2.618e-4 - 1.0).abs() < 0.05,
+            "N {} over {lo}..{hi} s",
+            f.white_noise
+        );
+        assert!(hi < 0.5, "{hi}");
     }
 
     #[test]
