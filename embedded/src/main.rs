@@ -49,6 +49,15 @@ impl DelayNs for SpinDelay {
 /// decoded samples (88 bytes each).
 pub const BATCH: usize = 21;
 
+/// Capacity of the zero-velocity detector's window, samples: its 0.2 s at the default 225 Hz
+/// are 45 samples (46.4 with the sample clock 3 % fast, the datasheet's limit), so 48 lose
+/// nothing (`tests/tests/perf_footprint.rs` checks the estimate is the default's). The
+/// default, 256, is for rates up to 1.28 kHz and costs 6.5 KiB more RAM.
+pub const ZUPT_WINDOW: usize = 48;
+
+/// The 3-D default dead-reckoning estimator, sized for this device.
+pub type Estimator = DeadReckoning<Ahrs, ZUPT_WINDOW>;
+
 /// Seconds of sensor time the QEMU run processes before it reports.
 #[cfg(feature = "qemu")]
 pub const QEMU_SECONDS: u32 = 40;
@@ -68,9 +77,15 @@ fn main() -> ! {
     let period_s = imu.sample_period_s();
     let period_ns = period_s * 1e9;
     let mut ahrs = Ahrs::new(AhrsSettings::default());
-    let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
+    // Built here rather than in a function of its own: at opt-level "s" the constructor's
+    // temporaries (copies of the detector's window) then share main's frame with the
+    // estimator instead of stacking a second frame on it (8.1 KiB peak against 8.6 KiB).
+    let mut dr = Estimator::with_window(
+        DeadReckoningSettings::default(),
+        Ahrs::new(AhrsSettings::default()),
+    );
     // How deep the set-up (bring-up and the estimators' constructors) went, before any sample.
-    // Then paint again, so the final figure is the sample loop's alone.
+    // Then paint again, so the final figure is the sample loop's (main's frame included).
     #[cfg(feature = "qemu")]
     let setup_stack_bytes = stack::high_water_bytes();
     #[cfg(feature = "qemu")]

@@ -11,7 +11,6 @@ use core::ptr::{addr_of, read_volatile, write_volatile};
 
 use cortex_m_semihosting::{debug, hprintln};
 use fusion_core::ahrs::Ahrs;
-use fusion_core::dead_reckoning::DeadReckoning;
 
 const PAINT: u32 = 0x5AA5_C33C;
 /// Words left unpainted below the painter's own stack pointer.
@@ -64,7 +63,7 @@ pub fn high_water_bytes() -> usize {
 /// the estimator's result, and ends the QEMU run (exit status 0).
 pub fn report(
     ahrs: &Ahrs,
-    dr: &DeadReckoning,
+    dr: &crate::Estimator,
     setup_bytes: usize,
     processed: u32,
     still: u32,
@@ -80,7 +79,7 @@ pub fn report(
     hprintln!("size_of_ahrs_bytes {}", size_of::<Ahrs>());
     hprintln!(
         "size_of_dead_reckoning_bytes {}",
-        size_of::<DeadReckoning>()
+        size_of::<crate::Estimator>()
     );
     hprintln!(
         "size_of_driver_bytes {}",
