@@ -235,22 +235,29 @@ where
         // At most the packets the clock can have produced, with a margin for the host's
         // timing: reading past the end of the FIFO returns garbage, reading less is always
         // safe (the rest waits for the next read).
-        let most = produced.map_or(usize::MAX, |p| {
+        let expected = produced.map_or(usize::MAX, |p| {
             let p = p.saturating_add(self.fifo.pending_packets as u64);
-            usize::try_from(p.saturating_add(1 + p / 16)).unwrap_or(usize::MAX)
+            usize::try_from(p).unwrap_or(usize::MAX)
         });
+        let most = expected.saturating_add(1 + expected / 16);
         // More than the FIFO holds or the clock produced, or not whole packets: perhaps a
         // corrupted transfer (one flipped bit changes the count by a power of two, never by
         // whole packets of 12 or 23 bytes). Read it again and believe the smaller (a count
-        // too small only delays packets; a true count only grows between the two reads).
+        // too small only delays packets; a true count only grows between the two reads). If
+        // that is still not whole packets, both reads may be corrupted: no more packets than
+        // the clock produced, without the margin.
+        let mut cap = most;
         if count > FIFO_SIZE_BYTES || count % packet != 0 || count / packet > most {
             count = count.min(usize::from(self.fifo_count()?));
+            if count % packet != 0 {
+                cap = expected;
+            }
         }
         // Nothing beyond that is believed, not even a full FIFO (so a corrupted count cannot
         // pass for an overflow either).
         let count = count
             .min(FIFO_SIZE_BYTES)
-            .min(most.saturating_mul(packet).saturating_add(packet - 1));
+            .min(cap.saturating_mul(packet).saturating_add(packet - 1));
         let whole = count / packet;
         let no_room = count + packet > FIFO_SIZE_BYTES;
         // Overflow: the chip says so, or (in case its flag is not to be trusted) a full FIFO

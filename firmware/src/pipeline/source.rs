@@ -304,6 +304,9 @@ pub struct FifoSource<I2C, D, C> {
     /// Reads in a row that failed (for the backoff).
     failures: u32,
     mag_present: bool,
+    /// Health checks in a row that saw the magnetometer NACK (one may be a corrupted read of
+    /// `I2C_MST_STATUS`; two in a row are believed).
+    mag_nacks: u32,
     /// Latest magnetometer (µT, body) and temperature (°C) readings.
     mag_ut: Option<[f64; 3]>,
     temp_c: Option<f64>,
@@ -379,6 +382,7 @@ where
             recheck: false,
             failures: 0,
             mag_present: config.magnetometer.is_on(),
+            mag_nacks: 0,
             mag_ut: None,
             temp_c: None,
         };
@@ -491,7 +495,11 @@ where
     }
 
     fn follow_magnetometer(&mut self, nack: bool, report: &mut ReadReport) {
-        if self.mag_present && nack {
+        self.mag_nacks = if nack { self.mag_nacks + 1 } else { 0 };
+        if self.mag_present && nack && self.mag_nacks < 2 {
+            // Look again at the next read before believing it.
+            self.recheck = true;
+        } else if self.mag_present && nack {
             tracing::warn!("the magnetometer (AK09916) stopped answering: no heading from it");
             self.mag_present = false;
             self.mag_ut = None;
