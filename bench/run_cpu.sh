@@ -56,7 +56,12 @@ inclusive() { # function -> its inclusive instructions (the largest of its entri
 loop=$(inclusive 'pipeline/mod.rs:reckon::pipeline::drive')
 sim=$(inclusive 'SharedHat as embedded_hal::i2c::I2c>::transaction')
 fusion=$(inclusive 'reckon::pipeline::fusion::Fusion::update')
-stream=$(inclusive 'reckon::stream::EstimateWriter<W>::write')
+# The writer may be inlined into the loop; its encoding is then the stream's cost.
+if grep -qF -- 'reckon::stream::EstimateWriter<W>::write [' "$work/cg.txt"; then
+    stream=$(inclusive 'reckon::stream::EstimateWriter<W>::write')
+else
+    stream=$(inclusive 'reckon::stream::binary::encode')
+fi
 
 awk -v short="$short" -v long="$long" -v loop="$loop" -v sim="$sim" -v fusion="$fusion" \
     -v stream="$stream" -v n="$samples" -v odr="$odr" 'BEGIN {
