@@ -1,11 +1,11 @@
-//! Bad input never panics, and the error says where: property tests over the trace reader,
-//! the legacy converters and the binary frame decoder (the FIFO packet parser's are in
+//! Bad input never panics, and the error says where: property tests over the trace reader
+//! and its sidecar, the legacy converters and the binary frame decoder (the FIFO packet parser's are in
 //! imu-driver/tests/no_panic.rs).
 
 use std::io::Cursor;
 use std::path::Path;
 
-use host_sim::trace::{Columns, ImuSample, TraceReader, TraceWriter};
+use host_sim::trace::{Columns, ImuSample, Sidecar, TraceReader, TraceWriter};
 use proptest::prelude::*;
 use reckon::estimate::{Estimate, Flags};
 use reckon::legacy::{LegacyFormat, Options, convert};
@@ -257,5 +257,51 @@ proptest! {
             let at = s.last_error_at_byte.unwrap();
             prop_assert!(at <= bad_at + 1, "{} > {}", at, bad_at);
         }
+    }
+}
+
+/// A sidecar as `reckon record` writes it.
+fn sidecar_text() -> String {
+    let mut extra = serde_json::Map::new();
+    extra.insert("status".into(), "recording".into());
+    extra.insert("sample_count".into(), 1234.into());
+    let s = Sidecar {
+        name: Some("walk".into()),
+        extra,
+        ..Sidecar::default()
+    };
+    serde_json::to_string_pretty(&s).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(128))]
+
+    /// A sidecar cut anywhere (what a non-atomic write would leave) or made of any bytes is
+    /// an error naming the file and a line in it, never a panic.
+    #[test]
+    fn the_sidecar_reader_takes_any_bytes_and_any_truncation(
+        cut in 0..1000usize,
+        bytes in proptest::collection::vec(any::<u8>(), 0..300),
+    ) {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("walk.json");
+        let whole = sidecar_text();
+        let cut = cut % whole.len();
+        for (is_cut, text) in [(true, whole.as_bytes()[..cut].to_vec()), (false, bytes)] {
+            std::fs::write(&path, &text).unwrap();
+            let lines = line_count(&text);
+            match Sidecar::read(&path) {
+                Ok(_) => prop_assert!(!is_cut, "a sidecar cut at byte {} read as whole", cut),
+                Err(e) => {
+                    prop_assert!(e.to_string().starts_with(path.to_str().unwrap()), "{}", e);
+                    if let Some(line) = e.line {
+                        prop_assert!(line <= lines, "{}", e);
+                    }
+                }
+            }
+        }
+        std::fs::write(&path, &whole).unwrap();
+        let back = Sidecar::read(&path).unwrap();
+        prop_assert_eq!(back.name.as_deref(), Some("walk"));
     }
 }
