@@ -13,3 +13,29 @@ pub fn shared_dir() -> Option<PathBuf> {
     );
     dir.is_dir().then_some(dir)
 }
+
+/// A `Write` sink a test keeps a handle to and reads afterwards (clones share one buffer), so
+/// it can be boxed into an `EstimateWriter` that the code under test owns.
+#[derive(Clone, Default)]
+pub struct SharedBuf(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
+
+impl SharedBuf {
+    /// A copy of everything written so far.
+    ///
+    /// # Panics
+    /// A writer panicked while holding the buffer.
+    #[must_use]
+    pub fn bytes(&self) -> Vec<u8> {
+        self.0.lock().expect("buffer lock").clone()
+    }
+}
+
+impl std::io::Write for SharedBuf {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.lock().expect("buffer lock").extend_from_slice(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}

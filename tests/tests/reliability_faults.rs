@@ -3,7 +3,6 @@
 //! the samples, flags on the estimates, the summary).
 
 use std::io::Write;
-use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use host_sim::faults::{Fault, FaultPlan, Trigger};
@@ -15,6 +14,7 @@ use reckon::pipeline::source::DeviceSettings;
 use reckon::pipeline::{Flow, GapCause, LoopSummary, Reading, drive};
 use reckon::stream::binary::FrameDecoder;
 use reckon::stream::{EstimateWriter, Format};
+use reckon_tests::SharedBuf;
 
 const G: f64 = 9.80665;
 const S: u64 = 1_000_000_000;
@@ -55,20 +55,6 @@ fn readings(scenario: &str, seconds: f64, plan: FaultPlan) -> (Vec<(Reading, f64
     (out, summary)
 }
 
-/// A writer the test can read afterwards.
-#[derive(Clone, Default)]
-struct Shared(Arc<Mutex<Vec<u8>>>);
-
-impl Write for Shared {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.0.lock().unwrap().extend_from_slice(buf);
-        Ok(buf.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
-
 /// `reckon run`'s loop at 100 Hz into a binary stream, decoded back.
 fn run(
     scenario: &str,
@@ -77,7 +63,7 @@ fn run(
     use_mag: bool,
 ) -> (RunSummary, Vec<Estimate>) {
     let mut src = sim(scenario, seconds, plan);
-    let bytes = Shared::default();
+    let bytes = SharedBuf::default();
     let mut out = EstimateWriter::new(
         Box::new(bytes.clone()) as Box<dyn Write + Send>,
         Format::Binary,
@@ -93,7 +79,7 @@ fn run(
     .expect("run survives");
     let mut estimates = Vec::new();
     let mut decoder = FrameDecoder::new();
-    decoder.feed(&bytes.0.lock().unwrap(), &mut estimates);
+    decoder.feed(&bytes.bytes(), &mut estimates);
     assert_eq!(decoder.stats().errors(), 0);
     (summary, estimates)
 }

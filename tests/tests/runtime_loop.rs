@@ -4,7 +4,6 @@
 //! stream, and the estimates end near the ground truth.
 
 use std::io::Write;
-use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use reckon::commands::run::stream;
@@ -14,18 +13,7 @@ use reckon::pipeline::device::open_sim;
 use reckon::pipeline::source::DeviceSettings;
 use reckon::stream::binary::FrameDecoder;
 use reckon::stream::{EstimateWriter, Format};
-
-struct Shared(Arc<Mutex<Vec<u8>>>);
-
-impl Write for Shared {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.0.lock().unwrap().extend_from_slice(buf);
-        Ok(buf.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
+use reckon_tests::SharedBuf;
 
 #[test]
 fn runtime_loop_every_scenario_through_the_driver() {
@@ -41,9 +29,9 @@ fn runtime_loop_every_scenario_through_the_driver() {
         let odr_hz = src.info().odr_hz;
         let end = Duration::from_secs_f64(duration_s);
 
-        let bytes = Arc::new(Mutex::new(Vec::new()));
+        let bytes = SharedBuf::default();
         let mut out = EstimateWriter::new(
-            Box::new(Shared(Arc::clone(&bytes))) as Box<dyn Write + Send>,
+            Box::new(bytes.clone()) as Box<dyn Write + Send>,
             Format::Binary,
         );
         let s = stream(&mut src, &mut out, 50.0, false, Some(end), &StopFlag::new()).unwrap();
@@ -60,7 +48,7 @@ fn runtime_loop_every_scenario_through_the_driver() {
 
         let mut estimates = Vec::new();
         let mut decoder = FrameDecoder::new();
-        decoder.feed(&bytes.lock().unwrap(), &mut estimates);
+        decoder.feed(&bytes.bytes(), &mut estimates);
         assert_eq!(decoder.stats().errors(), 0, "{name}");
         assert_eq!(estimates.len() as u64, s.estimates, "{name}");
         let want = (duration_s * 50.0).round() as i64;
