@@ -228,15 +228,9 @@ impl fmt::Display for TraceError {
     }
 }
 
-impl std::error::Error for TraceError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match &self.kind {
-            TraceErrorKind::Io(e) => Some(e),
-            TraceErrorKind::Sidecar(e) => Some(e),
-            _ => None,
-        }
-    }
-}
+/// The message already carries the I/O or JSON error's text, so there is no separate
+/// `source()`: `{:#}` chains (anyhow) would print it twice. The cause stays in `kind`.
+impl std::error::Error for TraceError {}
 
 fn column_name(columns: Columns, index: usize) -> &'static str {
     match index {
