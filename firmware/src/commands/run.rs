@@ -49,7 +49,8 @@ pub struct RunArgs {
     /// Stop after this much sensor time (e.g. 30s, 5m); default: until Ctrl-C.
     #[arg(long, value_parser = crate::cli::parse_duration)]
     pub duration: Option<Duration>,
-    /// Use the magnetometer for heading (calibrate it first).
+    /// Use the magnetometer for heading. The field is used as read: no hard- or soft-iron
+    /// correction is applied yet, so indoors the heading can be off by tens of degrees.
     #[arg(long)]
     pub mag: bool,
     /// Overwrite --out if it is an existing file.
