@@ -368,7 +368,7 @@ fn stationary(dir: &Path, seed: u64, duration_s: f64, out: &mut dyn Write) -> an
         .imu_noise()
         .context("the Allan analysis found no white-noise level")?;
     let gyro = |n: &[f32; 3]| n.map(|v| f64::from(v).to_degrees());
-    let accel = |n: &[f32; 3]| n.map(|v| f64::from(v) / 9.80665 * 1e6);
+    let accel = |n: &[f32; 3]| n.map(|v| f64::from(v) / host_sim::trace::G_MPS2 * 1e6);
     writeln!(
         out,
         "{:<22} {:<36} N = {} °/s/√Hz (simulated {:.4})",
