@@ -355,30 +355,10 @@ fn stationary_ten_minutes_drift() {
     );
 }
 
-/// A sweep through many orientations for the magnetometer calibration: full turns about
-/// body x, y, z and two diagonals, at 90 °/s.
-fn calibration_sweep() -> Scenario {
-    let mut b = Trajectory::builder().hold(0.5);
-    for axis in [
-        Vector3::x(),
-        Vector3::y(),
-        Vector3::z(),
-        Vector3::new(1.0, 1.0, 0.0),
-        Vector3::new(0.0, 1.0, 1.0),
-        Vector3::new(1.0, 0.0, -1.0),
-    ] {
-        b = b.rotate_at(axis, 2.0 * std::f64::consts::PI, 90f64.to_radians(), 0.5);
-    }
-    Scenario {
-        name: "mag-sweep".into(),
-        trajectory: b.hold(0.5).build(),
-        truth: host_sim::trace::GroundTruth::default(),
-    }
-}
-
-/// Hard and soft iron of one part (seed) from the sweep.
+/// Hard and soft iron of one part (seed) from host-sim's `mag-sweep` (full turns about body
+/// x, y, z and three diagonals at 90 °/s).
 fn calibrate_mag(seed: u64) -> MagCalibration {
-    let r = run(&noise_spec(calibration_sweep(), seed));
+    let r = named("mag-sweep", seed);
     let mut fit = EllipsoidFit::new();
     // The magnetometer runs at 100 Hz and is held at the ODR: take each new value once.
     let mut last = None;

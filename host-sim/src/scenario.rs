@@ -40,6 +40,20 @@ pub const FOOT_M: f64 = 0.3048;
 /// Six feet, m (the lab's leg length).
 pub const SIX_FEET_M: f64 = 1.8288;
 
+/// Body axes `mag-sweep` turns about, in order: x, y, z and three diagonals, so the field's
+/// direction in the body frame traces six great circles, enough for an ellipsoid fit.
+const MAG_SWEEP_AXES: [[f64; 3]; 6] = [
+    [1.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0],
+    [0.0, 0.0, 1.0],
+    [1.0, 1.0, 0.0],
+    [0.0, 1.0, 1.0],
+    [1.0, 0.0, -1.0],
+];
+
+/// Turn rate of `mag-sweep`, rad/s (90 °/s, whatever `--speed`: a calibration sweep by hand).
+const MAG_SWEEP_RATE_RAD_S: f64 = PI / 2.0;
+
 /// How fast the board is moved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Speed {
@@ -162,6 +176,10 @@ pub fn list() -> &'static [Info] {
         Info {
             name: "rotate-in-place",
             description: "a slow 360 deg yaw turn on the spot (--rounds turns; --speed fast for 90 deg/s)",
+        },
+        Info {
+            name: "mag-sweep",
+            description: "full turns about x, y, z and three diagonals at 90 deg/s, holding 1 s between: a magnetometer calibration sweep (reckon calibrate mag)",
         },
         Info {
             name: "FILE",
@@ -317,6 +335,7 @@ pub fn build(name: &str, opts: &Options) -> Result<Scenario, ScenarioError> {
             )?;
             ("rotate_in_place", Some(0.0), t)
         }
+        "mag-sweep" => ("mag_sweep", Some(0.0), pad(mag_sweep(b, hold), opts, name)?),
         _ => return from_file(Path::new(name), opts),
     };
     let mut gt = truth(path, distance, &traj);
@@ -328,6 +347,19 @@ pub fn build(name: &str, opts: &Options) -> Result<Scenario, ScenarioError> {
         trajectory: traj,
         truth: gt,
     })
+}
+
+/// `mag-sweep`: a full turn about each of [`MAG_SWEEP_AXES`], holding 1 s between, with
+/// `hold_s` at the start and the end.
+fn mag_sweep(mut b: TrajectoryBuilder, hold_s: f64) -> TrajectoryBuilder {
+    b = b.hold(hold_s);
+    for (i, axis) in MAG_SWEEP_AXES.iter().enumerate() {
+        if i > 0 {
+            b = b.hold(1.0);
+        }
+        b = b.rotate_at(Vector3::from(*axis), 2.0 * PI, MAG_SWEEP_RATE_RAD_S, 0.5);
+    }
+    b.hold(hold_s)
 }
 
 fn from_file(path: &Path, opts: &Options) -> Result<Scenario, ScenarioError> {
@@ -513,6 +545,45 @@ mod tests {
                 assert_eq!(s.truth.confidence.as_deref(), Some("simulated"));
             }
         }
+    }
+
+    /// The largest angle, rad, from any direction to the nearest direction the Earth's
+    /// field (61° inclination) takes in the body frame during `name`, sampled at 100 Hz.
+    fn field_coverage_gap_rad(name: &str) -> f64 {
+        let t = build(name, &Options::default()).unwrap().trajectory;
+        let field = Vector3::new(0.0, 61f64.to_radians().cos(), -61f64.to_radians().sin());
+        let seen: Vec<Vector3<f64>> = (0..(t.duration_s() * 100.0) as usize)
+            .map(|k| {
+                t.state(k as f64 / 100.0)
+                    .q_nb
+                    .inverse_transform_vector(&field)
+            })
+            .collect();
+        // 500 directions spread evenly over the sphere (a Fibonacci lattice).
+        (0..500)
+            .map(|i| {
+                let z = 1.0 - (2.0 * f64::from(i) + 1.0) / 500.0;
+                let phi = f64::from(i) * PI * (3.0 - 5f64.sqrt());
+                let r = (1.0 - z * z).sqrt();
+                let u = Vector3::new(r * phi.cos(), r * phi.sin(), z);
+                seen.iter().map(|d| d.angle(&u)).fold(PI, f64::min)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn mag_sweep_turns_the_field_through_every_direction() {
+        let s = build("mag-sweep", &Options::default()).unwrap();
+        let t = &s.trajectory;
+        assert!((t.duration_s() - 36.0).abs() < 1e-9, "{}", t.duration_s());
+        assert!(t.state(t.duration_s()).q_nb.angle() < 1e-9, "ends level");
+        // Every direction within 40° of one the field took (a turn about one axis leaves
+        // half the sphere uncovered).
+        let gap = field_coverage_gap_rad("mag-sweep").to_degrees();
+        let flat = field_coverage_gap_rad("rotate-in-place").to_degrees();
+        eprintln!("largest gap: mag-sweep {gap:.1}°, rotate-in-place {flat:.1}°");
+        assert!(gap < 40.0, "{gap}°");
+        assert!(flat > 90.0, "{flat}°");
     }
 
     #[test]
