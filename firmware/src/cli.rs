@@ -39,6 +39,9 @@ pub enum Command {
     Replay(commands::replay::ReplayArgs),
     /// Allan deviation of every axis of a stationary capture, with the noise parameters.
     Allan(commands::allan::AllanArgs),
+    /// Calibrate from a recorded trace: mag fits the magnetometer's hard and soft iron from a
+    /// rotation sweep, for run --mag-cal.
+    Calibrate(commands::calibrate::CalibrateArgs),
     /// Simulate a scenario through the real driver and the simulated ICM-20948; write a trace.
     Sim(commands::sim::SimArgs),
     /// Import what the course's Python recorders wrote into the canonical trace format.
@@ -84,6 +87,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Record(args) => commands::record::run(&args, &config()?),
         Command::Replay(args) => commands::replay::run(&args),
         Command::Allan(args) => commands::allan::run(&args),
+        Command::Calibrate(args) => commands::calibrate::run(&args),
         Command::Sim(args) => commands::sim::run(&args),
         Command::Convert(args) => commands::convert::run(&args),
         Command::Monitor(args) => commands::monitor::run(&args),

@@ -14,6 +14,8 @@
 //! baud = 115200         # for serial ports
 //! format = "binary"     # text, csv, jsonl, binary
 //! rate_hz = 100.0       # estimates per second
+//! mag_cal = "/etc/reckon/magcal.json"   # heading from the calibrated magnetometer
+//! declination_deg = 13.0                # magnetic declination, degrees east (true north)
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -62,6 +64,11 @@ pub struct RunConfig {
     pub format: Option<Format>,
     /// Estimates per second, Hz.
     pub rate_hz: Option<f64>,
+    /// A magnetometer calibration from `reckon calibrate mag` (JSON): heading from the
+    /// corrected magnetometer. A relative path is from the working directory.
+    pub mag_cal: Option<PathBuf>,
+    /// Magnetic declination, degrees east of true north, when the magnetometer is used.
+    pub declination_deg: Option<f32>,
 }
 
 /// Sensor settings presets.
@@ -125,12 +132,18 @@ mod tests {
     #[test]
     fn parses_the_example() {
         let text = "[device]\ni2c = \"/dev/i2c-1\"\naddress = 0x68\npreset = \"lab\"\n\
-                    [run]\nout = \"/dev/serial0\"\nbaud = 115200\nformat = \"binary\"\nrate_hz = 100.0\n";
+                    [run]\nout = \"/dev/serial0\"\nbaud = 115200\nformat = \"binary\"\nrate_hz = 100.0\n\
+                    mag_cal = \"/etc/reckon/magcal.json\"\ndeclination_deg = -3.5\n";
         let c = Config::parse(text, Path::new("r.toml")).unwrap();
         assert_eq!(c.device.address, Some(0x68));
         assert_eq!(c.device.preset, Some(Preset::Lab));
         assert_eq!(c.run.format, Some(Format::Binary));
         assert_eq!(c.run.baud, Some(115_200));
+        assert_eq!(
+            c.run.mag_cal.as_deref(),
+            Some(Path::new("/etc/reckon/magcal.json"))
+        );
+        assert_eq!(c.run.declination_deg, Some(-3.5));
         assert_eq!(
             Config::parse("", Path::new("e.toml")).unwrap(),
             Config::default()

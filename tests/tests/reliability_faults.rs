@@ -10,6 +10,7 @@ use reckon::commands::run::{RunSummary, stream};
 use reckon::estimate::{Estimate, Flags};
 use reckon::io::StopFlag;
 use reckon::pipeline::device::{SimSource, open_sim_with_faults};
+use reckon::pipeline::fusion::MagSettings;
 use reckon::pipeline::source::DeviceSettings;
 use reckon::pipeline::{Flow, GapCause, LoopSummary, Reading, drive};
 use reckon::stream::binary::FrameDecoder;
@@ -72,7 +73,7 @@ fn run(
         &mut src,
         &mut out,
         100.0,
-        use_mag,
+        use_mag.then(MagSettings::default),
         Some(Duration::from_secs_f64(seconds)),
         &StopFlag::new(),
     )

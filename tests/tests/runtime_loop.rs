@@ -34,7 +34,7 @@ fn runtime_loop_every_scenario_through_the_driver() {
             Box::new(bytes.clone()) as Box<dyn Write + Send>,
             Format::Binary,
         );
-        let s = stream(&mut src, &mut out, 50.0, false, Some(end), &StopFlag::new()).unwrap();
+        let s = stream(&mut src, &mut out, 50.0, None, Some(end), &StopFlag::new()).unwrap();
         let c = s.loop_summary.counters;
 
         // Every sample the simulated chip produced in that time, once.

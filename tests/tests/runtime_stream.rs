@@ -105,7 +105,7 @@ fn run_to_monitor_over_a_pty_survives_garbage() {
         source.as_mut(),
         &mut out,
         100.0,
-        false,
+        None,
         duration,
         &StopFlag::new(),
     )

@@ -1,6 +1,7 @@
 //! One module per subcommand: its arguments and its `run`.
 
 pub mod allan;
+pub mod calibrate;
 pub mod convert;
 pub mod demo;
 pub mod monitor;

@@ -111,7 +111,7 @@ pub fn replay(
     let run = dead_reckoning::run(trace, truth.as_deref(), options)
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut fusion = Fusion::new(FusionSettings {
-        use_mag: false,
+        mag: None,
         simulated: trace.sidecar.as_ref().is_some_and(|s| {
             s.ground_truth
                 .as_ref()

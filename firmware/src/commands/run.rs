@@ -2,14 +2,16 @@
 
 use std::io::{self, IsTerminal, Write};
 use std::os::unix::fs::FileTypeExt;
+use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context;
 
+use crate::commands::calibrate::load_calibration;
 use crate::config::Config;
 use crate::io::{StopFlag, open_output};
 use crate::pipeline::device::DeviceArgs;
-use crate::pipeline::fusion::{Decimator, Fusion, FusionSettings};
+use crate::pipeline::fusion::{Decimator, Fusion, FusionSettings, MagSettings};
 use crate::pipeline::{Flow, LoopSummary, drive};
 use crate::stream::{EstimateWriter, Format};
 
@@ -21,7 +23,14 @@ Examples:
   reckon run --sim there-and-back --format csv     # no hardware: the simulator
   reckon run --out /dev/serial0 --baud 115200 --format binary --rate 100
   reckon run --sim square --duration 10s --format jsonl > square.jsonl   # as fast as possible
+  reckon run --mag-cal sweep.magcal.json --declination 13   # heading from true north
   reckon --config /etc/reckon/reckon.toml run      # settings from a file (flags override)
+
+Heading is from the gyro alone unless the magnetometer is used. Calibrate it first: record a
+sweep turning the board slowly through full turns about every axis, fit it, then run with it:
+  reckon record --out sweep --duration 60s
+  reckon calibrate mag sweep.csv               # writes sweep.magcal.json
+  reckon run --mag-cal sweep.magcal.json
 
 Ctrl-C or SIGTERM stops cleanly and prints a summary (samples, lost, duplicated) on stderr.
 A simulated run is paced in real time unless --duration is given and the output is a file
@@ -49,10 +58,19 @@ pub struct RunArgs {
     /// Stop after this much sensor time (e.g. 30s, 5m); default: until Ctrl-C.
     #[arg(long, value_parser = crate::cli::parse_duration)]
     pub duration: Option<Duration>,
-    /// Use the magnetometer for heading. The field is used as read: no hard- or soft-iron
-    /// correction is applied yet, so indoors the heading can be off by tens of degrees.
+    /// Use the magnetometer for heading, as read. Calibrate it first (--mag-cal): the
+    /// uncorrected field of a real board is offset by tens of µT, which turns the heading by
+    /// tens of degrees.
     #[arg(long)]
     pub mag: bool,
+    /// Use the magnetometer for heading, corrected by this calibration from
+    /// `reckon calibrate mag SWEEP.csv` (implies --mag) [config: run.mag_cal].
+    #[arg(long, value_name = "FILE")]
+    pub mag_cal: Option<PathBuf>,
+    /// Magnetic declination, degrees east of true north, so yaw is from true north, with
+    /// --mag or --mag-cal [config: run.declination_deg; default 0: magnetic north].
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub declination: Option<f32>,
     /// Overwrite --out if it is an existing file.
     #[arg(long)]
     pub force: bool,
@@ -69,6 +87,8 @@ pub struct RunSettings {
     pub format: Format,
     /// Estimates per second.
     pub rate_hz: f64,
+    /// The magnetometer for heading, if used.
+    pub mag: Option<MagSettings>,
 }
 
 impl RunArgs {
@@ -86,11 +106,35 @@ impl RunArgs {
             baud: self.baud.or(config.run.baud).unwrap_or(115_200),
             format: self.format.or(config.run.format).unwrap_or_default(),
             rate_hz: self.rate.or(config.run.rate_hz).unwrap_or(100.0),
+            mag: self.mag_settings(config)?,
         };
         if !(s.rate_hz.is_finite() && s.rate_hz > 0.0) {
             anyhow::bail!("--rate must be a positive number of Hz, not {}", s.rate_hz);
         }
         Ok(s)
+    }
+
+    /// `--mag`, `--mag-cal` (over `run.mag_cal`) and `--declination`; reads the calibration.
+    fn mag_settings(&self, config: &Config) -> anyhow::Result<Option<MagSettings>> {
+        let cal_path = self.mag_cal.as_ref().or(config.run.mag_cal.as_ref());
+        let declination_deg = self.declination.or(config.run.declination_deg);
+        if !(self.mag || cal_path.is_some()) {
+            if self.declination.is_some() {
+                anyhow::bail!(
+                    "--declination needs the magnetometer: add --mag-cal FILE (or --mag)"
+                );
+            }
+            return Ok(None);
+        }
+        let declination_deg = declination_deg.unwrap_or(0.0);
+        if !(declination_deg.is_finite() && declination_deg.abs() <= 180.0) {
+            anyhow::bail!("--declination must be within ±180°, not {declination_deg}");
+        }
+        let calibration = cal_path.map(|p| load_calibration(p)).transpose()?;
+        Ok(Some(MagSettings {
+            calibration,
+            declination_deg,
+        }))
     }
 }
 
@@ -121,12 +165,12 @@ pub fn stream(
     source: &mut dyn crate::pipeline::ImuSource,
     out: &mut EstimateWriter<Box<dyn Write + Send>>,
     rate_hz: f64,
-    use_mag: bool,
+    mag: Option<MagSettings>,
     duration: Option<Duration>,
     stop: &StopFlag,
 ) -> anyhow::Result<RunSummary> {
     let mut fusion = Fusion::new(FusionSettings {
-        use_mag,
+        mag,
         simulated: source.info().simulated,
     });
     let mut decimator = Decimator::new(rate_hz);
@@ -172,6 +216,12 @@ pub fn stream(
 /// The device is missing, the output cannot be opened, or the run fails.
 pub fn run(args: &RunArgs, config: &Config) -> anyhow::Result<()> {
     let s = args.settings(config)?;
+    if s.mag.is_some_and(|m| m.calibration.is_none()) {
+        eprintln!(
+            "reckon: warning: --mag without --mag-cal uses the magnetometer uncalibrated; \
+             record a rotation sweep and run `reckon calibrate mag SWEEP.csv` first"
+        );
+    }
     let watched = if s.out == "-" {
         io::stdout().is_terminal()
     } else {
@@ -207,7 +257,7 @@ pub fn run(args: &RunArgs, config: &Config) -> anyhow::Result<()> {
         source.as_mut(),
         &mut out,
         s.rate_hz,
-        args.mag,
+        s.mag,
         args.duration,
         &stop,
     )?;

@@ -79,7 +79,7 @@ impl TiltTracker {
     pub fn new() -> Self {
         Self {
             fusion: Fusion::new(FusionSettings {
-                use_mag: false,
+                mag: None,
                 simulated: false,
             }),
             gyro: None,

@@ -5,6 +5,7 @@
 use fusion_core::ahrs::{Ahrs, AhrsSettings};
 use fusion_core::convention::Euler;
 use fusion_core::dead_reckoning::{DeadReckoning, DeadReckoningSettings, Status};
+use fusion_core::mag_calibration::MagCalibration;
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{GapCause, Reading};
@@ -13,10 +14,38 @@ use crate::estimate::{BRIDGE_MAX_S, Estimate, Flags};
 /// Fusion settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FusionSettings {
-    /// Use the magnetometer for heading (it must be calibrated for that to help).
-    pub use_mag: bool,
+    /// Use the magnetometer for heading, and how; `None`: heading from the gyro alone.
+    pub mag: Option<MagSettings>,
     /// The samples come from the simulator.
     pub simulated: bool,
+}
+
+/// How the magnetometer is used for heading.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MagSettings {
+    /// Hard- and soft-iron correction applied to every magnetometer sample before the AHRS
+    /// (`reckon calibrate mag`). `None` uses the field as read, which on a real board is
+    /// offset by tens of µT and turns the heading by tens of degrees.
+    pub calibration: Option<MagCalibration>,
+    /// Magnetic declination, degrees, positive when magnetic north is east of true north:
+    /// with it, yaw is measured from true east (ENU) rather than magnetic east.
+    pub declination_deg: f32,
+}
+
+impl MagSettings {
+    /// The AHRS settings for this use of the magnetometer (or for none).
+    fn ahrs_settings(mag: Option<&Self>) -> AhrsSettings {
+        AhrsSettings {
+            declination_deg: mag.map_or(0.0, |m| m.declination_deg),
+            ..AhrsSettings::default()
+        }
+    }
+
+    /// The field the AHRS is given, µT, body frame: corrected if there is a calibration.
+    fn corrected_ut(&self, mag_ut: [f64; 3]) -> Vector3<f32> {
+        let m = Vector3::from(mag_ut.map(|v| v as f32));
+        self.calibration.map_or(m, |c| c.apply(&m))
+    }
 }
 
 /// The estimators over one stream of samples.
@@ -55,8 +84,8 @@ impl Fusion {
     #[must_use]
     pub fn new(settings: FusionSettings) -> Self {
         Self {
+            ahrs: Ahrs::new(MagSettings::ahrs_settings(settings.mag.as_ref())),
             settings,
-            ahrs: Ahrs::new(AhrsSettings::default()),
             dr: DeadReckoning::new(DeadReckoningSettings::default()),
             refused: 0,
             seeded: false,
@@ -113,11 +142,10 @@ impl Fusion {
         self.last_t_ns = Some(s.t_ns);
         let gyro = Vector3::from(s.gyro_rad_s.map(|v| v as f32));
         let accel = Vector3::from(s.accel_mps2.map(|v| v as f32));
-        let mag = if self.settings.use_mag {
-            s.mag_ut.map(|m| Vector3::from(m.map(|v| v as f32)))
-        } else {
-            None
-        };
+        let mag = self
+            .settings
+            .mag
+            .and_then(|m| s.mag_ut.map(|v| m.corrected_ut(v)));
         let flags = self.ahrs.update(gyro, accel, mag, dt_s);
         let nav = self.dr.update(s.t_ns, gyro.into(), accel.into());
         // The first still period measures the gyro bias (up to ±5 °/s on this part) far
@@ -189,12 +217,12 @@ impl Fusion {
         self.nav_yaw_rad += Euler::from_quaternion(&dr_q).yaw_rad;
         self.origin_m = self.latest.position_m;
         // With the magnetometer the new AHRS finds north itself.
-        self.attitude_yaw_rad = if self.settings.use_mag {
+        self.attitude_yaw_rad = if self.settings.mag.is_some() {
             0.0
         } else {
             self.latest.yaw_deg.to_radians()
         };
-        self.ahrs = Ahrs::new(AhrsSettings::default());
+        self.ahrs = Ahrs::new(*self.ahrs.settings());
         self.dr = DeadReckoning::new(DeadReckoningSettings::default());
         self.seeded = false;
         self.last_t_ns = None;
@@ -288,7 +316,7 @@ mod tests {
         // 3 s still, then 1 s at +0.5 m/s² along x, at 225 Hz, with a little deterministic
         // noise so no two samples repeat.
         let mut f = Fusion::new(FusionSettings {
-            use_mag: false,
+            mag: None,
             simulated: true,
         });
         let n_still = 3 * 225;
