@@ -271,3 +271,52 @@ pub fn run(args: &RunArgs, config: &Config) -> anyhow::Result<()> {
     );
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Wrap {
+        #[command(flatten)]
+        run: RunArgs,
+    }
+
+    fn args(flags: &[&str]) -> RunArgs {
+        Wrap::parse_from(std::iter::once("run").chain(flags.iter().copied())).run
+    }
+
+    #[test]
+    fn the_magnetometer_calibration_comes_from_the_flag_or_the_config() {
+        let dir = tempfile::tempdir().unwrap();
+        let write = |name: &str, hard_iron_x_ut: f32| {
+            let path = dir.path().join(name);
+            let text = format!(
+                "{{\"hard_iron_ut\": [{hard_iron_x_ut}, 0, 0], \
+                 \"soft_iron\": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], \"field_ut\": 48}}"
+            );
+            std::fs::write(&path, text).unwrap();
+            path
+        };
+        let (from_config, from_flag) = (write("c.json", 1.0), write("f.json", 2.0));
+        let mut config = Config::default();
+        assert_eq!(args(&[]).settings(&config).unwrap().mag, None);
+        config.run.mag_cal = Some(from_config);
+        config.run.declination_deg = Some(13.0);
+        let mag = args(&[]).settings(&config).unwrap().mag.unwrap();
+        assert_eq!(mag.calibration.unwrap().hard_iron_ut.x, 1.0);
+        assert!((mag.declination_deg - 13.0).abs() < 1e-6);
+        let flag = from_flag.to_str().unwrap();
+        let mag = args(&["--mag-cal", flag, "--declination", "-2.5"])
+            .settings(&config)
+            .unwrap()
+            .mag
+            .unwrap();
+        assert_eq!(mag.calibration.unwrap().hard_iron_ut.x, 2.0);
+        assert!((mag.declination_deg + 2.5).abs() < 1e-6);
+        // --mag alone: the field as read.
+        let raw = args(&["--mag"]).settings(&Config::default()).unwrap().mag;
+        assert_eq!(raw, Some(MagSettings::default()));
+    }
+}
