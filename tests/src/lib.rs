@@ -1,7 +1,9 @@
 //! Workspace-level integration tests for reckon live in `tests/`; this library only holds
-//! helpers they share.
+//! helpers they (and the examples beside them) share.
 
 use std::path::PathBuf;
+
+pub mod lab;
 
 /// The lab's shared data folder (`../shared` beside the workspace, or `$RECKON_SHARED_DIR`),
 /// if it exists. Tests that need it are `#[ignore]`d and named `shared_*`.

@@ -9,22 +9,16 @@
 //!     --test dead_reckoning_shared -- --ignored --nocapture
 //! ```
 //!
-//! A trace's *geometry error* is the larger of its back-at-start error and the error of its
-//! peak displacement against the stated distance: an estimate must both get there and come
-//! back (the seed preset's heavy `R` makes it barely move on some traces, which a
-//! back-at-start error alone would reward).
+//! Traces and scores are [`reckon_tests::lab`]'s (the geometry error is the larger of the
+//! back-at-start error and the peak displacement's error).
 
-use fusion_core::dead_reckoning::Dims;
-use fusion_core::seed::{Axis, SeedDims, SeedQ};
-use host_sim::trace::Trace;
-use reckon::dead_reckoning::{Estimator, Options, run};
+use fusion_core::seed::SeedQ;
+use reckon::dead_reckoning::Options;
+use reckon_tests::lab::{Lab, geometry_error, labs, median, score, seed};
 
 /// One trace's results: `(back-at-start m, peak displacement m)` per estimator.
-struct Row {
-    name: String,
-    rate_hz: f64,
-    stated_m: f64,
-    travelled_m: Option<f64>,
+struct Row<'a> {
+    lab: &'a Lab,
     runs: Vec<(f64, f64)>,
 }
 
@@ -35,80 +29,31 @@ const LABELS: [&str; 4] = [
     "default + RTS",
 ];
 
-fn seed(q: SeedQ) -> Options {
-    let mut o = Options::seed(SeedDims::One(Axis::X));
-    if let Estimator::Seed(s) = &mut o.estimator {
-        s.q = q;
-    }
-    o
-}
-
-fn geometry_error(run: (f64, f64), stated_m: f64) -> f64 {
-    run.0.max((run.1 - stated_m).abs())
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
-fn load_rows() -> Vec<Row> {
-    let dir = reckon_tests::shared_dir()
-        .expect("shared data folder")
-        .join("traces");
-    let index: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("index.json")).unwrap()).unwrap();
-    let mut rows = Vec::new();
-    for entry in index["traces"].as_array().unwrap() {
-        let trace = Trace::load(dir.join(entry["csv"].as_str().unwrap())).unwrap();
-        let side = trace.sidecar.clone().unwrap();
-        let scenario = side.scenario.clone().unwrap_or_default();
-        let gt = side.ground_truth.clone().unwrap_or_default();
-        let stated = match (gt.path.as_deref(), scenario.as_str()) {
-            (Some("there_and_back" | "repeated_there_and_back"), _) => gt.distance_m,
-            (_, "stationary") => Some(0.0),
-            _ => None,
-        };
-        let Some(stated_m) = stated else { continue };
-        // The sidecar says which motions were along a line.
-        let dims = if scenario.ends_with("_1d") {
-            Dims::One
-        } else {
-            Dims::Three
-        };
-        let options = [
-            seed(SeedQ::Code),
-            seed(SeedQ::Text),
-            Options::default_in(dims, false),
-            Options::default_in(dims, true),
-        ];
-        let runs = options
-            .iter()
-            .map(|o| {
-                let m = run(&trace, None, o).unwrap().metrics;
-                (m.back_at_start_error_m, m.peak_displacement_m)
-            })
-            .collect();
-        rows.push(Row {
-            name: side.name.clone().unwrap_or_default(),
-            rate_hz: side.rate_hz.unwrap_or(0.0),
-            stated_m,
-            travelled_m: gt.distance_travelled_m,
-            runs,
-        });
-    }
-    rows
+fn rows(labs: &[Lab]) -> Vec<Row<'_>> {
+    labs.iter()
+        .map(|lab| {
+            let options = [
+                seed(SeedQ::Code),
+                seed(SeedQ::Text),
+                Options::default_in(lab.dims, false),
+                Options::default_in(lab.dims, true),
+            ];
+            Row {
+                lab,
+                runs: options.iter().map(|o| score(lab, o).unwrap()).collect(),
+            }
+        })
+        .collect()
 }
 
 #[test]
 #[ignore = "needs the lab's shared data; run by .ci/run"]
 fn shared_dead_reckoning_table() {
-    let rows = load_rows();
+    let dir = reckon_tests::shared_dir()
+        .expect("shared data folder")
+        .join("traces");
+    let labs = labs(&dir).unwrap();
+    let rows = rows(&labs);
     assert!(
         rows.len() >= 6,
         "{} traces with a known geometry",
@@ -126,29 +71,29 @@ fn shared_dead_reckoning_table() {
         let cells: Vec<String> = r
             .runs
             .iter()
-            .map(|(b, p)| match r.travelled_m {
+            .map(|(b, p)| match r.lab.travelled_m {
                 Some(d) => format!("{b:.3} ({:.0}%) / {p:.3}", 100.0 * b / d),
                 None => format!("{b:.3} / {p:.3}"),
             })
             .collect();
         println!(
             "| {} | {:.0} | {:.3} | {} | {} |",
-            r.name,
-            r.rate_hz,
-            r.stated_m,
-            r.travelled_m.map_or("?".into(), |d| format!("{d:.3}")),
+            r.lab.name,
+            r.lab.rate_hz,
+            r.lab.stated_m,
+            r.lab.travelled_m.map_or("?".into(), |d| format!("{d:.3}")),
             cells.join(" | ")
         );
         let g: Vec<f64> = r
             .runs
             .iter()
-            .map(|x| geometry_error(*x, r.stated_m))
+            .map(|x| geometry_error(*x, r.lab.stated_m))
             .collect();
         for i in 0..2 {
             wins[i] += usize::from(g[2] < g[i]);
             rts_wins[i] += usize::from(g[3] < g[i]);
         }
-        if let Some(d) = r.travelled_m {
+        if let Some(d) = r.lab.travelled_m {
             pct.push(100.0 * r.runs[2].0 / d);
             seed_pct.push(100.0 * r.runs[0].0 / d);
         }
@@ -169,14 +114,14 @@ fn shared_dead_reckoning_table() {
     // What holds on every recording whose rate resolves the motion (99 Hz and up): the
     // default comes back within 10% of the distance travelled and beats both seed presets'
     // geometry error, except where a seed preset's inertia happens to land it near the start.
-    for r in rows.iter().filter(|r| r.rate_hz >= 50.0) {
-        if let Some(d) = r.travelled_m {
-            assert!(r.runs[2].0 < 0.10 * d, "{}: {:?}", r.name, r.runs[2]);
+    for r in rows.iter().filter(|r| r.lab.rate_hz >= 50.0) {
+        if let Some(d) = r.lab.travelled_m {
+            assert!(r.runs[2].0 < 0.10 * d, "{}: {:?}", r.lab.name, r.runs[2]);
         }
         assert!(
-            r.runs[2].0 < 0.05 + 0.1 * r.stated_m,
+            r.runs[2].0 < 0.05 + 0.1 * r.lab.stated_m,
             "{}: {:?}",
-            r.name,
+            r.lab.name,
             r.runs[2]
         );
     }
