@@ -66,6 +66,19 @@
 //! started. Without a magnetometer the heading is relative: x is the horizontal direction of
 //! body x at the start.
 //!
+//! # When the orientation is found wrong
+//! Levelling happens only while unaccelerated, and unaccelerated needs the orientation to
+//! agree that the specific force is gravity: a tilt error of more than about 0.6° would lock
+//! itself in. Two things break the lock. When the detector learns its gyro bias again (the
+//! zero-rate output moved while the board sat still, [`crate::zupt`]), the rotation the old
+//! bias integrated meanwhile is taken back ([`Attitude::unturn`]). And whenever the detector
+//! has said still for [`DeadReckoningSettings::relevel_after_s`] while the ENU residual of
+//! its window stays steadily off (a push varies; a glide matches gravity), or right after a
+//! bias change, the tilt is levelled on the window ([`Attitude::relevel`]), `v = 0` is
+//! applied without the gate (its position correction is what the velocity error implies)
+//! and the ENU bias restarts ([`DeadReckoning::relevels`]). On host-sim a 2–3 °/s jump of
+//! the gyro offset during a still start costs 2–3 cm instead of 150 m.
+//!
 //! # Start-up
 //! Navigation starts once the detector has learned gravity and the gyro bias from a still
 //! period ([`crate::zupt::ZuptSettings::learn_after_s`]), which is how every recording begins;
@@ -224,6 +237,12 @@ pub struct DeadReckoningSettings {
     /// Standard deviation of the levelling error folded into the initial bias, m/s².
     /// Default 0.005 m/s² (the noise of a 0.2 s window mean, with margin).
     pub level_sigma_mps2: f32,
+    /// When the detector has said still this long while the orientation, steadily, says the
+    /// board accelerates, the orientation is wrong (after a gyro bias change, say): the
+    /// tilt is levelled again on the window, `v = 0` applied without the gate, and the ENU
+    /// bias restarted, s. A push is never this steady, and a glide matches gravity.
+    /// Default 2 s.
+    pub relevel_after_s: f32,
 }
 
 impl Default for DeadReckoningSettings {
@@ -246,6 +265,7 @@ impl Default for DeadReckoningSettings {
             gyro_scale_error: 0.02,
             max_duplicates: 3,
             level_sigma_mps2: 0.005,
+            relevel_after_s: 2.0,
         }
     }
 }
@@ -283,6 +303,10 @@ impl DeadReckoningSettings {
         b * b + self.level_sigma_mps2 * self.level_sigma_mps2
     }
 }
+
+/// A disagreement between the detector and the orientation is steady when the ENU residual
+/// of the window mean stays within this range, m/s² (a push varies by more).
+const STEADY_DISAGREEMENT_MPS2: f32 = 0.05;
 
 /// Tilt error from gyro scale errors is systematic over a move; as a random walk it is given
 /// this correlation time, s, so its variance after a few seconds of turning is about right.
@@ -336,6 +360,15 @@ pub struct Step {
     pub axes: [StepRecord<f32, 3>; 3],
 }
 
+/// The detector says still, the orientation says accelerating: since when, and the range
+/// of the window mean's ENU residual meanwhile (m/s²).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Disagreement {
+    since_ns: i64,
+    low: Vector3<f32>,
+    high: Vector3<f32>,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Last {
     t_ns: i64,
@@ -382,6 +415,10 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     /// The board has had a zero-velocity update while unaccelerated, and the specific force
     /// in ENU has matched gravity plus the bias at every sample since.
     quiet_since_rest: bool,
+    disagreement: Option<Disagreement>,
+    relevels: u32,
+    /// The detector's count of bias changes this estimator has acted on.
+    relearned_seen: u32,
 }
 
 /// `F` of the `[p, v, b]` model for one step of `dt_s`.
@@ -446,6 +483,9 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             duplicates: 0,
             repeats: 0,
             quiet_since_rest: false,
+            disagreement: None,
+            relevels: 0,
+            relearned_seen: 0,
         }
     }
 
@@ -471,6 +511,13 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     #[must_use]
     pub fn zupt(&self) -> &Zupt<W> {
         &self.zupt
+    }
+
+    /// How many times the tilt was levelled again because the detector and the orientation
+    /// disagreed ([`DeadReckoningSettings::relevel_after_s`]).
+    #[must_use]
+    pub fn relevels(&self) -> u32 {
+        self.relevels
     }
 
     /// Samples dropped as exact duplicates so far.
@@ -613,6 +660,67 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         })
     }
 
+    /// Follows a disagreement between the detector (still) and the orientation (accelerating);
+    /// true once it has lasted [`DeadReckoningSettings::relevel_after_s`] and stayed steady.
+    fn disagrees_steadily(&mut self, t_ns: i64) -> bool {
+        let b_nav = Vector3::from([0, 1, 2].map(|i| self.axes[i].state()[2]));
+        let r = self.nav_accel(self.zupt.mean_accel_mps2()) - b_nav;
+        let d = self.disagreement.get_or_insert(Disagreement {
+            since_ns: t_ns,
+            low: r,
+            high: r,
+        });
+        d.low = d.low.inf(&r);
+        d.high = d.high.sup(&r);
+        if (d.high - d.low).max() >= STEADY_DISAGREEMENT_MPS2 {
+            // A push: look again from here.
+            *d = Disagreement {
+                since_ns: t_ns,
+                low: r,
+                high: r,
+            };
+        }
+        (t_ns - d.since_ns) as f32 * 1e-9 >= self.settings.relevel_after_s
+    }
+
+    /// The detector has said still for a while and the orientation disagrees, steadily: the
+    /// tilt is wrong. Level it on the window, apply `v = 0` without the gate (its position
+    /// correction is what the velocity error implies), and restart the ENU bias.
+    fn relevel(&mut self, t_ns: i64, accel_mps2: [f32; 3]) -> Result<(), EstimatorError> {
+        self.attitude.relevel(self.zupt.mean_accel_mps2());
+        let (h, r) = self.zupt_model();
+        let mut axes = self.axes;
+        for kf in &mut axes {
+            kf.update(&Vector1::new(0.0), &h, &r)?;
+            let mut x = *kf.state();
+            x[2] = 0.0;
+            let mut p = *kf.covariance();
+            for j in 0..3 {
+                p[(2, j)] = 0.0;
+                p[(j, 2)] = 0.0;
+            }
+            p[(2, 2)] = self.settings.initial_bias_variance();
+            kf.reset(x, p)?;
+        }
+        self.axes = axes;
+        self.disagreement = None;
+        self.relevels += 1;
+        self.a_nav_prev = self.nav_accel(accel_mps2);
+        self.quiet_since_rest = true;
+        let q = self.attitude.q_nb();
+        self.estimate = Estimate {
+            t_ns,
+            position_m: [0, 1, 2].map(|i| self.axes[i].state()[0]),
+            velocity_mps: [0, 1, 2].map(|i| self.axes[i].state()[1]),
+            accel_bias_mps2: [0.0; 3],
+            q_nb: [q.w, q.i, q.j, q.k],
+            still: true,
+            unaccelerated: true,
+            status: Status::Navigating,
+        };
+        Ok(())
+    }
+
     /// The turn between two samples is fine enough for the ENU specific force to tell a turn
     /// from a push: the gravity it moves, `g·|ω|·dt`, is under the motion threshold.
     fn resolves_rotation(&self, w: [f32; 3], dt_s: f32) -> bool {
@@ -644,7 +752,21 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     ) -> Result<(), EstimatorError> {
         let bias = self.zupt.gyro_bias_rad_s();
         let w = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
+        if self.zupt.bias_relearned() != self.relearned_seen {
+            // The detector found its gyro bias wrong over a steady stretch: the board was
+            // still, and the orientation turned by the old bias meanwhile.
+            self.relearned_seen = self.zupt.bias_relearned();
+            self.attitude.unturn(self.zupt.relearn_angle_rad());
+            return self.relevel(t_ns, accel_mps2);
+        }
         let quiet = !moving && self.matches_gravity(accel_mps2);
+        if zupt.still && !moving && !quiet {
+            if self.disagrees_steadily(t_ns) {
+                return self.relevel(t_ns, accel_mps2);
+            }
+        } else {
+            self.disagreement = None;
+        }
         self.quiet_since_rest &= quiet;
         let unaccelerated = zupt.still && quiet;
         // Turning on the spot: stopped, then turning without a sign of acceleration since

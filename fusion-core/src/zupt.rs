@@ -24,6 +24,15 @@
 //! to the last 10 s of still time). Until then the detector reports [`Zupt::learned`] = false
 //! and never says still.
 //!
+//! A gyro's zero-rate output can also move while the board sits still (a reset, a supply
+//! glitch; up to its ±5 °/s turn-on spread), after which nothing would look still again. A
+//! steady window whose rate stays off the bias, while gravity does not swing in the body
+//! frame as that rate would swing it, is such a change: after
+//! [`ZuptSettings::relearn_after_s`] the bias is learned again
+//! ([`Zupt::bias_relearned`], [`Zupt::relearn_angle_rad`]). An offset about the vertical,
+//! which a steady turn on the spot also gives, waits for
+//! [`ZuptSettings::relearn_vertical_after_s`]; neither takes more than 0.1 rad/s.
+//!
 //! What an IMU cannot tell apart: a board at rest and one gliding at constant velocity read
 //! the same, and a constant acceleration along the window looks, to the window alone, like a
 //! slightly tilted rest. "Still" here means *unaccelerated and not rotating*; the estimator
@@ -54,6 +63,14 @@ use nalgebra::Vector3;
 /// The gravity reference and the gyro bias average over at most this much still time, s.
 const BIAS_MEMORY_S: f32 = 10.0;
 
+/// Largest change of the gyro bias learned again without a still period, rad/s (5.7 °/s:
+/// the ICM-20948's ±5 °/s zero-rate tolerance). A steadier, faster rate is a turn.
+const MAX_BIAS_CHANGE_RAD_S: f32 = 0.1;
+
+/// A rotation that would have swung gravity by this much in the body frame is one the
+/// accelerometer can confirm or deny, rad (1.1°: twenty times the window mean's noise).
+const MIN_SWING_RAD: f32 = 0.02;
+
 /// Settings of the zero-velocity detector, physical units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -74,6 +91,14 @@ pub struct ZuptSettings {
     /// The window holds at least this many samples, whatever its duration: a variance needs a
     /// few, and at 2–10 Hz a 0.2 s window would hold one. Default 3.
     pub min_samples: usize,
+    /// A steady window whose rate stays off the learned bias this long while gravity stays
+    /// put in the body frame (a rotation would have swung it) means the gyro's zero-rate
+    /// output has changed (a reset, a supply glitch): the bias is learned again, s.
+    /// Default 1 s (a turn at the smallest rate seen would have swung gravity by 1.1°).
+    pub relearn_after_s: f32,
+    /// The same for an offset along gravity, which a steady turn about the vertical would
+    /// also give: only after this long, s. Default 10 s.
+    pub relearn_vertical_after_s: f32,
 }
 
 impl Default for ZuptSettings {
@@ -84,6 +109,8 @@ impl Default for ZuptSettings {
             gyro_rad_s: 0.02,
             learn_after_s: 0.5,
             min_samples: 3,
+            relearn_after_s: 1.0,
+            relearn_vertical_after_s: 10.0,
         }
     }
 }
@@ -121,6 +148,17 @@ struct Sums {
     w2: f32,
 }
 
+/// A steady stretch whose rate is off the learned bias: a turn, or a changed bias.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Offset {
+    /// Time the offset has lasted, s.
+    elapsed_s: f32,
+    /// Gravity's direction in the body frame when it began.
+    up0: Vector3<f32>,
+    /// The rate less the bias, integrated since, rad.
+    angle: Vector3<f32>,
+}
+
 /// A zero-velocity detector over a window of up to `W` samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Zupt<const W: usize = 256> {
@@ -141,6 +179,9 @@ pub struct Zupt<const W: usize = 256> {
     gravity_mps2: f32,
     gyro_bias: Vector3<f32>,
     state: ZuptState,
+    offset: Option<Offset>,
+    relearned: u32,
+    relearn_angle: Vector3<f32>,
 }
 
 impl<const W: usize> Zupt<W> {
@@ -164,6 +205,9 @@ impl<const W: usize> Zupt<W> {
             gravity_mps2: crate::noise::G_MPS2,
             gyro_bias: Vector3::zeros(),
             state: ZuptState::default(),
+            offset: None,
+            relearned: 0,
+            relearn_angle: Vector3::zeros(),
         }
     }
 
@@ -195,6 +239,21 @@ impl<const W: usize> Zupt<W> {
     #[must_use]
     pub fn gyro_bias_rad_s(&self) -> [f32; 3] {
         self.gyro_bias.into()
+    }
+
+    /// How many times the gyro bias was learned again after a change (see
+    /// [`ZuptSettings::relearn_after_s`]).
+    #[must_use]
+    pub fn bias_relearned(&self) -> u32 {
+        self.relearned
+    }
+
+    /// The rotation the old bias made a gyro integration turn by, over the stretch that
+    /// showed the change (body frame, rad): an orientation integrated meanwhile can take it
+    /// back.
+    #[must_use]
+    pub fn relearn_angle_rad(&self) -> [f32; 3] {
+        self.relearn_angle.into()
     }
 
     /// Mean specific force over the window, m/s², body frame.
@@ -318,6 +377,17 @@ impl<const W: usize> Zupt<W> {
         let statistic =
             accel_ms / (s.accel_mps2 * s.accel_mps2) + gyro_ms / (s.gyro_rad_s * s.gyro_rad_s);
         let still = self.learned && statistic < 1.0;
+        let accel_still = accel_ms < s.accel_mps2 * s.accel_mps2;
+        if self.learned
+            && steady
+            && accel_still
+            && !still
+            && (mean_w - self.gyro_bias).norm() < MAX_BIAS_CHANGE_RAD_S
+        {
+            self.follow_offset(dt_s, w_now, mean_a);
+        } else {
+            self.offset = None;
+        }
         if still {
             // Average over all the still time seen (up to the last 10 s): a 2 s start-up
             // hold gives a 2 s mean, not a window's.
@@ -334,6 +404,42 @@ impl<const W: usize> Zupt<W> {
             samples: self.len,
         };
         self.state
+    }
+
+    /// A steady window off the learned rate: if gravity has not moved in the body frame as a
+    /// rotation by the integrated offset would have moved it, the bias has changed.
+    fn follow_offset(&mut self, dt_s: f32, w_now: Vector3<f32>, mean_a: Vector3<f32>) {
+        let Some(up) = mean_a.try_normalize(1e-3) else {
+            self.offset = None;
+            return;
+        };
+        let bias = self.gyro_bias;
+        let o = self.offset.get_or_insert(Offset {
+            elapsed_s: 0.0,
+            up0: up,
+            angle: Vector3::zeros(),
+        });
+        o.angle += (w_now - bias) * dt_s;
+        o.elapsed_s += dt_s;
+        let age_s = o.elapsed_s;
+        // How far a real rotation would have swung gravity, and how far it moved.
+        let swing = o.angle.cross(&o.up0).norm();
+        let moved = o.up0.cross(&up).norm();
+        let changed = if swing >= MIN_SWING_RAD {
+            age_s >= self.settings.relearn_after_s && moved < 0.25 * swing
+        } else {
+            age_s >= self.settings.relearn_vertical_after_s
+        };
+        if changed {
+            self.gyro_bias += o.angle / age_s;
+            self.learned_s = age_s.min(BIAS_MEMORY_S);
+            self.relearned += 1;
+            self.relearn_angle = o.angle;
+            self.offset = None;
+        } else if swing >= MIN_SWING_RAD && moved >= 0.5 * swing {
+            // Gravity followed the gyro: a real turn. Look again from here.
+            self.offset = None;
+        }
     }
 
     fn window_ns(&self) -> i64 {
@@ -424,6 +530,58 @@ mod tests {
         // And still again afterwards.
         let still = feed(&mut z, 225.0, 1.0, |_, _| ([0.0; 3], [0.0, 0.0, 9.81]));
         assert!(still > 150, "{still}");
+    }
+
+    #[test]
+    fn a_changed_bias_is_learned_again_but_a_turn_is_not() {
+        let level = [0.0, 0.0, 9.81];
+        let mut z: Zupt = Zupt::new(ZuptSettings::default());
+        feed(&mut z, 225.0, 1.0, |_, _| ([0.0; 3], level));
+        // The zero-rate output moves by 0.03 rad/s on x and y; gravity stays put, which a
+        // turn about a horizontal axis would not allow: the bias changed.
+        let w = [0.03, -0.02, 0.0];
+        feed(&mut z, 225.0, 1.5, |_, _| (w, level));
+        assert_eq!(z.bias_relearned(), 1);
+        assert!(
+            (Vector3::from(z.gyro_bias_rad_s()) - Vector3::from(w)).norm() < 1e-4,
+            "{:?} {:?}",
+            z.gyro_bias_rad_s(),
+            z.relearn_angle_rad()
+        );
+        assert!((Vector3::from(z.relearn_angle_rad()) - Vector3::from(w)).norm() < 0.01);
+        assert!(z.state().still);
+        // An offset about the vertical, which a steady turn on the spot also gives: only
+        // after `relearn_vertical_after_s`.
+        let w = [0.03, -0.02, 0.04];
+        // (The first tenth of a second still looks still: the window fills.)
+        assert!(feed(&mut z, 225.0, 5.0, |_, _| (w, level)) < 25);
+        assert_eq!(z.bias_relearned(), 1);
+        feed(&mut z, 225.0, 6.0, |_, _| (w, level));
+        assert_eq!(z.bias_relearned(), 2);
+        assert!((z.gyro_bias_rad_s()[2] - 0.04).abs() < 1e-4);
+        // A real slow turn about body x swings gravity in the body frame: never the bias.
+        let mut z: Zupt = Zupt::new(ZuptSettings::default());
+        feed(&mut z, 225.0, 1.0, |_, _| ([0.0; 3], level));
+        feed(&mut z, 225.0, 4.0, |t, _| {
+            let a = 0.03 * t as f32;
+            ([0.03, 0.0, 0.0], [0.0, 9.81 * a.sin(), 9.81 * a.cos()])
+        });
+        assert_eq!(z.bias_relearned(), 0);
+        // (The first samples, before the window fills, nudge the running mean, which after
+        // 1 s of rest averages over 1 s only: 14% of the rate.)
+        assert!(
+            Vector3::from(z.gyro_bias_rad_s()).norm() < 0.2 * 0.03,
+            "{:?}",
+            z.gyro_bias_rad_s()
+        );
+        // Nor is a fast turn about the vertical, however long and steady.
+        feed(&mut z, 225.0, 20.0, |_, _| {
+            (
+                [0.0, 0.0, 0.2],
+                [0.0, 9.81 * 0.12f32.sin(), 9.81 * 0.12f32.cos()],
+            )
+        });
+        assert_eq!(z.bias_relearned(), 0);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! The default dead-reckoning estimator on the simulator: sample rates from 10 Hz to 1 kHz,
-//! jittery timestamps, a poller faster than the sensor, arbitrary finite input, and (behind
-//! `long_`) a ten-minute run with smoothing.
+//! jittery timestamps, a poller faster than the sensor, a gyro bias that jumps while the
+//! board is still, arbitrary finite input, and (behind `long_`) a ten-minute run with
+//! smoothing.
 
 use fusion_core::dead_reckoning::{DeadReckoning, DeadReckoningSettings, Status, smooth_axis};
 use fusion_core::smoother::StepRecord;
@@ -219,5 +220,100 @@ fn long_ten_minutes_of_rounds_with_smoothing() {
         assert!(a.iter().all(|r| r.x.iter().all(|v| v.is_finite())));
         let eig = a[a.len() / 2].p.symmetric_eigenvalues();
         assert!(eig.iter().all(|&l| l >= -1e-9), "{eig}");
+    }
+}
+
+/// The fast 6 ft trip after a 6 s still start.
+fn late_fast_trip(seed: u64) -> (Vec<ImuSample>, TruthSample) {
+    let sc = scenario::build(
+        "there-and-back",
+        &Options {
+            speed: Speed::Fast,
+            hold_s: Some(6.0),
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    let out = simulate(&SimSpec::new(sc, seed));
+    (out.imu, *out.truth.last().unwrap())
+}
+
+/// Final position error (m), whether a zero-velocity update came in the second before the
+/// move, and the estimator.
+fn run_to_end(
+    samples: &[ImuSample],
+    truth: &TruthSample,
+    settings: DeadReckoningSettings,
+) -> (f64, bool, DeadReckoning) {
+    let mut dr = DeadReckoning::new(settings);
+    let mut still_before_move = false;
+    for s in samples {
+        let e = dr
+            .update(s.t_ns, f32x3(s.gyro_rad_s), f32x3(s.accel_mps2))
+            .unwrap();
+        still_before_move |= e.still && (5_000_000_000..6_000_000_000).contains(&s.t_ns);
+    }
+    let p = dr.estimate().position_m;
+    let err = (0..3)
+        .map(|i| (f64::from(p[i]) - truth.position_m[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    (err, still_before_move, dr)
+}
+
+#[test]
+fn a_gyro_bias_jump_while_still_is_learned_again() {
+    // During the still start (at 1.5 s) the gyro's zero-rate output jumps by 2–3 °/s per
+    // axis, the size of its turn-on spread (a reset, a supply glitch); then the fast trip.
+    let jump_rad_s = [0.04, -0.03, 0.05];
+    let never = DeadReckoningSettings {
+        zupt: fusion_core::zupt::ZuptSettings {
+            relearn_after_s: f32::INFINITY,
+            relearn_vertical_after_s: f32::INFINITY,
+            ..Default::default()
+        },
+        relevel_after_s: f32::INFINITY,
+        ..DeadReckoningSettings::default()
+    };
+    for seed in 0..3 {
+        let (clean, truth) = late_fast_trip(seed);
+        let mut jumped = clean.clone();
+        for s in jumped.iter_mut().filter(|s| s.t_ns >= 1_500_000_000) {
+            for (w, j) in s.gyro_rad_s.iter_mut().zip(jump_rad_s) {
+                *w += j;
+            }
+        }
+        let (clean_err, _, clean_dr) = run_to_end(&clean, &truth, DeadReckoningSettings::default());
+        // Nothing is learned again or relevelled on a clean run.
+        assert_eq!(
+            (clean_dr.zupt().bias_relearned(), clean_dr.relevels()),
+            (0, 0),
+            "seed {seed}"
+        );
+        let (err, still_before_move, dr) =
+            run_to_end(&jumped, &truth, DeadReckoningSettings::default());
+        let (stuck_err, stuck_still, _) = run_to_end(&jumped, &truth, never);
+        println!(
+            "seed {seed}: after the jump {err:.3} m (clean {clean_err:.3} m, never learning again {stuck_err:.1} m)"
+        );
+        assert!(err < 0.05, "seed {seed}: {err} m");
+        assert!(still_before_move, "seed {seed}");
+        assert_eq!(dr.zupt().bias_relearned(), 1, "seed {seed}");
+        // The new bias is the old one plus the jump.
+        let (b, b0) = (
+            dr.zupt().gyro_bias_rad_s(),
+            clean_dr.zupt().gyro_bias_rad_s(),
+        );
+        for i in 0..3 {
+            assert!(
+                (b[i] - b0[i] - jump_rad_s[i] as f32).abs() < 0.003,
+                "seed {seed}: {b:?} {b0:?}"
+            );
+        }
+        // Without it the detector never sees a still board again and the trip is lost.
+        assert!(
+            stuck_err > 10.0 && !stuck_still,
+            "seed {seed}: {stuck_err} m"
+        );
     }
 }

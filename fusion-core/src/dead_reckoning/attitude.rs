@@ -24,11 +24,28 @@ pub trait Attitude {
     );
     /// The orientation `q_nb`, rotating body vectors into ENU.
     fn q_nb(&self) -> UnitQuaternion<f32>;
+    /// Corrects roll and pitch at once so that the still accelerometer reading (m/s², body
+    /// frame) points up, keeping the heading: for when the estimator finds the tilt wrong.
+    fn relevel(&mut self, accel_mps2: [f32; 3]);
+    /// Takes back a rotation (body frame, rad) integrated from a gyro bias found wrong.
+    fn unturn(&mut self, body_angle_rad: [f32; 3]);
 }
 
 /// Minimal rotation taking the measured up (the specific force at rest) to ENU +z.
 fn levelling(accel_mps2: [f32; 3]) -> Option<UnitQuaternion<f32>> {
     UnitQuaternion::rotation_between(&Vector3::from(accel_mps2), &Vector3::z())
+}
+
+/// `q_nb` turned about a horizontal ENU axis (the smallest turn) so that the measured up
+/// points to +z exactly.
+fn relevelled(q_nb: UnitQuaternion<f32>, accel_mps2: [f32; 3]) -> UnitQuaternion<f32> {
+    let up = q_nb * Vector3::from(accel_mps2);
+    UnitQuaternion::rotation_between(&up, &Vector3::z()).map_or(q_nb, |r| r * q_nb)
+}
+
+/// The body rotation that undoes one by `body_angle_rad`.
+fn unturned(body_angle_rad: [f32; 3]) -> UnitQuaternion<f32> {
+    UnitQuaternion::from_scaled_axis(-Vector3::from(body_angle_rad))
 }
 
 /// Rotates `q_nb` about a horizontal ENU axis so that the measured up moves toward +z by
@@ -74,6 +91,14 @@ impl Attitude for crate::ahrs::Ahrs {
     fn q_nb(&self) -> UnitQuaternion<f32> {
         self.quaternion()
     }
+
+    fn relevel(&mut self, accel_mps2: [f32; 3]) {
+        self.set_quaternion(relevelled(self.quaternion(), accel_mps2));
+    }
+
+    fn unturn(&mut self, body_angle_rad: [f32; 3]) {
+        self.set_quaternion(self.quaternion() * unturned(body_angle_rad));
+    }
 }
 
 /// The gyroscope integrated, levelled by the accelerometer while unaccelerated (roll and
@@ -118,6 +143,14 @@ impl Attitude for LevelledGyro {
 
     fn q_nb(&self) -> UnitQuaternion<f32> {
         self.q_nb
+    }
+
+    fn relevel(&mut self, accel_mps2: [f32; 3]) {
+        self.q_nb = relevelled(self.q_nb, accel_mps2);
+    }
+
+    fn unturn(&mut self, body_angle_rad: [f32; 3]) {
+        self.q_nb *= unturned(body_angle_rad);
     }
 }
 
@@ -168,6 +201,15 @@ impl Attitude for Planar {
     fn q_nb(&self) -> UnitQuaternion<f32> {
         UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.yaw_rad) * self.tilt
     }
+
+    fn relevel(&mut self, accel_mps2: [f32; 3]) {
+        self.tilt = relevelled(self.tilt, accel_mps2);
+    }
+
+    fn unturn(&mut self, body_angle_rad: [f32; 3]) {
+        // Only the heading integrates the rate here.
+        self.yaw_rad -= (self.tilt * Vector3::from(body_angle_rad)).z;
+    }
 }
 
 #[cfg(test)]
@@ -196,6 +238,19 @@ mod tests {
         }
         let x = s.q_nb() * Vector3::x();
         assert!(x.y > 0.95, "{x}");
+        // Tilted a further 5° about body x by a wrong rate (on top of what the turn about
+        // the tilted body z did): relevelling fixes the tilt and keeps the heading, up to
+        // the tilt error squared over two that the smallest correcting turn moves it by.
+        for _ in 0..10 {
+            s.update([0.087_27, 0.0, 0.0], tilted(), 0.01, false);
+        }
+        let heading = s.q_nb() * Vector3::x();
+        s.relevel(tilted());
+        let up = s.q_nb() * Vector3::from(tilted());
+        assert!((up.normalize() - Vector3::z()).norm() < 1e-5, "{up}");
+        let x = s.q_nb() * Vector3::x();
+        let h = |v: Vector3<f32>| v.y.atan2(v.x);
+        assert!((h(x) - h(heading)).abs() < 0.03, "{x} {heading}");
     }
 
     #[test]
