@@ -48,12 +48,16 @@ impl Flags {
     pub const MAG_LOST: Self = Self(1 << 12);
     /// Bus transactions failed and were retried since the previous estimate.
     pub const BUS_RETRIES: Self = Self(1 << 13);
+    /// The gyroscope's zero-rate output moved while the board sat still (a reset, a supply
+    /// glitch) and was learned again since the previous estimate: dead reckoning took back
+    /// the turn the old value integrated and levelled its tilt again.
+    pub const GYRO_BIAS_RELEARNED: Self = Self(1 << 14);
 
     /// No flag set.
     pub const NONE: Self = Self(0);
 
     /// Every flag with its name, in bit order (for text output and docs).
-    pub const NAMES: [(Self, &'static str); 14] = [
+    pub const NAMES: [(Self, &'static str); 15] = [
         (Self::STATIONARY, "stationary"),
         (Self::SIMULATED, "simulated"),
         (Self::SAMPLES_LOST, "samples_lost"),
@@ -68,6 +72,7 @@ impl Flags {
         (Self::IMPLAUSIBLE_SAMPLE, "implausible_sample"),
         (Self::MAG_LOST, "mag_lost"),
         (Self::BUS_RETRIES, "bus_retries"),
+        (Self::GYRO_BIAS_RELEARNED, "gyro_bias_relearned"),
     ];
 
     /// True when every bit of `other` is set.

@@ -62,6 +62,8 @@ pub struct Fusion {
     refused: u64,
     /// The AHRS was given the zero-velocity detector's gyro bias and levelled.
     seeded: bool,
+    /// The detector's count of gyro bias changes seen so far.
+    bias_relearned: u32,
     /// Time of the newest sample the estimators were given.
     last_t_ns: Option<i64>,
     /// Samples were lost or left out since the estimators last saw one.
@@ -89,6 +91,7 @@ impl Fusion {
             dr: DeadReckoning::new(DeadReckoningSettings::default()),
             refused: 0,
             seeded: false,
+            bias_relearned: 0,
             last_t_ns: None,
             interrupted: false,
             restarts: 0,
@@ -151,6 +154,20 @@ impl Fusion {
         // The first still period measures the gyro bias (up to ±5 °/s on this part) far
         // better than the AHRS learns it: hand it over once, with the levelled attitude.
         let zupt = self.dr.zupt();
+        if zupt.bias_relearned() != self.bias_relearned {
+            // The gyro offset moved while still; the AHRS learns its own bias too slowly to
+            // follow a step: hand it the new one, and take back what the old one turned.
+            self.bias_relearned = zupt.bias_relearned();
+            self.events |= Flags::GYRO_BIAS_RELEARNED;
+            self.ahrs
+                .set_gyro_bias_rad_s(Vector3::from(zupt.gyro_bias_rad_s()));
+            let back = UnitQuaternion::from_scaled_axis(-Vector3::from(zupt.relearn_angle_rad()));
+            self.ahrs.set_quaternion(self.ahrs.quaternion() * back);
+            tracing::warn!(
+                "the gyro's zero-rate output moved while still (t = {:.3} s): learned again",
+                s.t_ns as f64 * 1e-9
+            );
+        }
         if !self.seeded && zupt.learned() {
             self.seeded = true;
             self.ahrs
@@ -225,6 +242,7 @@ impl Fusion {
         self.ahrs = Ahrs::new(*self.ahrs.settings());
         self.dr = DeadReckoning::new(DeadReckoningSettings::default());
         self.seeded = false;
+        self.bias_relearned = 0;
         self.last_t_ns = None;
     }
 
@@ -351,6 +369,45 @@ mod tests {
         );
         assert!(last.flags.contains(Flags::SIMULATED));
         assert_eq!(f.refused(), 0);
+    }
+
+    #[test]
+    fn a_gyro_offset_that_moves_while_still_is_flagged_and_followed() {
+        // 2 s still, then the gyro's zero-rate output moves by 2–3 °/s per axis for the
+        // remaining 4 s of rest.
+        let mut f = Fusion::new(FusionSettings {
+            mag: None,
+            simulated: true,
+        });
+        let mut flagged = 0;
+        let mut last = Estimate::default();
+        for i in 0..(6 * 225_i32) {
+            let wobble = 1e-4 * (f64::from(i) * 1.7).sin();
+            let jump = if i < 2 * 225 {
+                [0.0; 3]
+            } else {
+                [0.04, -0.03, 0.05]
+            };
+            let r = Reading {
+                sample: ImuSample::new(
+                    (f64::from(i) * 1e9 / 225.0) as i64,
+                    [jump[0] + wobble, jump[1] - wobble, jump[2] + wobble],
+                    [wobble, wobble, 9.80665 - wobble],
+                ),
+                index: u64::from(i.unsigned_abs()),
+                ..Reading::default()
+            };
+            f.update(&r);
+            last = f.take();
+            flagged += usize::from(last.flags.contains(Flags::GYRO_BIAS_RELEARNED));
+        }
+        assert_eq!(flagged, 1);
+        assert!(last.stationary(), "{last:?}");
+        assert!(last.position_m.iter().all(|p| p.abs() < 0.1), "{last:?}");
+        // The output's orientation was handed the new bias and turned back: its tilt and
+        // heading are where they were.
+        // (Without taking the turn back the heading is 3.4° off.)
+        assert!(last.tilt_deg < 0.2 && last.yaw_deg.abs() < 1.0, "{last:?}");
     }
 
     #[test]
