@@ -7,6 +7,16 @@ use std::time::{SystemTime, UNIX_EPOCH};
 use anyhow::bail;
 use serde_json::{Map, Value, json};
 
+/// A file beside `trace` named after it: `NAME<suffix>` for `NAME.csv` (`_allan`,
+/// `.magcal.json`); `trace<suffix>` for a path without a name.
+#[must_use]
+pub fn beside(trace: &Path, suffix: &str) -> PathBuf {
+    let stem = trace
+        .file_stem()
+        .map_or_else(|| "trace".into(), |s| s.to_string_lossy().into_owned());
+    trace.with_file_name(format!("{stem}{suffix}"))
+}
+
 /// The files of one trace.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TracePaths {

@@ -367,10 +367,7 @@ pub fn calibrate_mag(trace: &Path, method: Method) -> anyhow::Result<Calibration
 /// `NAME.magcal.json` beside `NAME.csv`.
 #[must_use]
 pub fn default_out(trace: &Path) -> PathBuf {
-    let stem = trace
-        .file_stem()
-        .map_or_else(|| "trace".into(), |s| s.to_string_lossy().into_owned());
-    trace.with_file_name(format!("{stem}.magcal.json"))
+    crate::provenance::beside(trace, ".magcal.json")
 }
 
 /// The short human summary `reckon calibrate mag` prints.

@@ -17,7 +17,7 @@ use crate::io::StopFlag;
 use crate::pipeline::device::DeviceArgs;
 use crate::pipeline::events::EventLog;
 use crate::pipeline::{Counters, Flow, ImuSource, LoopSummary, Reading, SourceInfo, drive};
-use crate::provenance::{TracePaths, common_fields, rfc3339_utc};
+use crate::provenance::{TracePaths, beside, common_fields, rfc3339_utc};
 
 /// Arguments of `reckon record`.
 #[derive(Debug, Clone, clap::Args)]
@@ -485,8 +485,5 @@ fn analyse(csv: &Path) -> anyhow::Result<()> {
 /// Where `--allan` writes: `NAME_allan/` next to `NAME.csv`.
 #[must_use]
 pub fn allan_dir(csv: &Path) -> PathBuf {
-    let stem = csv
-        .file_stem()
-        .map_or_else(|| "trace".into(), |s| s.to_string_lossy().into_owned());
-    csv.with_file_name(format!("{stem}_allan"))
+    beside(csv, "_allan")
 }
