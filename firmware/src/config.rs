@@ -16,6 +16,7 @@
 //! rate_hz = 100.0       # estimates per second
 //! mag_cal = "/etc/reckon/magcal.json"   # heading from the calibrated magnetometer
 //! declination_deg = 13.0                # magnetic declination, degrees east (true north)
+//! noise = "/etc/reckon/allan.json"      # dead reckoning tuned from reckon allan --json
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -69,6 +70,9 @@ pub struct RunConfig {
     pub mag_cal: Option<PathBuf>,
     /// Magnetic declination, degrees east of true north, when the magnetometer is used.
     pub declination_deg: Option<f32>,
+    /// A `reckon allan --json` result of this sensor at rest: dead reckoning's Q and R from
+    /// its noise instead of the datasheet's. A relative path is from the working directory.
+    pub noise: Option<PathBuf>,
 }
 
 /// Sensor settings presets.
@@ -133,7 +137,8 @@ mod tests {
     fn parses_the_example() {
         let text = "[device]\ni2c = \"/dev/i2c-1\"\naddress = 0x68\npreset = \"lab\"\n\
                     [run]\nout = \"/dev/serial0\"\nbaud = 115200\nformat = \"binary\"\nrate_hz = 100.0\n\
-                    mag_cal = \"/etc/reckon/magcal.json\"\ndeclination_deg = -3.5\n";
+                    mag_cal = \"/etc/reckon/magcal.json\"\ndeclination_deg = -3.5\n\
+                    noise = \"allan.json\"\n";
         let c = Config::parse(text, Path::new("r.toml")).unwrap();
         assert_eq!(c.device.address, Some(0x68));
         assert_eq!(c.device.preset, Some(Preset::Lab));
@@ -144,6 +149,7 @@ mod tests {
             Some(Path::new("/etc/reckon/magcal.json"))
         );
         assert_eq!(c.run.declination_deg, Some(-3.5));
+        assert_eq!(c.run.noise.as_deref(), Some(Path::new("allan.json")));
         assert_eq!(
             Config::parse("", Path::new("e.toml")).unwrap(),
             Config::default()

@@ -3,6 +3,7 @@
 //! estimates come at the chosen rate with contiguous sequence numbers through the binary
 //! stream, and the estimates end near the ground truth.
 
+use fusion_core::noise::ImuNoise;
 use std::io::Write;
 use std::time::Duration;
 
@@ -34,7 +35,16 @@ fn runtime_loop_every_scenario_through_the_driver() {
             Box::new(bytes.clone()) as Box<dyn Write + Send>,
             Format::Binary,
         );
-        let s = stream(&mut src, &mut out, 50.0, None, Some(end), &StopFlag::new()).unwrap();
+        let s = stream(
+            &mut src,
+            &mut out,
+            50.0,
+            None,
+            ImuNoise::DATASHEET,
+            Some(end),
+            &StopFlag::new(),
+        )
+        .unwrap();
         let c = s.loop_summary.counters;
 
         // Every sample the simulated chip produced in that time, once.

@@ -191,3 +191,83 @@ fn shared_replay_scores_every_lab_trace() {
     }
     assert!(n >= 10, "{n} traces");
 }
+
+/// The last row's position of a replay's `estimates.csv`, m.
+fn final_position(estimates_csv: &Path) -> [f64; 3] {
+    let text = std::fs::read_to_string(estimates_csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let last: Vec<&str> = lines.last().unwrap().split(',').collect();
+    ["p_x_m", "p_y_m", "p_z_m"].map(|c| last[col(c)].parse().unwrap())
+}
+
+#[test]
+fn runtime_replay_tuned_from_an_allan_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let p = |name: &str| d.join(name).to_str().unwrap().to_owned();
+    let (out, still, trip) = (p(""), p("still.csv"), p("trip.csv"));
+    // Two minutes of the part at rest, analysed; then a trip of the same part.
+    for (scenario, name, extra) in [
+        ("stationary", "still", ["--duration", "120"]),
+        ("there-and-back", "trip", ["--speed", "fast"]),
+    ] {
+        let mut args = vec![
+            "sim", scenario, "--seed", "4", "--out", &out, "--name", name,
+        ];
+        args.extend(extra);
+        reckon(&args).unwrap();
+    }
+    reckon(&["allan", &still, "--out", &p("still_allan")]).unwrap();
+    let allan_json = p("still_allan/allan.json");
+    reckon(&[
+        "replay",
+        &trip,
+        "--noise",
+        &allan_json,
+        "--out",
+        &p("tuned"),
+        "--no-plots",
+    ])
+    .unwrap();
+    reckon(&["replay", &trip, "--out", &p("datasheet"), "--no-plots"]).unwrap();
+    let tuned = final_position(&d.join("tuned/estimates.csv"));
+    let datasheet = final_position(&d.join("datasheet/estimates.csv"));
+
+    // What the flag did is what the library does with the same file's noise.
+    let noise = replay::read_noise(Path::new(&allan_json)).unwrap();
+    assert_ne!(noise, fusion_core::noise::ImuNoise::DATASHEET);
+    let mut options = replay::options(3, Model::Default, false);
+    if let reckon::dead_reckoning::Estimator::Default(s) = &mut options.estimator {
+        s.noise = noise;
+    }
+    let trace = Trace::load(&trip).unwrap();
+    let library = replay::replay(&trace, None, &options).unwrap();
+    let last = library.estimates.last().unwrap().position_m;
+    for i in 0..3 {
+        assert!(
+            (tuned[i] - f64::from(last[i])).abs() < 1e-6,
+            "{tuned:?} {last:?}"
+        );
+    }
+    assert!(
+        (0..3).any(|i| (tuned[i] - datasheet[i]).abs() > 1e-6),
+        "the noise changed nothing: {tuned:?} {datasheet:?}"
+    );
+
+    // A file that is not there, or a seed preset asked to take it, are errors.
+    let e = reckon(&["replay", &trip, "--noise", &p("nope.json"), "--no-plots"]).unwrap_err();
+    assert!(format!("{e:#}").contains("nope.json"), "{e:#}");
+    let e = reckon(&[
+        "replay",
+        &trip,
+        "--model",
+        "seed",
+        "--noise",
+        &allan_json,
+        "--no-plots",
+    ])
+    .unwrap_err();
+    assert!(format!("{e:#}").contains("seed preset"), "{e:#}");
+}

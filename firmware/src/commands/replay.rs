@@ -8,7 +8,8 @@ use fusion_core::dead_reckoning::Dims;
 use fusion_core::seed::SeedDims;
 use host_sim::trace::{Trace, TruthSample, read_truth, truth_path};
 
-use crate::dead_reckoning::{self, Options};
+use crate::allan::AllanJson;
+use crate::dead_reckoning::{self, Estimator, Options};
 use crate::estimate::Estimate;
 use crate::pipeline::Reading;
 use crate::pipeline::fusion::{Fusion, FusionSettings};
@@ -34,6 +35,7 @@ Examples:
   reckon replay walk.csv --out walk-replay      # estimates.csv, position.png, trajectory.png
   reckon replay walk.csv --dims 1 --model seed  # the lab's 1-D method, for comparison
   reckon replay tab.csv --smooth --json         # one JSON object on stdout
+  reckon replay walk.csv --noise still.json     # Q and R from `reckon allan still.csv --json`
 
 With NAME.truth.csv beside the trace (reckon record --sim writes one), the errors against it
 are scored and error_vs_distance.png is drawn; ground truth stated in NAME.json (real
@@ -60,6 +62,10 @@ pub struct ReplayArgs {
     /// Write no plots.
     #[arg(long)]
     pub no_plots: bool,
+    /// Tune the default estimator's Q and R from this sensor's noise, a `reckon allan
+    /// --json` result of a still capture (default: the datasheet's figures).
+    #[arg(long, value_name = "ALLAN_JSON")]
+    pub noise: Option<PathBuf>,
 }
 
 /// The estimator options for these flags.
@@ -80,6 +86,16 @@ pub fn options(dims: u8, model: Model, smooth: bool) -> Options {
             _ => SeedDims::Three,
         }),
     }
+}
+
+/// The IMU noise parameters of a `reckon allan --json` result.
+///
+/// # Errors
+/// The file cannot be read, is not an Allan JSON, or lacks an IMU axis (naming the file).
+pub fn read_noise(path: &Path) -> anyhow::Result<fusion_core::noise::ImuNoise> {
+    AllanJson::read(path)?
+        .imu_noise()
+        .with_context(|| format!("{}: no IMU noise parameters", path.display()))
 }
 
 /// A replay: estimates per row and their score.
@@ -118,6 +134,10 @@ pub fn replay(
                 .and_then(|g| g.confidence.as_deref())
                 == Some("simulated")
         }),
+        noise: match options.estimator {
+            Estimator::Default(s) => s.noise,
+            Estimator::Seed(_) => fusion_core::noise::ImuNoise::DATASHEET,
+        },
     });
     let t0 = trace.samples.first().map_or(0, |s| s.t_ns);
     let mut estimates = Vec::with_capacity(trace.samples.len());
@@ -340,7 +360,15 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     } else {
         None
     };
-    let opts = options(args.dims, args.model, args.smooth);
+    let mut opts = options(args.dims, args.model, args.smooth);
+    if let Some(path) = &args.noise {
+        let Estimator::Default(s) = &mut opts.estimator else {
+            anyhow::bail!(
+                "--noise tunes the default estimator; the seed preset keeps the lab's Q and R"
+            );
+        };
+        s.noise = read_noise(path)?;
+    }
     let r = replay(&trace, truth, &opts)?;
     let dir = args.out.clone().unwrap_or_else(|| {
         let mut d = args.trace.with_extension("").into_os_string();

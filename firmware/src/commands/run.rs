@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context;
+use fusion_core::noise::ImuNoise;
 
 use crate::commands::calibrate::load_calibration;
 use crate::config::Config;
@@ -71,6 +72,10 @@ pub struct RunArgs {
     /// --mag or --mag-cal [config: run.declination_deg; default 0: magnetic north].
     #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     pub declination: Option<f32>,
+    /// Tune dead reckoning's Q and R from this sensor's noise, a `reckon allan --json` result
+    /// of a still capture [config: run.noise; default: the datasheet's figures].
+    #[arg(long, value_name = "ALLAN_JSON")]
+    pub noise: Option<PathBuf>,
     /// Overwrite --out if it is an existing file.
     #[arg(long)]
     pub force: bool,
@@ -89,6 +94,8 @@ pub struct RunSettings {
     pub rate_hz: f64,
     /// The magnetometer for heading, if used.
     pub mag: Option<MagSettings>,
+    /// Sensor noise dead reckoning is tuned from.
+    pub noise: ImuNoise,
 }
 
 impl RunArgs {
@@ -107,6 +114,10 @@ impl RunArgs {
             format: self.format.or(config.run.format).unwrap_or_default(),
             rate_hz: self.rate.or(config.run.rate_hz).unwrap_or(100.0),
             mag: self.mag_settings(config)?,
+            noise: match self.noise.as_ref().or(config.run.noise.as_ref()) {
+                Some(path) => crate::commands::replay::read_noise(path)?,
+                None => ImuNoise::DATASHEET,
+            },
         };
         if !(s.rate_hz.is_finite() && s.rate_hz > 0.0) {
             anyhow::bail!("--rate must be a positive number of Hz, not {}", s.rate_hz);
@@ -166,12 +177,14 @@ pub fn stream(
     out: &mut EstimateWriter<Box<dyn Write + Send>>,
     rate_hz: f64,
     mag: Option<MagSettings>,
+    noise: ImuNoise,
     duration: Option<Duration>,
     stop: &StopFlag,
 ) -> anyhow::Result<RunSummary> {
     let mut fusion = Fusion::new(FusionSettings {
         mag,
         simulated: source.info().simulated,
+        noise,
     });
     let mut decimator = Decimator::new(rate_hz);
     let mut seq = 0u32;
@@ -258,6 +271,7 @@ pub fn run(args: &RunArgs, config: &Config) -> anyhow::Result<()> {
         &mut out,
         s.rate_hz,
         s.mag,
+        s.noise,
         args.duration,
         &stop,
     )?;
@@ -318,5 +332,61 @@ mod tests {
         // --mag alone: the field as read.
         let raw = args(&["--mag"]).settings(&Config::default()).unwrap().mag;
         assert_eq!(raw, Some(MagSettings::default()));
+    }
+
+    #[test]
+    fn the_noise_comes_from_the_flag_or_the_config() {
+        use host_sim::quick::{SimSpec, simulate};
+        // An Allan JSON of a simulated minute at rest, and a copy with twice the gyro x
+        // white noise.
+        let still = host_sim::scenario::build(
+            "stationary",
+            &host_sim::scenario::Options {
+                duration_s: Some(60.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let imu = simulate(&SimSpec::new(still, 1)).imu;
+        let input =
+            crate::allan::Input::from_samples(std::path::Path::new("still.csv"), &imu, None)
+                .unwrap();
+        let mut json = serde_json::to_value(
+            crate::allan::analyze(input, &crate::allan::Options::default()).to_json(),
+        )
+        .unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let (config_file, flag_file, bad_file) = (
+            dir.path().join("c.json"),
+            dir.path().join("f.json"),
+            dir.path().join("bad.json"),
+        );
+        std::fs::write(&config_file, json.to_string()).unwrap();
+        let n = &mut json["noise"]["gyro_x"]["white_noise"];
+        *n = (2.0 * n.as_f64().unwrap()).into();
+        std::fs::write(&flag_file, json.to_string()).unwrap();
+        std::fs::write(&bad_file, "{\"series\": 3}").unwrap();
+
+        let mut config = Config::default();
+        assert_eq!(
+            args(&[]).settings(&config).unwrap().noise,
+            ImuNoise::DATASHEET
+        );
+        config.run.noise = Some(config_file.clone());
+        let from_config = args(&[]).settings(&config).unwrap().noise;
+        assert_eq!(
+            from_config,
+            crate::commands::replay::read_noise(&config_file).unwrap()
+        );
+        let flag = flag_file.to_str().unwrap();
+        let from_flag = args(&["--noise", flag]).settings(&config).unwrap().noise;
+        assert!(
+            (from_flag.gyro.noise_density[0] - 2.0 * from_config.gyro.noise_density[0]).abs()
+                < 1e-9
+        );
+        let e = args(&["--noise", bad_file.to_str().unwrap()])
+            .settings(&config)
+            .unwrap_err();
+        assert!(format!("{e:#}").contains("bad.json"), "{e:#}");
     }
 }

@@ -81,6 +81,7 @@ impl TiltTracker {
             fusion: Fusion::new(FusionSettings {
                 mag: None,
                 simulated: false,
+                noise: fusion_core::noise::ImuNoise::DATASHEET,
             }),
             gyro: None,
             last_t_ns: None,

@@ -6,6 +6,7 @@ use fusion_core::ahrs::{Ahrs, AhrsSettings};
 use fusion_core::convention::Euler;
 use fusion_core::dead_reckoning::{DeadReckoning, DeadReckoningSettings, Status};
 use fusion_core::mag_calibration::MagCalibration;
+use fusion_core::noise::ImuNoise;
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{GapCause, Reading};
@@ -18,6 +19,9 @@ pub struct FusionSettings {
     pub mag: Option<MagSettings>,
     /// The samples come from the simulator.
     pub simulated: bool,
+    /// Sensor noise the dead-reckoning filter is tuned from: the datasheet's, or a
+    /// `reckon allan --json` result ([`crate::allan::AllanJson::imu_noise`]).
+    pub noise: ImuNoise,
 }
 
 /// How the magnetometer is used for heading.
@@ -88,7 +92,7 @@ impl Fusion {
         Self {
             ahrs: Ahrs::new(MagSettings::ahrs_settings(settings.mag.as_ref())),
             settings,
-            dr: DeadReckoning::new(DeadReckoningSettings::default()),
+            dr: DeadReckoning::new(DeadReckoningSettings::with_noise(settings.noise)),
             refused: 0,
             seeded: false,
             bias_relearned: 0,
@@ -240,7 +244,7 @@ impl Fusion {
             self.latest.yaw_deg.to_radians()
         };
         self.ahrs = Ahrs::new(*self.ahrs.settings());
-        self.dr = DeadReckoning::new(DeadReckoningSettings::default());
+        self.dr = DeadReckoning::new(DeadReckoningSettings::with_noise(self.settings.noise));
         self.seeded = false;
         self.bias_relearned = 0;
         self.last_t_ns = None;
@@ -336,6 +340,7 @@ mod tests {
         let mut f = Fusion::new(FusionSettings {
             mag: None,
             simulated: true,
+            noise: ImuNoise::DATASHEET,
         });
         let n_still = 3 * 225;
         let mut last = Estimate::default();
@@ -378,6 +383,7 @@ mod tests {
         let mut f = Fusion::new(FusionSettings {
             mag: None,
             simulated: true,
+            noise: ImuNoise::DATASHEET,
         });
         let mut flagged = 0;
         let mut last = Estimate::default();
