@@ -183,6 +183,12 @@ pub struct Metrics {
     pub duplicates_dropped: u64,
     /// Fraction of rows with a zero-velocity update.
     pub zero_velocity_fraction: f64,
+    /// Times the detector found the gyro's zero-rate output moved and learned it again
+    /// (default estimator only).
+    pub gyro_bias_relearned: u32,
+    /// Times the tilt was levelled again because the detector and the orientation disagreed
+    /// (default estimator only).
+    pub relevels: u32,
 }
 
 /// The result of [`run`].
@@ -253,7 +259,7 @@ pub fn run(
             truth: t.len(),
         });
     }
-    let (points, start_yaw, duplicates) = match options.estimator {
+    let outcome = match options.estimator {
         Estimator::Seed(s) => run_seed(trace, s)?,
         Estimator::Default(s) => match options.attitude {
             AttitudeSource::Ahrs => run_default(
@@ -273,7 +279,16 @@ pub fn run(
             )?,
         },
     };
-    let metrics = score(trace, truth, &points, start_yaw, duplicates);
+    let mut metrics = score(
+        trace,
+        truth,
+        &outcome.points,
+        outcome.start_yaw_rad,
+        outcome.duplicates,
+    );
+    metrics.gyro_bias_relearned = outcome.gyro_bias_relearned;
+    metrics.relevels = outcome.relevels;
+    let points = outcome.points;
     Ok(Run {
         label: options.label(),
         points,
@@ -297,7 +312,15 @@ fn f64x3(v: [f32; 3]) -> [f64; 3] {
     v.map(f64::from)
 }
 
-type Outcome = (Vec<Point>, f64, u64);
+/// One pass over the trace.
+struct Outcome {
+    points: Vec<Point>,
+    /// Yaw of the estimator's frame at the start, rad.
+    start_yaw_rad: f64,
+    duplicates: u64,
+    gyro_bias_relearned: u32,
+    relevels: u32,
+}
 
 fn run_seed(trace: &Trace, settings: SeedSettings<f32>) -> Result<Outcome, RunError> {
     let mut seed = Seed::new(settings);
@@ -315,7 +338,13 @@ fn run_seed(trace: &Trace, settings: SeedSettings<f32>) -> Result<Outcome, RunEr
         });
     }
     // The seed's frame is the board's own at the start: yaw 0 by definition.
-    Ok((points, 0.0, 0))
+    Ok(Outcome {
+        points,
+        start_yaw_rad: 0.0,
+        duplicates: 0,
+        gyro_bias_relearned: 0,
+        relevels: 0,
+    })
 }
 
 fn run_default<A: Attitude + Clone>(
@@ -330,7 +359,7 @@ fn run_default<A: Attitude + Clone>(
     // detector's window (which reacts late) before each of those samples as moving too, and
     // keeps the records for the backward pass.
     let lead_ns = (f64::from(dr.settings().zupt.window_s) * 0.5e9) as i64;
-    let (first, _, _) = pass(trace, dr.clone(), None, false)?;
+    let first = pass(trace, dr.clone(), None, false)?.points;
     let mut moving = vec![false; first.len()];
     let mut next_moving_ns: Option<i64> = None;
     for (k, p) in first.iter().enumerate().rev() {
@@ -399,7 +428,13 @@ fn pass<A: Attitude>(
             }
         }
     }
-    Ok((points, start_yaw.unwrap_or(0.0), dr.duplicates_dropped()))
+    Ok(Outcome {
+        points,
+        start_yaw_rad: start_yaw.unwrap_or(0.0),
+        duplicates: dr.duplicates_dropped(),
+        gyro_bias_relearned: dr.zupt().bias_relearned(),
+        relevels: dr.relevels(),
+    })
 }
 
 fn yaw_of(q: &UnitQuaternion<f64>) -> f64 {
@@ -467,6 +502,7 @@ fn score(
         } else {
             zv as f64 / points.len() as f64
         },
+        ..Metrics::default()
     }
 }
 

@@ -271,3 +271,43 @@ fn runtime_replay_tuned_from_an_allan_json() {
     .unwrap_err();
     assert!(format!("{e:#}").contains("seed preset"), "{e:#}");
 }
+
+#[test]
+fn runtime_replay_counts_a_gyro_offset_that_moved() {
+    use host_sim::quick::{SimSpec, simulate};
+    use host_sim::scenario::{self, Options as ScenarioOptions};
+    let sc = scenario::build(
+        "there-and-back",
+        &ScenarioOptions {
+            hold_s: Some(6.0),
+            ..ScenarioOptions::default()
+        },
+    )
+    .unwrap();
+    let clean = Trace {
+        samples: simulate(&SimSpec::new(sc, 3)).imu,
+        ..Trace::default()
+    };
+    let mut jumped = clean.clone();
+    for s in jumped
+        .samples
+        .iter_mut()
+        .filter(|s| s.t_ns >= 2_000_000_000)
+    {
+        s.gyro_rad_s[0] += 0.04;
+        s.gyro_rad_s[2] -= 0.03;
+    }
+    let options = replay::options(3, Model::Default, false);
+    let counts = |t: &Trace| {
+        let m = replay::replay(t, None, &options).unwrap().metrics;
+        (m.gyro_bias_relearned, m.relevels, m.back_at_start_error_m)
+    };
+    let (relearned, relevels, clean_m) = counts(&clean);
+    assert_eq!((relearned, relevels), (0, 0));
+    let (relearned, relevels, back_m) = counts(&jumped);
+    println!("back at start: {back_m:.3} m after the jump, {clean_m:.3} m without");
+    assert_eq!((relearned, relevels), (1, 1));
+    // (Measured: 9.4 cm against 3.8 cm on the slow trip; without learning it again the trip
+    // is lost by tens of metres.)
+    assert!(back_m < clean_m + 0.1, "{back_m} m, {clean_m} m without the jump");
+}

@@ -341,6 +341,11 @@ pub fn json(r: &Replay) -> serde_json::Value {
             "duplicates_dropped".into(),
             r.metrics.duplicates_dropped.into(),
         );
+        o.insert(
+            "gyro_bias_relearned".into(),
+            r.metrics.gyro_bias_relearned.into(),
+        );
+        o.insert("relevels".into(), r.metrics.relevels.into());
     }
     v
 }
@@ -400,6 +405,13 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
             println!(
                 "  against the truth: final error {:.3} m, RMS {:.3} m, max {:.3} m",
                 t.final_error_m, t.rms_error_m, t.max_error_m
+            );
+        }
+        let m = &r.metrics;
+        if m.gyro_bias_relearned + m.relevels > 0 {
+            println!(
+                "  the gyro's zero-rate output moved while still {}×; the tilt was levelled again {}×",
+                m.gyro_bias_relearned, m.relevels
             );
         }
     }
