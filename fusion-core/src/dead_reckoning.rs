@@ -77,7 +77,9 @@
 //! bias change, the tilt is levelled on the window ([`Attitude::relevel`]), `v = 0` is
 //! applied without the gate (its position correction is what the velocity error implies)
 //! and the ENU bias restarts ([`DeadReckoning::relevels`]). On host-sim a 2–3 °/s jump of
-//! the gyro offset during a still start costs 2–3 cm instead of 150 m.
+//! the gyro offset during a still start costs under 1 cm instead of 150 m: after a bias
+//! change the position also goes back to that of the last zero-velocity update, the board
+//! having been still since.
 //!
 //! # Start-up
 //! Navigation starts once the detector has learned gravity and the gyro bias from a still
@@ -419,6 +421,8 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     relevels: u32,
     /// The detector's count of bias changes this estimator has acted on.
     relearned_seen: u32,
+    /// Time (ns) and position (m, ENU) of the latest zero-velocity update.
+    last_rest: Option<(i64, Vector3<f32>)>,
 }
 
 /// `F` of the `[p, v, b]` model for one step of `dt_s`.
@@ -486,6 +490,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             disagreement: None,
             relevels: 0,
             relearned_seen: 0,
+            last_rest: None,
         }
     }
 
@@ -685,14 +690,23 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
 
     /// The detector has said still for a while and the orientation disagrees, steadily: the
     /// tilt is wrong. Level it on the window, apply `v = 0` without the gate (its position
-    /// correction is what the velocity error implies), and restart the ENU bias.
-    fn relevel(&mut self, t_ns: i64, accel_mps2: [f32; 3]) -> Result<(), EstimatorError> {
+    /// correction is what the velocity error implies) or, when the board is known to have
+    /// been at rest since, go back to the position `rest_m` of then; restart the ENU bias.
+    fn relevel(
+        &mut self,
+        t_ns: i64,
+        accel_mps2: [f32; 3],
+        rest_m: Option<Vector3<f32>>,
+    ) -> Result<(), EstimatorError> {
         self.attitude.relevel(self.zupt.mean_accel_mps2());
         let (h, r) = self.zupt_model();
         let mut axes = self.axes;
-        for kf in &mut axes {
+        for (i, kf) in axes.iter_mut().enumerate() {
             kf.update(&Vector1::new(0.0), &h, &r)?;
             let mut x = *kf.state();
+            if let Some(p) = rest_m {
+                x[0] = p[i];
+            }
             x[2] = 0.0;
             let mut p = *kf.covariance();
             for j in 0..3 {
@@ -757,12 +771,20 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             // still, and the orientation turned by the old bias meanwhile.
             self.relearned_seen = self.zupt.bias_relearned();
             self.attitude.unturn(self.zupt.relearn_angle_rad());
-            return self.relevel(t_ns, accel_mps2);
+            // Still since the last zero-velocity update, if the stretch reaches back to it
+            // (within the detector's window): the position has not changed since.
+            let span_ns =
+                ((self.zupt.relearn_span_s() + 2.0 * self.settings.zupt.window_s) * 1e9) as i64;
+            let rest = self
+                .last_rest
+                .filter(|(since_ns, _)| t_ns - since_ns <= span_ns)
+                .map(|(_, p)| p);
+            return self.relevel(t_ns, accel_mps2, rest);
         }
         let quiet = !moving && self.matches_gravity(accel_mps2);
         if zupt.still && !moving && !quiet {
             if self.disagrees_steadily(t_ns) {
-                return self.relevel(t_ns, accel_mps2);
+                return self.relevel(t_ns, accel_mps2, None);
             }
         } else {
             self.disagreement = None;
@@ -821,6 +843,12 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         self.quiet_since_rest |= zero_velocity && unaccelerated;
         let records = self.measure(&mut axes, a_nav, dt_s, unaccelerated, zero_velocity)?;
         self.axes = axes;
+        if zero_velocity && unaccelerated {
+            self.last_rest = Some((
+                t_ns,
+                Vector3::from([0, 1, 2].map(|i| self.axes[i].state()[0])),
+            ));
+        }
         self.a_nav_prev = a_nav;
         self.step = Some(Step {
             dt_s,

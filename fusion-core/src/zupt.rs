@@ -182,6 +182,7 @@ pub struct Zupt<const W: usize = 256> {
     offset: Option<Offset>,
     relearned: u32,
     relearn_angle: Vector3<f32>,
+    relearn_s: f32,
 }
 
 impl<const W: usize> Zupt<W> {
@@ -208,6 +209,7 @@ impl<const W: usize> Zupt<W> {
             offset: None,
             relearned: 0,
             relearn_angle: Vector3::zeros(),
+            relearn_s: 0.0,
         }
     }
 
@@ -254,6 +256,12 @@ impl<const W: usize> Zupt<W> {
     #[must_use]
     pub fn relearn_angle_rad(&self) -> [f32; 3] {
         self.relearn_angle.into()
+    }
+
+    /// How long that stretch lasted, s: the board was still for at least this long.
+    #[must_use]
+    pub fn relearn_span_s(&self) -> f32 {
+        self.relearn_s
     }
 
     /// Mean specific force over the window, m/s², body frame.
@@ -435,6 +443,7 @@ impl<const W: usize> Zupt<W> {
             self.learned_s = age_s.min(BIAS_MEMORY_S);
             self.relearned += 1;
             self.relearn_angle = o.angle;
+            self.relearn_s = age_s;
             self.offset = None;
         } else if swing >= MIN_SWING_RAD && moved >= 0.5 * swing {
             // Gravity followed the gyro: a real turn. Look again from here.

@@ -296,7 +296,7 @@ fn a_gyro_bias_jump_while_still_is_learned_again() {
         println!(
             "seed {seed}: after the jump {err:.3} m (clean {clean_err:.3} m, never learning again {stuck_err:.1} m)"
         );
-        assert!(err < 0.05, "seed {seed}: {err} m");
+        assert!(err < 0.03, "seed {seed}: {err} m");
         assert!(still_before_move, "seed {seed}");
         assert_eq!(dr.zupt().bias_relearned(), 1, "seed {seed}");
         // The new bias is the old one plus the jump.

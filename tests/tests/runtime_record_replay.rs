@@ -307,7 +307,10 @@ fn runtime_replay_counts_a_gyro_offset_that_moved() {
     let (relearned, relevels, back_m) = counts(&jumped);
     println!("back at start: {back_m:.3} m after the jump, {clean_m:.3} m without");
     assert_eq!((relearned, relevels), (1, 1));
-    // (Measured: 9.4 cm against 3.8 cm on the slow trip; without learning it again the trip
+    // (Measured: 6.9 cm against 3.8 cm on the slow trip; without learning it again the trip
     // is lost by tens of metres.)
-    assert!(back_m < clean_m + 0.1, "{back_m} m, {clean_m} m without the jump");
+    assert!(
+        back_m < clean_m + 0.1,
+        "{back_m} m, {clean_m} m without the jump"
+    );
 }
