@@ -766,28 +766,34 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     ) -> Result<(), EstimatorError> {
         let bias = self.zupt.gyro_bias_rad_s();
         let w = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
-        if self.zupt.bias_relearned() != self.relearned_seen {
+        let quiet = !moving && self.matches_gravity(accel_mps2);
+        // The orientation found wrong: after a gyro bias change (going back to the last rest
+        // position if the board has been still since), or after a steady disagreement.
+        let relevel_to = if self.zupt.bias_relearned() == self.relearned_seen {
+            if zupt.still && !moving && !quiet {
+                self.disagrees_steadily(t_ns).then_some(None)
+            } else {
+                self.disagreement = None;
+                None
+            }
+        } else {
             // The detector found its gyro bias wrong over a steady stretch: the board was
             // still, and the orientation turned by the old bias meanwhile.
             self.relearned_seen = self.zupt.bias_relearned();
             self.attitude.unturn(self.zupt.relearn_angle_rad());
-            // Still since the last zero-velocity update, if the stretch reaches back to it
+            // Still since the last zero-velocity update if the stretch reaches back to it
             // (within the detector's window): the position has not changed since.
             let span_ns =
                 ((self.zupt.relearn_span_s() + 2.0 * self.settings.zupt.window_s) * 1e9) as i64;
-            let rest = self
-                .last_rest
-                .filter(|(since_ns, _)| t_ns - since_ns <= span_ns)
-                .map(|(_, p)| p);
-            return self.relevel(t_ns, accel_mps2, rest);
-        }
-        let quiet = !moving && self.matches_gravity(accel_mps2);
-        if zupt.still && !moving && !quiet {
-            if self.disagrees_steadily(t_ns) {
-                return self.relevel(t_ns, accel_mps2, None);
-            }
-        } else {
-            self.disagreement = None;
+            Some(
+                self.last_rest
+                    .filter(|(since_ns, _)| t_ns - since_ns <= span_ns)
+                    .map(|(_, p)| p),
+            )
+        };
+        if let Some(rest_m) = relevel_to {
+            self.w_prev = w;
+            return self.relevel(t_ns, accel_mps2, rest_m);
         }
         self.quiet_since_rest &= quiet;
         let unaccelerated = zupt.still && quiet;
