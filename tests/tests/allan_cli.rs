@@ -372,3 +372,66 @@ fn bad_input_is_an_error_naming_file_and_line() {
     let e = reckon_allan(&["allan", "x.csv", "--taus", "weekly"]).unwrap_err();
     assert!(e.contains("weekly"), "{e}");
 }
+
+#[test]
+fn other_deviations_match_fusion_core_and_fit_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = still_trace(dir.path(), "still", 60.0);
+    let trace = Trace::load(&csv).unwrap();
+    let n = trace.samples.len();
+    let rate = (n - 1) as f64 / trace.duration_s();
+    let mut phase: Vec<f64> = trace.samples.iter().map(|s| s.gyro_rad_s[0]).collect();
+    phase.push(0.0);
+    freq_to_phase_in_place(&mut phase, rate);
+    for (flag, statistic) in [("mdev", Statistic::Mdev), ("adev", Statistic::Adev)] {
+        let out_dir = dir.path().join(flag);
+        let (stdout, _) = reckon_allan(&[
+            "allan",
+            csv.to_str().unwrap(),
+            "--statistic",
+            flag,
+            "--json",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ])
+        .unwrap();
+        let json: Value = serde_json::from_str(&stdout).unwrap();
+        let gyro_x = &json["series"][0];
+        assert_eq!(gyro_x["statistic"], flag);
+        let expected: Vec<_> = TauSet::Octave
+            .factors(phase.len())
+            .filter_map(|m| statistic.point(&phase, rate, m))
+            .collect();
+        let dev = floats(&gyro_x["adev"]);
+        assert_eq!(dev.len(), expected.len(), "{flag}");
+        for (d, p) in dev.iter().zip(&expected) {
+            assert!((d - p.dev).abs() <= 1e-12 * p.dev, "{flag}: {d} {}", p.dev);
+        }
+        // N, B and K are the Allan variance's: fitted on adev, not on mdev (and then no
+        // imu.yaml either).
+        let fitted = json["noise"].as_object().unwrap().len();
+        assert_eq!(fitted, if flag == "adev" { 9 } else { 0 }, "{flag}");
+        assert_eq!(out_dir.join("imu.yaml").exists(), flag == "adev", "{flag}");
+    }
+    // Without --json, mdev prints its curve: a row per tau.
+    let (table, _) = reckon_allan(&[
+        "allan",
+        csv.to_str().unwrap(),
+        "--statistic",
+        "mdev",
+        "--out",
+        dir.path().join("t").to_str().unwrap(),
+    ])
+    .unwrap();
+    assert!(
+        table.contains("modified Allan deviation at octave taus"),
+        "{table}"
+    );
+    assert!(
+        table.lines().any(|l| l.trim_start().starts_with("tau s")),
+        "{table}"
+    );
+    // The time deviation is not offered (its phase units would be mislabelled).
+    let e = reckon_allan(&["allan", csv.to_str().unwrap(), "--statistic", "tdev"]).unwrap_err();
+    assert!(e.contains("oadev") && e.contains("mdev"), "{e}");
+}

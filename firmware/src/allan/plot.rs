@@ -39,6 +39,13 @@ fn display(sensor: Sensor, phase: bool) -> (f64, &'static str, &'static str) {
     }
 }
 
+/// `s` with its first letter in upper case.
+fn capitalised(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map_or_else(String::new, |f| f.to_uppercase().chain(c).collect())
+}
+
 /// Writes `<sensor>.png` and `<sensor>.svg` for every sensor of `report` into `dir`.
 ///
 /// # Errors
@@ -131,8 +138,10 @@ where
     // Room at the top for the region labels, at the bottom for the legend.
     let y_range = (y_lo / 4.0)..(y_hi * 6.0);
 
+    let name = super::report::long_name(report.statistic);
     let title = format!(
-        "Allan deviation, {what}: {} ({} samples at {} Hz, {} min)",
+        "{}, {what}: {} ({} samples at {} Hz, {} min)",
+        capitalised(name),
         report.file_name(),
         report.samples,
         sig3(report.rate_hz),
@@ -148,7 +157,7 @@ where
     chart
         .configure_mesh()
         .x_desc("averaging time τ [s]")
-        .y_desc(format!("overlapping Allan deviation σ(τ) [{unit}]"))
+        .y_desc(format!("{name} [{unit}]"))
         .label_style((FAMILY, 17))
         .axis_desc_style((FAMILY, 20))
         .x_label_formatter(&|v| tick(*v))
@@ -175,7 +184,11 @@ where
             .iter()
             .map(|p| (p.point.tau_s, p.point.dev * scale))
             .collect();
-        let label = legend_label(&a.name, sensor, *entry);
+        let label = if super::report::fits_noise(report.statistic) {
+            legend_label(&a.name, sensor, *entry)
+        } else {
+            a.name.clone()
+        };
         chart
             .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
             .map_err(err)?

@@ -20,6 +20,10 @@ pub struct Options {
     pub taus: Taus,
     /// Confidence level of the intervals (default 1 σ, 0.6827).
     pub confidence: f64,
+    /// The deviation computed (default the overlapping Allan deviation). The noise
+    /// parameters are fitted only on an Allan deviation (`Oadev`, `Adev`): their slopes and
+    /// constants are the Allan variance's.
+    pub statistic: Statistic,
 }
 
 impl Default for Options {
@@ -27,8 +31,26 @@ impl Default for Options {
         Self {
             taus: Taus::default(),
             confidence: ci::ONE_SIGMA,
+            statistic: Statistic::Oadev,
         }
     }
+}
+
+/// What a statistic is called in titles and tables.
+#[must_use]
+pub fn long_name(statistic: Statistic) -> &'static str {
+    match statistic {
+        Statistic::Adev => "Allan deviation",
+        Statistic::Oadev => "overlapping Allan deviation",
+        Statistic::Mdev => "modified Allan deviation",
+        Statistic::Tdev => "time deviation",
+    }
+}
+
+/// Whether the noise parameters are fitted on `statistic`.
+#[must_use]
+pub fn fits_noise(statistic: Statistic) -> bool {
+    matches!(statistic, Statistic::Adev | Statistic::Oadev)
 }
 
 /// One axis's result.
@@ -38,9 +60,10 @@ pub struct Axis {
     pub name: String,
     /// The sensor.
     pub sensor: Sensor,
-    /// The overlapping Allan deviation curve.
+    /// The deviation curve ([`Options::statistic`]).
     pub curve: Curve,
-    /// The noise parameters, `None` if the curve is empty (a constant series).
+    /// The noise parameters, `None` if the curve is empty (a constant series) or not an
+    /// Allan deviation.
     pub fit: Option<NoiseFit>,
 }
 
@@ -59,6 +82,8 @@ pub struct Report {
     pub is_phase: bool,
     /// The taus asked for.
     pub taus: Taus,
+    /// The deviation computed.
+    pub statistic: Statistic,
     /// Every axis, in input order.
     pub axes: Vec<Axis>,
     /// Warnings about the input.
@@ -79,12 +104,16 @@ pub fn analyze(input: Input, options: &Options) -> Report {
         let c = curve(
             &phase,
             input.rate_hz,
-            Statistic::Oadev,
+            options.statistic,
             &options.taus,
             options.confidence,
         );
         drop(phase);
-        let fit = identify::fit(&c.fit_points());
+        let fit = if fits_noise(options.statistic) {
+            identify::fit(&c.fit_points())
+        } else {
+            None
+        };
         axes.push(Axis {
             name: series.name,
             sensor: series.sensor,
@@ -99,6 +128,7 @@ pub fn analyze(input: Input, options: &Options) -> Report {
         samples: input.samples,
         is_phase: input.is_phase,
         taus: options.taus.clone(),
+        statistic: options.statistic,
         axes,
         warnings: input.warnings,
     }

@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 
 use super::input::Sensor;
 use super::json::NoiseJson;
-use super::report::Report;
+use super::report::{Report, fits_noise, long_name};
 
 /// `x` with three significant digits, in plain notation from 0.01 to 99 999 and in
 /// scientific notation beyond.
@@ -78,13 +78,14 @@ fn cells(sensor: Sensor, e: &NoiseJson) -> [String; 3] {
     }
 }
 
-/// Renders the table of `report`.
+/// Renders the table of `report`: the noise parameters of an Allan deviation, or the curve
+/// of another statistic.
 #[must_use]
 pub fn render(report: &Report) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "reckon allan: {}: {} samples at {} Hz{} ({} min), overlapping Allan deviation at {} taus",
+        "reckon allan: {}: {} samples at {} Hz{} ({} min), {} at {} taus",
         report.file_name(),
         report.samples,
         sig3(report.rate_hz),
@@ -94,10 +95,15 @@ pub fn render(report: &Report) -> String {
             " from the timestamps"
         },
         sig3(report.duration_s() / 60.0),
+        long_name(report.statistic),
         report.taus
     );
     for w in &report.warnings {
         let _ = writeln!(out, "warning: {w}");
+    }
+    if !fits_noise(report.statistic) {
+        render_curves(report, &mut out);
+        return out;
     }
     let json = report.to_json();
     let mut rows = vec![[
@@ -142,6 +148,59 @@ pub fn render(report: &Report) -> String {
         let _ = writeln!(out, "{}", line.trim_end());
     }
     out
+}
+
+/// τ and each axis's deviation, a row per τ (the noise parameters need an Allan deviation).
+fn render_curves(report: &Report, out: &mut String) {
+    let _ = writeln!(
+        out,
+        "(noise parameters come from the Allan deviation: run without --statistic for N, B and K)"
+    );
+    let mut rows = vec![
+        std::iter::once("tau s".to_owned())
+            .chain(
+                report
+                    .axes
+                    .iter()
+                    .map(|a| format!("{} {}", a.name, a.sensor.unit())),
+            )
+            .collect::<Vec<_>>(),
+    ];
+    let longest = report
+        .axes
+        .iter()
+        .map(|a| a.curve.points.len())
+        .max()
+        .unwrap_or(0);
+    for i in 0..longest {
+        let tau = report
+            .axes
+            .iter()
+            .find_map(|a| a.curve.points.get(i))
+            .map_or(f64::NAN, |p| p.point.tau_s);
+        let mut row = vec![sig3(tau)];
+        for a in &report.axes {
+            row.push(
+                a.curve
+                    .points
+                    .get(i)
+                    .map_or_else(|| "—".to_owned(), |p| sig3(p.point.dev)),
+            );
+        }
+        rows.push(row);
+    }
+    let columns = rows[0].len();
+    let widths: Vec<usize> = (0..columns)
+        .map(|c| rows.iter().map(|r| r[c].chars().count()).max().unwrap_or(0))
+        .collect();
+    for row in &rows {
+        let line: Vec<String> = row
+            .iter()
+            .zip(&widths)
+            .map(|(cell, w)| format!("{cell:>w$}"))
+            .collect();
+        let _ = writeln!(out, "{}", line.join("  "));
+    }
 }
 
 #[cfg(test)]

@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
+use fusion_core::allan::Statistic;
+
 use crate::allan::{Input, Options, Taus, analyze};
 
 /// Arguments of `reckon allan`.
@@ -25,6 +27,11 @@ pub struct AllanArgs {
     /// rate samples.
     #[arg(long)]
     pub phase: bool,
+    /// The deviation: oadev (overlapping Allan, the usual IMU curve) or adev
+    /// (non-overlapping), both with the noise parameters N, B, K; or mdev (modified Allan,
+    /// which tells white from flicker phase noise; its table is the curve).
+    #[arg(long, value_enum, default_value_t = Deviation::Oadev)]
+    pub statistic: Deviation,
     /// Print exactly one JSON object (the Allan JSON) on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -32,6 +39,28 @@ pub struct AllanArgs {
     /// name>_allan` in the current folder).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+}
+
+/// The deviations `reckon allan` computes (the library also has the time deviation, in
+/// phase units, which these plots and tables are not labelled for).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Deviation {
+    /// Overlapping Allan deviation (`allantools.oadev`).
+    Oadev,
+    /// Non-overlapping Allan deviation (`allantools.adev`).
+    Adev,
+    /// Modified Allan deviation (`allantools.mdev`).
+    Mdev,
+}
+
+impl From<Deviation> for Statistic {
+    fn from(d: Deviation) -> Self {
+        match d {
+            Deviation::Oadev => Self::Oadev,
+            Deviation::Adev => Self::Adev,
+            Deviation::Mdev => Self::Mdev,
+        }
+    }
 }
 
 /// Parses the arguments of `reckon allan` (after the subcommand name), as the CLI does.
@@ -81,6 +110,7 @@ pub fn run_to(args: &AllanArgs, out: &mut dyn Write, err: &mut dyn Write) -> any
     let input = Input::read(&args.input, args.rate, args.phase)?;
     let options = Options {
         taus: args.taus.clone(),
+        statistic: args.statistic.into(),
         ..Options::default()
     };
     let report = analyze(input, &options);

@@ -471,6 +471,7 @@ fn analyse(csv: &Path) -> anyhow::Result<()> {
         rate: None,
         taus: Taus::default(),
         phase: false,
+        statistic: allan::Deviation::Oadev,
         json: false,
         out: Some(allan_dir(csv)),
     };
