@@ -25,6 +25,8 @@
 //! `count` runs each step through an `#[inline(never)] step_<name>` function so callgrind's
 //! `--toggle-collect=*step_<name>*` counts exactly the steps.
 
+mod common;
+
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -35,7 +37,9 @@ use fusion_core::kalman::KalmanFilter;
 use fusion_core::seed::{Seed, SeedDims, SeedSettings};
 use fusion_core::zupt::{Zupt, ZuptSettings};
 use host_sim::quick::{SimSpec, simulate};
-use nalgebra::{RealField, SMatrix, SVector, Vector3};
+use nalgebra::{RealField, SMatrix, SVector};
+
+use common::{AhrsInput, f32_samples, read_ahrs_inputs};
 
 /// Sample period of the Kalman inputs, s (the lab's 100 Hz).
 const KF_DT_S: f64 = 0.01;
@@ -50,45 +54,6 @@ fn read_f64(path: &Path) -> Vec<f64> {
     bytes
         .chunks_exact(8)
         .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes")))
-        .collect()
-}
-
-/// One AHRS input: gyro rad/s, accel m/s², mag µT, period s.
-#[derive(Clone, Copy)]
-struct AhrsInput {
-    gyro: Vector3<f32>,
-    accel: Vector3<f32>,
-    mag: Vector3<f32>,
-    dt: f32,
-}
-
-fn read_ahrs(path: &Path) -> Vec<AhrsInput> {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    text.lines()
-        .enumerate()
-        .map(|(i, line)| {
-            let v: Vec<f32> = line
-                .split(',')
-                .map(|x| {
-                    x.trim()
-                        .parse()
-                        .unwrap_or_else(|e| panic!("{}:{}: {e}", path.display(), i + 1))
-                })
-                .collect();
-            assert_eq!(
-                v.len(),
-                10,
-                "{}:{}: expected 10 columns",
-                path.display(),
-                i + 1
-            );
-            AhrsInput {
-                gyro: Vector3::new(v[0], v[1], v[2]),
-                accel: Vector3::new(v[3], v[4], v[5]),
-                mag: Vector3::new(v[6], v[7], v[8]),
-                dt: v[9],
-            }
-        })
         .collect()
 }
 
@@ -207,17 +172,7 @@ fn seed_samples(z: &[f64], axes: usize) -> Vec<(i64, [f32; 3], [f32; 3])> {
 
 /// A simulated `square` (datasheet noise, seed 1, 225 Hz) as f32 samples.
 fn square_samples() -> Vec<(i64, [f32; 3], [f32; 3])> {
-    let out = simulate(&SimSpec::named("square", 1).expect("built-in scenario"));
-    out.imu
-        .iter()
-        .map(|s| {
-            (
-                s.t_ns,
-                s.gyro_rad_s.map(|v| v as f32),
-                s.accel_mps2.map(|v| v as f32),
-            )
-        })
-        .collect()
+    f32_samples(&simulate(&SimSpec::named("square", 1).expect("built-in scenario")).imu)
 }
 
 /// CPU time this thread has run, ns (`CLOCK_THREAD_CPUTIME_ID`): on a loaded machine
@@ -334,7 +289,7 @@ fn time_estimator(repeats: usize) {
 }
 
 fn time_ahrs(dir: &Path, repeats: usize) {
-    let input = read_ahrs(&dir.join("ahrs.csv"));
+    let input = read_ahrs_inputs(&dir.join("ahrs.csv"));
     let ns = best_ns_per_op(repeats, input.len(), || {
         let mut ahrs = Ahrs::new(AhrsSettings::default());
         for s in &input {
@@ -420,7 +375,7 @@ fn count(task: &str, dir: &Path, steps: usize) {
             }
         }
         "ahrs6" | "ahrs9" => {
-            let input = read_ahrs(&dir.join("ahrs.csv"));
+            let input = read_ahrs_inputs(&dir.join("ahrs.csv"));
             let mut ahrs = Ahrs::new(AhrsSettings::default());
             for i in cycle(input.len()) {
                 if task == "ahrs6" {

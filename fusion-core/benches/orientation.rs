@@ -10,6 +10,8 @@
     reason = "criterion's macros generate undocumented items"
 )]
 
+mod common;
+
 use std::hint::black_box;
 use std::io::Write as _;
 
@@ -24,14 +26,10 @@ use fusion_core::stillness::{StillnessDetector, StillnessSettings};
 use fusion_core::tilt::{roll_pitch_from_accel, tilt_from_level_rad};
 use nalgebra::{UnitQuaternion, Vector3};
 
+use common::{AhrsInput, read_ahrs_inputs};
+
 /// One IMU sample: gyro rad/s, accel m/s², mag µT, period s.
-#[derive(Clone, Copy)]
-struct Sample {
-    gyro: Vector3<f32>,
-    accel: Vector3<f32>,
-    mag: Vector3<f32>,
-    dt: f32,
-}
+type Sample = AhrsInput;
 
 /// A deterministic 100 Hz motion: a slow tumble with small hand-held accelerations and a
 /// little noise, so every branch of the filters (acceptance, occasional rejection) is taken.
@@ -167,34 +165,11 @@ fn callgrind_inputs(path: &str) -> Vec<Sample> {
     if !std::path::Path::new(path).exists() {
         let mut out = std::io::BufWriter::new(std::fs::File::create(path).expect("create inputs"));
         for s in samples(20_000) {
-            let v = [
-                s.gyro.x, s.gyro.y, s.gyro.z, s.accel.x, s.accel.y, s.accel.z, s.mag.x, s.mag.y,
-                s.mag.z, s.dt,
-            ];
-            let line: Vec<String> = v.iter().map(|x| format!("{x:e}")).collect();
+            let line: Vec<String> = s.values().iter().map(|x| format!("{x:e}")).collect();
             writeln!(out, "{}", line.join(",")).expect("write inputs");
         }
     }
-    let text = std::fs::read_to_string(path).expect("read inputs");
-    text.lines()
-        .enumerate()
-        .map(|(i, line)| {
-            let v: Vec<f32> = line
-                .split(',')
-                .map(|x| {
-                    x.parse()
-                        .unwrap_or_else(|e| panic!("{path}:{}: {e}", i + 1))
-                })
-                .collect();
-            assert_eq!(v.len(), 10, "{path}:{}: expected 10 columns", i + 1);
-            Sample {
-                gyro: Vector3::new(v[0], v[1], v[2]),
-                accel: Vector3::new(v[3], v[4], v[5]),
-                mag: Vector3::new(v[6], v[7], v[8]),
-                dt: v[9],
-            }
-        })
-        .collect()
+    read_ahrs_inputs(std::path::Path::new(path))
 }
 
 fn callgrind(axes: &str) {

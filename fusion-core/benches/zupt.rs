@@ -9,6 +9,8 @@
     reason = "criterion's macros generate undocumented items"
 )]
 
+mod common;
+
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -16,6 +18,8 @@ use fusion_core::zupt::{Zupt, ZuptSettings};
 use host_sim::config::ChipConfig;
 use host_sim::quick::{SimSpec, simulate};
 use host_sim::scenario::{self, Options};
+
+use common::f32_samples;
 
 type Samples = Vec<(i64, [f32; 3], [f32; 3])>;
 
@@ -31,17 +35,7 @@ fn samples(divider: u16) -> Samples {
         },
         ..SimSpec::new(trajectory, 3)
     };
-    simulate(&spec)
-        .imu
-        .iter()
-        .map(|s| {
-            (
-                s.t_ns,
-                s.gyro_rad_s.map(|v| v as f32),
-                s.accel_mps2.map(|v| v as f32),
-            )
-        })
-        .collect()
+    f32_samples(&simulate(&spec).imu)
 }
 
 fn bench(c: &mut Criterion) {
