@@ -657,19 +657,43 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     /// standard deviations of the bias estimate (so a tilt error the filter knows it has
     /// does not read as motion for ever). Unaccelerated: this and the detector says still.
     fn matches_gravity(&self, accel_mps2: [f32; 3]) -> bool {
-        let b_nav = Vector3::from([0, 1, 2].map(|i| self.axes[i].state()[2]));
-        let residual = self.nav_accel(accel_mps2) - b_nav;
+        let residual = self.residual(accel_mps2);
         (0..3).all(|i| {
             let sigma_b = libm::sqrtf(self.axes[i].covariance()[(2, 2)].max(0.0));
             residual[i].abs() < self.settings.moving_accel_mps2 + 3.0 * sigma_b
         })
     }
 
+    /// The specific force rotated into ENU with gravity and the estimated bias removed, m/s²:
+    /// zero for a still board whose orientation is right.
+    fn residual(&self, accel_mps2: [f32; 3]) -> Vector3<f32> {
+        self.nav_accel(accel_mps2) - Vector3::from(self.axis_states(2))
+    }
+
+    /// State `k` (0 position, 1 velocity, 2 bias) of the three ENU axes.
+    fn axis_states(&self, k: usize) -> [f32; 3] {
+        [0, 1, 2].map(|i| self.axes[i].state()[k])
+    }
+
+    /// The estimate of a navigation step at `t_ns` from the filters and the attitude.
+    fn navigation_estimate(&self, t_ns: i64, still: bool, unaccelerated: bool) -> Estimate {
+        let q = self.attitude.q_nb();
+        Estimate {
+            t_ns,
+            position_m: self.axis_states(0),
+            velocity_mps: self.axis_states(1),
+            accel_bias_mps2: self.axis_states(2),
+            q_nb: [q.w, q.i, q.j, q.k],
+            still,
+            unaccelerated,
+            status: Status::Navigating,
+        }
+    }
+
     /// Follows a disagreement between the detector (still) and the orientation (accelerating);
     /// true once it has lasted [`DeadReckoningSettings::relevel_after_s`] and stayed steady.
     fn disagrees_steadily(&mut self, t_ns: i64) -> bool {
-        let b_nav = Vector3::from([0, 1, 2].map(|i| self.axes[i].state()[2]));
-        let r = self.nav_accel(self.zupt.mean_accel_mps2()) - b_nav;
+        let r = self.residual(self.zupt.mean_accel_mps2());
         let d = self.disagreement.get_or_insert(Disagreement {
             since_ns: t_ns,
             low: r,
@@ -721,17 +745,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         self.relevels += 1;
         self.a_nav_prev = self.nav_accel(accel_mps2);
         self.quiet_since_rest = true;
-        let q = self.attitude.q_nb();
-        self.estimate = Estimate {
-            t_ns,
-            position_m: [0, 1, 2].map(|i| self.axes[i].state()[0]),
-            velocity_mps: [0, 1, 2].map(|i| self.axes[i].state()[1]),
-            accel_bias_mps2: [0.0; 3],
-            q_nb: [q.w, q.i, q.j, q.k],
-            still: true,
-            unaccelerated: true,
-            status: Status::Navigating,
-        };
+        self.estimate = self.navigation_estimate(t_ns, true, true);
         Ok(())
     }
 
@@ -850,27 +864,14 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         let records = self.measure(&mut axes, a_nav, dt_s, unaccelerated, zero_velocity)?;
         self.axes = axes;
         if zero_velocity && unaccelerated {
-            self.last_rest = Some((
-                t_ns,
-                Vector3::from([0, 1, 2].map(|i| self.axes[i].state()[0])),
-            ));
+            self.last_rest = Some((t_ns, Vector3::from(self.axis_states(0))));
         }
         self.a_nav_prev = a_nav;
         self.step = Some(Step {
             dt_s,
             axes: records,
         });
-        let q = self.attitude.q_nb();
-        self.estimate = Estimate {
-            t_ns,
-            position_m: [0, 1, 2].map(|i| self.axes[i].state()[0]),
-            velocity_mps: [0, 1, 2].map(|i| self.axes[i].state()[1]),
-            accel_bias_mps2: [0, 1, 2].map(|i| self.axes[i].state()[2]),
-            q_nb: [q.w, q.i, q.j, q.k],
-            still: zero_velocity,
-            unaccelerated,
-            status: Status::Navigating,
-        };
+        self.estimate = self.navigation_estimate(t_ns, zero_velocity, unaccelerated);
         Ok(())
     }
 
