@@ -4,7 +4,7 @@
 
 use fusion_core::ahrs::{Ahrs, AhrsSettings};
 use fusion_core::convention::Euler;
-use fusion_core::dead_reckoning::{DeadReckoning, DeadReckoningSettings, Status};
+use fusion_core::dead_reckoning::{Attitude, DeadReckoning, DeadReckoningSettings, Status};
 use fusion_core::mag_calibration::MagCalibration;
 use fusion_core::noise::ImuNoise;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -165,8 +165,7 @@ impl Fusion {
             self.events |= Flags::GYRO_BIAS_RELEARNED;
             self.ahrs
                 .set_gyro_bias_rad_s(Vector3::from(zupt.gyro_bias_rad_s()));
-            let back = UnitQuaternion::from_scaled_axis(-Vector3::from(zupt.relearn_angle_rad()));
-            self.ahrs.set_quaternion(self.ahrs.quaternion() * back);
+            Attitude::unturn(&mut self.ahrs, zupt.relearn_angle_rad());
             tracing::warn!(
                 "the gyro's zero-rate output moved while still (t = {:.3} s): learned again",
                 s.t_ns as f64 * 1e-9
