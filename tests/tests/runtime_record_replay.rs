@@ -236,7 +236,7 @@ fn runtime_replay_tuned_from_an_allan_json() {
     let datasheet = final_position(&d.join("datasheet/estimates.csv"));
 
     // What the flag did is what the library does with the same file's noise.
-    let noise = replay::read_noise(Path::new(&allan_json)).unwrap();
+    let noise = reckon::allan::AllanJson::read_imu_noise(Path::new(&allan_json)).unwrap();
     assert_ne!(noise, fusion_core::noise::ImuNoise::DATASHEET);
     let mut options = replay::options(3, Model::Default, false);
     if let reckon::dead_reckoning::Estimator::Default(s) = &mut options.estimator {

@@ -230,6 +230,17 @@ impl AllanJson {
             .map_err(|e| anyhow::anyhow!("{}:{}: not an Allan JSON: {e}", path.display(), e.line()))
     }
 
+    /// The noise parameters of the Allan JSON at `path` ([`Self::read`], then
+    /// [`Self::imu_noise`]): what `--noise FILE` tunes the filters with.
+    ///
+    /// # Errors
+    /// The file cannot be read, is not an Allan JSON, or lacks an IMU axis (naming the file).
+    pub fn read_imu_noise(path: &Path) -> anyhow::Result<ImuNoise> {
+        Self::read(path)?
+            .imu_noise()
+            .with_context(|| format!("{}: no IMU noise parameters", path.display()))
+    }
+
     /// The noise parameters the filters and the simulator take, from the six IMU axes.
     /// Where an axis has no random-walk region, its bound (`random_walk_bound`, the
     /// strongest random walk the curve allows) is used, so the filter never assumes a

@@ -88,16 +88,6 @@ pub fn options(dims: u8, model: Model, smooth: bool) -> Options {
     }
 }
 
-/// The IMU noise parameters of a `reckon allan --json` result.
-///
-/// # Errors
-/// The file cannot be read, is not an Allan JSON, or lacks an IMU axis (naming the file).
-pub fn read_noise(path: &Path) -> anyhow::Result<fusion_core::noise::ImuNoise> {
-    AllanJson::read(path)?
-        .imu_noise()
-        .with_context(|| format!("{}: no IMU noise parameters", path.display()))
-}
-
 /// A replay: estimates per row and their score.
 #[derive(Debug, Clone)]
 pub struct Replay {
@@ -372,7 +362,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
                 "--noise tunes the default estimator; the seed preset keeps the lab's Q and R"
             );
         };
-        s.noise = read_noise(path)?;
+        s.noise = AllanJson::read_imu_noise(path)?;
     }
     let r = replay(&trace, truth, &opts)?;
     let dir = args.out.clone().unwrap_or_else(|| {

@@ -115,7 +115,7 @@ impl RunArgs {
             rate_hz: self.rate.or(config.run.rate_hz).unwrap_or(100.0),
             mag: self.mag_settings(config)?,
             noise: match self.noise.as_ref().or(config.run.noise.as_ref()) {
-                Some(path) => crate::commands::replay::read_noise(path)?,
+                Some(path) => crate::allan::AllanJson::read_imu_noise(path)?,
                 None => ImuNoise::DATASHEET,
             },
         };
@@ -376,7 +376,7 @@ mod tests {
         let from_config = args(&[]).settings(&config).unwrap().noise;
         assert_eq!(
             from_config,
-            crate::commands::replay::read_noise(&config_file).unwrap()
+            crate::allan::AllanJson::read_imu_noise(&config_file).unwrap()
         );
         let flag = flag_file.to_str().unwrap();
         let from_flag = args(&["--noise", flag]).settings(&config).unwrap().noise;
