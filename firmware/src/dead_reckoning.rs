@@ -389,8 +389,15 @@ fn pass<A: Attitude>(
     let mut start_yaw = None;
     for (row, s) in trace.samples.iter().enumerate() {
         let hint = hints.is_some_and(|h| h[row]);
+        let mut step = None;
         let e = dr
-            .update_with_hint(s.t_ns, f32x3(s.gyro_rad_s), f32x3(s.accel_mps2), hint)
+            .update_recording(
+                s.t_ns,
+                f32x3(s.gyro_rad_s),
+                f32x3(s.accel_mps2),
+                hint,
+                &mut step,
+            )
             .map_err(|e| sample_error(trace, row, e))?;
         if e.status == Status::Navigating && start_yaw.is_none() {
             let [w, x, y, z] = e.q_nb.map(f64::from);
@@ -399,7 +406,7 @@ fn pass<A: Attitude>(
             )));
         }
         if smooth {
-            if let Some(step) = dr.last_step() {
+            if let Some(step) = step {
                 for (axis, rec) in records.iter_mut().zip(step.axes) {
                     axis.push(rec);
                 }

@@ -362,6 +362,22 @@ pub struct Step {
     pub axes: [StepRecord<f32, 3>; 3],
 }
 
+impl Step {
+    /// A step of `dt_s` whose records are still to be filled in.
+    fn empty(dt_s: f32) -> Self {
+        let zero = StepRecord::new(
+            Vector3::zeros(),
+            Matrix3::zeros(),
+            Vector3::zeros(),
+            Matrix3::zeros(),
+        );
+        Self {
+            dt_s,
+            axes: [zero; 3],
+        }
+    }
+}
+
 /// The detector says still, the orientation says accelerating: since when, and the range
 /// of the window mean's ENU residual meanwhile (m/s²).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -409,7 +425,6 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     /// Bias-corrected rate of the previous sample, rad/s.
     w_prev: [f32; 3],
     gravity_mps2: f32,
-    step: Option<Step>,
     estimate: Estimate,
     duplicates: u64,
     /// Exact repeats of the last distinct sample in a row.
@@ -479,7 +494,6 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             a_nav_prev: Vector3::zeros(),
             w_prev: [0.0; 3],
             gravity_mps2: crate::noise::G_MPS2,
-            step: None,
             estimate: Estimate {
                 q_nb: [1.0, 0.0, 0.0, 0.0],
                 ..Estimate::default()
@@ -531,13 +545,6 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         self.duplicates
     }
 
-    /// The filter records of the latest sample, if it was a navigation step (for
-    /// [`smooth_axis`]).
-    #[must_use]
-    pub fn last_step(&self) -> Option<&Step> {
-        self.step.as_ref()
-    }
-
     /// The per-axis filters' covariances (ENU x, y, z; state `[p, v, b]`).
     #[must_use]
     pub fn covariances(&self) -> [Matrix3<f32>; 3] {
@@ -575,10 +582,43 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         accel_mps2: [f32; 3],
         moving: bool,
     ) -> Result<Estimate, EstimatorError> {
+        self.advance(t_ns, gyro_rad_s, accel_mps2, moving, None)
+    }
+
+    /// As [`DeadReckoning::update_with_hint`], and `step` receives the filter records of the
+    /// sample if it was a navigation step (for [`smooth_axis`]), `None` otherwise. The
+    /// records are the caller's to keep: the estimator holds none (they would be 0.3 KiB of
+    /// a microcontroller's RAM).
+    ///
+    /// # Errors
+    /// As [`DeadReckoning::update`] (`step` is `None` then).
+    pub fn update_recording(
+        &mut self,
+        t_ns: i64,
+        gyro_rad_s: [f32; 3],
+        accel_mps2: [f32; 3],
+        moving: bool,
+        step: &mut Option<Step>,
+    ) -> Result<Estimate, EstimatorError> {
+        *step = None;
+        let result = self.advance(t_ns, gyro_rad_s, accel_mps2, moving, Some(step));
+        if result.is_err() {
+            *step = None;
+        }
+        result
+    }
+
+    fn advance(
+        &mut self,
+        t_ns: i64,
+        gyro_rad_s: [f32; 3],
+        accel_mps2: [f32; 3],
+        moving: bool,
+        step: Option<&mut Option<Step>>,
+    ) -> Result<Estimate, EstimatorError> {
         if !gyro_rad_s.iter().chain(&accel_mps2).all(|v| v.is_finite()) {
             return Err(EstimatorError::NonFinite);
         }
-        self.step = None;
         if let Some(last) = self.last {
             if t_ns < last.t_ns {
                 return Err(EstimatorError::TimeBackwards {
@@ -595,11 +635,10 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
                 return Ok(self.estimate);
             }
         }
-        let dt_s = self.last.map_or(0.0, |l| (t_ns - l.t_ns) as f32 * 1e-9);
         let first = *self.first_ns.get_or_insert(t_ns);
         let zupt = self.zupt.update(t_ns, gyro_rad_s, accel_mps2);
         let result = if self.navigating {
-            self.navigate(t_ns, dt_s, gyro_rad_s, accel_mps2, zupt, moving)
+            self.navigate(t_ns, gyro_rad_s, accel_mps2, zupt, moving, step)
         } else {
             let waited_s = (t_ns - first) as f32 * 1e-9;
             if self.zupt.learned() || waited_s >= self.settings.startup_timeout_s {
@@ -772,12 +811,13 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     fn navigate(
         &mut self,
         t_ns: i64,
-        dt_s: f32,
         gyro_rad_s: [f32; 3],
         accel_mps2: [f32; 3],
         zupt: ZuptState,
         moving: bool,
+        step: Option<&mut Option<Step>>,
     ) -> Result<(), EstimatorError> {
+        let dt_s = self.last.map_or(0.0, |l| (t_ns - l.t_ns) as f32 * 1e-9);
         let bias = self.zupt.gyro_bias_rad_s();
         let w = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
         let quiet = !moving && self.matches_gravity(accel_mps2);
@@ -861,16 +901,20 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             turning && self.gate_zero_velocity(&mut axes, dt_s, false)?
         };
         self.quiet_since_rest |= zero_velocity && unaccelerated;
-        let records = self.measure(&mut axes, a_nav, dt_s, unaccelerated, zero_velocity)?;
+        let records = step.map(|s| &mut s.insert(Step::empty(dt_s)).axes);
+        self.measure(
+            &mut axes,
+            a_nav,
+            dt_s,
+            unaccelerated,
+            zero_velocity,
+            records,
+        )?;
         self.axes = axes;
         if zero_velocity && unaccelerated {
             self.last_rest = Some((t_ns, Vector3::from(self.axis_states(0))));
         }
         self.a_nav_prev = a_nav;
-        self.step = Some(Step {
-            dt_s,
-            axes: records,
-        });
         self.estimate = self.navigation_estimate(t_ns, zero_velocity, unaccelerated);
         Ok(())
     }
@@ -914,7 +958,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     }
 
     /// The step's measurements: zero velocity, the bias while unaccelerated, and the
-    /// velocity constraints of 1-D and 2-D. Returns the step's records.
+    /// velocity constraints of 1-D and 2-D; the step's records go to `records` if given.
     fn measure(
         &self,
         axes: &mut [KalmanFilter<f32, 3>; 3],
@@ -922,7 +966,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         dt_s: f32,
         unaccelerated: bool,
         zero_velocity: bool,
-    ) -> Result<[StepRecord<f32, 3>; 3], EstimatorError> {
+        mut records: Option<&mut [StepRecord<f32, 3>; 3]>,
+    ) -> Result<(), EstimatorError> {
         let zero = Vector1::new(0.0);
         let (h, r) = self.zupt_model();
         let first_constrained = match self.settings.dims {
@@ -935,13 +980,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         let n_a = self.settings.accel_density();
         let hb = Matrix1x3::new(0.0, 0.0, 1.0);
         let rb = Matrix1::new(n_a * n_a / dt_s.max(1e-6));
-        let mut records = [StepRecord::new(
-            Vector3::zeros(),
-            Matrix3::zeros(),
-            Vector3::zeros(),
-            Matrix3::zeros(),
-        ); 3];
-        for (i, (kf, record)) in axes.iter_mut().zip(&mut records).enumerate() {
+        for (i, kf) in axes.iter_mut().enumerate() {
             let (x_pred, p_pred) = (*kf.state(), *kf.covariance());
             if zero_velocity {
                 kf.update(&zero, &h, &r)?;
@@ -957,14 +996,17 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             if i >= first_constrained {
                 kf.update(&zero, &h, &rc)?;
             }
-            *record = StepRecord::new(x_pred, p_pred, *kf.state(), *kf.covariance());
+            if let Some(records) = records.as_deref_mut() {
+                records[i] = StepRecord::new(x_pred, p_pred, *kf.state(), *kf.covariance());
+            }
         }
-        Ok(records)
+        Ok(())
     }
 }
 
 /// Smooths one axis of a recorded run in place: `steps[k]` and `dt_s[k]` are the axis's
-/// record and time step from [`DeadReckoning::last_step`] for every navigation step, in order.
+/// record and time step from [`DeadReckoning::update_recording`] for every navigation step, in
+/// order.
 ///
 /// # Errors
 /// As [`rts_smooth`].
@@ -981,10 +1023,13 @@ mod tests {
     fn duplicates_are_dropped_and_time_spans_them() {
         let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
         dr.update(0, [0.0; 3], [0.0, 0.0, 9.8]).unwrap();
-        let e = dr.update(1_000_000, [0.0; 3], [0.0, 0.0, 9.8]).unwrap();
+        let mut step = None;
+        let e = dr
+            .update_recording(1_000_000, [0.0; 3], [0.0, 0.0, 9.8], false, &mut step)
+            .unwrap();
         assert_eq!(e.status, Status::Duplicate);
         assert_eq!(dr.duplicates_dropped(), 1);
-        assert!(dr.last_step().is_none());
+        assert!(step.is_none());
         // A constant signal is not a fast poller: after 3 repeats, samples count again.
         for k in 2..5 {
             let e = dr.update(k * 1_000_000, [0.0; 3], [0.0, 0.0, 9.8]).unwrap();

@@ -196,10 +196,17 @@ fn long_ten_minutes_of_rounds_with_smoothing() {
     let mut axes: [Vec<StepRecord<f32, 3>>; 3] = Default::default();
     let mut dts = Vec::new();
     for s in &out.imu {
+        let mut step = None;
         let e = dr
-            .update(s.t_ns, f32x3(s.gyro_rad_s), f32x3(s.accel_mps2))
+            .update_recording(
+                s.t_ns,
+                f32x3(s.gyro_rad_s),
+                f32x3(s.accel_mps2),
+                false,
+                &mut step,
+            )
             .unwrap();
-        if let Some(step) = dr.last_step() {
+        if let Some(step) = step {
             for (a, r) in axes.iter_mut().zip(step.axes) {
                 a.push(r);
             }
