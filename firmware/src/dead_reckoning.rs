@@ -189,6 +189,9 @@ pub struct Metrics {
     /// Times the tilt was levelled again because the detector and the orientation disagreed
     /// (default estimator only).
     pub relevels: u32,
+    /// The accelerometer bias the default estimator learned in the body frame from how
+    /// gravity turned between rests, m/s² (`None` for the seed preset).
+    pub body_accel_bias_mps2: Option<[f64; 3]>,
 }
 
 /// The result of [`run`].
@@ -288,6 +291,7 @@ pub fn run(
     );
     metrics.gyro_bias_relearned = outcome.gyro_bias_relearned;
     metrics.relevels = outcome.relevels;
+    metrics.body_accel_bias_mps2 = outcome.body_accel_bias_mps2;
     let points = outcome.points;
     Ok(Run {
         label: options.label(),
@@ -320,6 +324,7 @@ struct Outcome {
     duplicates: u64,
     gyro_bias_relearned: u32,
     relevels: u32,
+    body_accel_bias_mps2: Option<[f64; 3]>,
 }
 
 fn run_seed(trace: &Trace, settings: SeedSettings<f32>) -> Result<Outcome, RunError> {
@@ -344,6 +349,7 @@ fn run_seed(trace: &Trace, settings: SeedSettings<f32>) -> Result<Outcome, RunEr
         duplicates: 0,
         gyro_bias_relearned: 0,
         relevels: 0,
+        body_accel_bias_mps2: None,
     })
 }
 
@@ -441,6 +447,7 @@ fn pass<A: Attitude>(
         duplicates: dr.duplicates_dropped(),
         gyro_bias_relearned: dr.zupt().bias_relearned(),
         relevels: dr.relevels(),
+        body_accel_bias_mps2: Some(f64x3(dr.body_accel_bias_mps2())),
     })
 }
 

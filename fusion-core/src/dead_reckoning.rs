@@ -7,20 +7,22 @@
 //!    [`DeadReckoningSettings::max_duplicates`] are kept); time counts between the samples kept;
 //! 2. the zero-velocity detector ([`crate::zupt`]) looks at a short window and learns the gyro
 //!    bias and the accelerometer's own reading of gravity while the board is still;
-//! 3. the board is **unaccelerated** when the detector says still *and* the specific force,
+//! 3. the specific force is corrected with the accelerometer bias learned in the body frame
+//!    so far ([`BodyBias`], below);
+//! 4. the board is **unaccelerated** when the detector says still *and* the specific force,
 //!    rotated into ENU with gravity and the estimated bias removed, is near zero
 //!    ([`DeadReckoningSettings::moving_accel_mps2`] plus three standard deviations of the bias
 //!    estimate): the window alone misses a slow push, the orientation catches it;
-//! 4. the orientation source ([`Attitude`], by default the project's AHRS) integrates ω less
+//! 5. the orientation source ([`Attitude`], by default the project's AHRS) integrates ω less
 //!    the bias (trapezoidal rate over the interval) and is levelled by the accelerometer only
 //!    while unaccelerated; whatever the levelling moves out of the acceleration is moved out
 //!    of the bias estimate too, so the two never fight;
-//! 5. the specific force is rotated into ENU, `a = q_nb·f − [0, 0, g]`, and averaged with the
+//! 6. the specific force is rotated into ENU, `a = q_nb·f − [0, 0, g]`, and averaged with the
 //!    previous sample's (trapezoidal integration, which matters at 10 Hz);
-//! 6. three independent Kalman filters, one per ENU axis with state `[p, v, b]` (position m,
+//! 7. three independent Kalman filters, one per ENU axis with state `[p, v, b]` (position m,
 //!    velocity m/s, acceleration bias m/s²), predict with `a` as a known input:
 //!    `F = [[1, dt, −dt²/2], [0, 1, −dt], [0, 0, 1]]`, `B = [dt²/2, dt, 0]ᵀ`;
-//! 7. while unaccelerated, `a` measures the bias (`b = a`, `R = N_a²/dt`); and if the filter's
+//! 8. while unaccelerated, `a` measures the bias (`b = a`, `R = N_a²/dt`); and if the filter's
 //!    velocity is consistent with zero (chi-square gate on the joint NIS of the three axes)
 //!    each axis is updated with the measurement `v = 0` (a zero-velocity update, ZUPT).
 //!    A board turning on the spot is not still to the detector (its rate is high), yet
@@ -47,6 +49,13 @@
 //! is a bias in ENU: the vertical offset, and the error that tilt drift adds during a move.
 //! Three 3-state filters cost about a ninth of one 9-state filter, and each can be smoothed
 //! on its own ([`smooth_axis`]).
+//!
+//! That holds at one attitude. When the board turns, gravity turns with the rotation the
+//! gyro measured and the bias does not, so the bias folded into the tilt would reappear in a
+//! new ENU direction. [`BodyBias`] learns the body-frame bias from exactly that (still
+//! readings before and after a turn) and the specific force is corrected with it; a change
+//! re-levels the tilt at once on the corrected window, and what that moves in ENU goes into
+//! the ENU bias, so nothing jumps ([`DeadReckoningSettings::body_bias_sigma_mps2`]).
 //!
 //! # Tuning from noise parameters
 //! `Q` comes from [`ImuNoise`] (a `reckon allan --json` result, or [`ImuNoise::DATASHEET`])
@@ -77,7 +86,7 @@
 //! bias change, the tilt is levelled on the window ([`Attitude::relevel`]), `v = 0` is
 //! applied without the gate (its position correction is what the velocity error implies)
 //! and the ENU bias restarts ([`DeadReckoning::relevels`]). On host-sim a 2–3 °/s jump of
-//! the gyro offset during a still start costs under 1 cm instead of 150 m: after a bias
+//! the gyro offset during a still start costs 0.8–1.5 cm instead of 150 m: after a bias
 //! change the position also goes back to that of the last zero-velocity update, the board
 //! having been still since.
 //!
@@ -106,8 +115,10 @@
 //! ```
 
 mod attitude;
+mod body_bias;
 
 pub use attitude::{Attitude, LevelledGyro, Planar};
+pub use body_bias::{BodyBias, BodyBiasNoise};
 
 use core::ops::AddAssign as _;
 
@@ -245,6 +256,11 @@ pub struct DeadReckoningSettings {
     /// bias restarted, s. A push is never this steady, and a glide matches gravity.
     /// Default 2 s.
     pub relevel_after_s: f32,
+    /// Prior standard deviation of the accelerometer's bias in the body frame, m/s²: the bias
+    /// is learned from how gravity turns between rests ([`BodyBias`]) and removed from the
+    /// specific force, so that it does not reappear at a new attitude. Default 0.49 m/s²
+    /// (the datasheet's ±50 mg board-level offset); 0 turns it off.
+    pub body_bias_sigma_mps2: f32,
 }
 
 impl Default for DeadReckoningSettings {
@@ -268,6 +284,7 @@ impl Default for DeadReckoningSettings {
             max_duplicates: 3,
             level_sigma_mps2: 0.005,
             relevel_after_s: 2.0,
+            body_bias_sigma_mps2: 0.49,
         }
     }
 }
@@ -309,6 +326,10 @@ impl DeadReckoningSettings {
 /// A disagreement between the detector and the orientation is steady when the ENU residual
 /// of the window mean stays within this range, m/s² (a push varies by more).
 const STEADY_DISAGREEMENT_MPS2: f32 = 0.05;
+
+/// A body-bias change this large (m/s²) re-levels the tilt at once; smaller ones are left to
+/// the attitude's own levelling (a tenth of the motion threshold).
+const BODY_BIAS_RELEVEL_MPS2: f32 = 0.01;
 
 /// Tilt error from gyro scale errors is systematic over a move; as a random walk it is given
 /// this correlation time, s, so its variance after a few seconds of turning is about right.
@@ -438,6 +459,7 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     relearned_seen: u32,
     /// Time (ns) and position (m, ENU) of the latest zero-velocity update.
     last_rest: Option<(i64, Vector3<f32>)>,
+    body_bias: BodyBias,
 }
 
 /// `F` of the `[p, v, b]` model for one step of `dt_s`.
@@ -505,6 +527,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             relevels: 0,
             relearned_seen: 0,
             last_rest: None,
+            body_bias: BodyBias::new(settings.body_bias_sigma_mps2).expect("finite settings"),
         }
     }
 
@@ -537,6 +560,19 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     #[must_use]
     pub fn relevels(&self) -> u32 {
         self.relevels
+    }
+
+    /// The accelerometer bias learned in the body frame, m/s² (zero until the board has
+    /// turned between two rests; [`DeadReckoningSettings::body_bias_sigma_mps2`]).
+    #[must_use]
+    pub fn body_accel_bias_mps2(&self) -> [f32; 3] {
+        self.body_bias.bias_mps2().into()
+    }
+
+    /// The body-frame bias estimator.
+    #[must_use]
+    pub fn body_bias(&self) -> &BodyBias {
+        &self.body_bias
     }
 
     /// Samples dropped as exact duplicates so far.
@@ -671,7 +707,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             self.gravity_mps2 = Vector3::from(accel_mps2).norm();
             accel_mps2
         };
-        self.attitude.level(level_on);
+        self.body_bias.forget_anchor();
+        self.attitude.level(self.corrected(level_on));
         let p0 = Matrix3::from_diagonal(&Vector3::new(
             0.0,
             self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps,
@@ -685,6 +722,54 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         let q = self.attitude.q_nb();
         self.estimate.q_nb = [q.w, q.i, q.j, q.k];
         self.estimate.status = Status::Navigating;
+    }
+
+    /// The specific force less the body-frame bias learned so far, m/s².
+    fn corrected(&self, accel_mps2: [f32; 3]) -> [f32; 3] {
+        (Vector3::from(accel_mps2) - self.body_bias.bias_mps2()).into()
+    }
+
+    /// Feeds the body-frame bias estimator and returns the specific force corrected with
+    /// its latest estimate. A reading after a turn can move the estimate by tenths of a
+    /// m/s²: the tilt is then levelled on the corrected window at once (the board is still),
+    /// and the change in the ENU acceleration it makes is moved into the ENU bias, so that
+    /// neither the filters nor the motion test see a jump.
+    fn learn_body_bias(
+        &mut self,
+        w_mid: [f32; 3],
+        dw_rad_s: f32,
+        accel_mps2: [f32; 3],
+        dt_s: f32,
+        still: bool,
+    ) -> Result<[f32; 3], EstimatorError> {
+        let noise = BodyBiasNoise {
+            accel_density: self.settings.accel_density(),
+            gyro_density: max3(self.settings.noise.gyro.noise_density),
+            gyro_scale_error: self.settings.gyro_scale_error,
+            unresolved_rotation: self.settings.unresolved_rotation,
+            // The motion threshold as two standard deviations.
+            residual_accel_mps2: 0.5 * self.settings.moving_accel_mps2,
+        };
+        let change = self
+            .body_bias
+            .update(w_mid, dw_rad_s, accel_mps2, dt_s, still, &noise)?;
+        let f_c = self.corrected(accel_mps2);
+        if still && change.norm() >= BODY_BIAS_RELEVEL_MPS2 {
+            let before = self.nav_accel((Vector3::from(f_c) + change).into());
+            self.attitude
+                .relevel(self.corrected(self.zupt.mean_accel_mps2()));
+            let shift = self.nav_accel(f_c) - before;
+            if !shift.iter().all(|v| v.is_finite()) {
+                return Err(EstimatorError::NonFinite);
+            }
+            for (i, kf) in self.axes.iter_mut().enumerate() {
+                let mut x = *kf.state();
+                x[2] += shift[i];
+                kf.set_state(x)?;
+            }
+            self.a_nav_prev += shift;
+        }
+        Ok(f_c)
     }
 
     fn nav_accel(&self, accel_mps2: [f32; 3]) -> Vector3<f32> {
@@ -732,7 +817,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     /// Follows a disagreement between the detector (still) and the orientation (accelerating);
     /// true once it has lasted [`DeadReckoningSettings::relevel_after_s`] and stayed steady.
     fn disagrees_steadily(&mut self, t_ns: i64) -> bool {
-        let r = self.residual(self.zupt.mean_accel_mps2());
+        let r = self.residual(self.corrected(self.zupt.mean_accel_mps2()));
         let d = self.disagreement.get_or_insert(Disagreement {
             since_ns: t_ns,
             low: r,
@@ -761,7 +846,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         accel_mps2: [f32; 3],
         rest_m: Option<Vector3<f32>>,
     ) -> Result<(), EstimatorError> {
-        self.attitude.relevel(self.zupt.mean_accel_mps2());
+        self.attitude
+            .relevel(self.corrected(self.zupt.mean_accel_mps2()));
         let (h, r) = self.zupt_model();
         let mut axes = self.axes;
         for (i, kf) in axes.iter_mut().enumerate() {
@@ -820,7 +906,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         let dt_s = self.last.map_or(0.0, |l| (t_ns - l.t_ns) as f32 * 1e-9);
         let bias = self.zupt.gyro_bias_rad_s();
         let w = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
-        let quiet = !moving && self.matches_gravity(accel_mps2);
+        let f_c = self.corrected(accel_mps2);
+        let quiet = !moving && self.matches_gravity(f_c);
         // The orientation found wrong: after a gyro bias change (going back to the last rest
         // position if the board has been still since), or after a steady disagreement.
         let relevel_to = if self.zupt.bias_relearned() == self.relearned_seen {
@@ -835,6 +922,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             // still, and the orientation turned by the old bias meanwhile.
             self.relearned_seen = self.zupt.bias_relearned();
             self.attitude.unturn(self.zupt.relearn_angle_rad());
+            self.body_bias.forget_anchor();
             // Still since the last zero-velocity update if the stretch reaches back to it
             // (within the detector's window): the position has not changed since.
             let span_ns =
@@ -847,7 +935,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         };
         if let Some(rest_m) = relevel_to {
             self.w_prev = w;
-            return self.relevel(t_ns, accel_mps2, rest_m);
+            return self.relevel(t_ns, f_c, rest_m);
         }
         self.quiet_since_rest &= quiet;
         let unaccelerated = zupt.still && quiet;
@@ -863,13 +951,18 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         let w_mid = [0, 1, 2].map(|i| 0.5 * (w[i] + self.w_prev[i]));
         let dw = Vector3::from(w) - Vector3::from(self.w_prev);
         self.w_prev = w;
-        let f_b = Vector3::from(accel_mps2);
+        let f_c = if self.settings.body_bias_sigma_mps2 > 0.0 {
+            self.learn_body_bias(w_mid, dw.norm(), accel_mps2, dt_s, zupt.still && !moving)?
+        } else {
+            f_c
+        };
+        let f_b = Vector3::from(f_c);
         // Only a levelling step corrects the attitude beyond the gyro.
         let q_gyro = unaccelerated.then(|| {
             self.attitude.q_nb() * UnitQuaternion::from_scaled_axis(Vector3::from(w_mid) * dt_s)
         });
-        self.attitude.update(w_mid, accel_mps2, dt_s, unaccelerated);
-        let a_nav = self.nav_accel(accel_mps2);
+        self.attitude.update(w_mid, f_c, dt_s, unaccelerated);
+        let a_nav = self.nav_accel(f_c);
         // Whatever the attitude corrected on its own (levelling) moved gravity's leak out of
         // the acceleration; move it out of the bias estimate too, so the two never fight.
         let handoff = q_gyro.map_or_else(Vector3::zeros, |q| {

@@ -17,6 +17,10 @@ use crate::plots::{self, AXIS_COLORS, Chart, Series, TRUTH_COLOR};
 use crate::score::{self, Score};
 use crate::stream::{EstimateWriter, Format};
 
+/// A learned body-frame accelerometer bias this large (m/s²) is reported in the text output
+/// (a board within 1 mg of its calibration says nothing).
+const BODY_BIAS_REPORT_MPS2: f64 = 0.01;
+
 /// Which estimator family.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Model {
@@ -336,6 +340,10 @@ pub fn json(r: &Replay) -> serde_json::Value {
             r.metrics.gyro_bias_relearned.into(),
         );
         o.insert("relevels".into(), r.metrics.relevels.into());
+        o.insert(
+            "body_accel_bias_mps2".into(),
+            serde_json::to_value(r.metrics.body_accel_bias_mps2).unwrap_or_default(),
+        );
     }
     v
 }
@@ -402,6 +410,13 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
             println!(
                 "  the gyro's zero-rate output moved while still {}×; the tilt was levelled again {}×",
                 m.gyro_bias_relearned, m.relevels
+            );
+        }
+        if let Some([x, y, z]) = m.body_accel_bias_mps2
+            && x.hypot(y).hypot(z) >= BODY_BIAS_REPORT_MPS2
+        {
+            println!(
+                "  accelerometer bias learned from the turns (body frame): {x:+.3} {y:+.3} {z:+.3} m/s²"
             );
         }
     }
