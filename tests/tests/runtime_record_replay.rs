@@ -130,6 +130,12 @@ fn runtime_record_then_replay_reproduces_the_truth() {
     }
     assert_eq!(j["final_position_m"].as_array().unwrap().len(), 3);
     assert!(j["truth"]["final_error_m"].is_number());
+    // The body-frame accelerometer bias the default estimator learned; the seed has none.
+    let learned = r.metrics.body_accel_bias_mps2.unwrap();
+    let b = j["body_accel_bias_mps2"].as_array().unwrap();
+    assert_eq!(b.len(), 3);
+    assert!((b[1].as_f64().unwrap() - learned[1]).abs() < 1e-12, "{b:?}");
+    assert!(replay::json(&seed)["body_accel_bias_mps2"].is_null());
     for f in ["position.png", "trajectory.png", "error_vs_distance.png"] {
         assert!(Path::new(&out.join(f)).exists(), "{f}");
     }
