@@ -173,11 +173,16 @@ impl BodyBias {
         self.drop_pending();
     }
 
+    /// Drops the pending batch and the tentative reading (a move began).
     fn drop_pending(&mut self) {
+        self.clear_batch();
+        self.tentative = None;
+    }
+
+    fn clear_batch(&mut self) {
         self.sum = Vector3::zeros();
         self.span_s = 0.0;
         self.count = 0;
-        self.tentative = None;
     }
 
     /// Advances by one step: the bias-corrected rate over the interval `w_mid` (rad/s), the
@@ -216,21 +221,17 @@ impl BodyBias {
         if self.span_s < BATCH_S {
             return Ok(Vector3::zeros());
         }
-        let closed = Reading {
-            mean: self.sum / self.count as f32,
-            span_s: self.span_s,
-            turn: self.turn,
-        };
-        self.sum = Vector3::zeros();
-        self.span_s = 0.0;
-        self.count = 0;
+        let (mean, span_s) = (self.sum / self.count as f32, self.span_s);
+        self.clear_batch();
         let change = match self.tentative.take() {
             Some(reading) => self.commit(&reading, noise)?,
             None => Vector3::zeros(),
         };
+        // Its turn counts from the anchor, which the commit may just have moved.
         self.tentative = Some(Reading {
+            mean,
+            span_s,
             turn: self.turn,
-            ..closed
         });
         Ok(change)
     }
