@@ -58,11 +58,7 @@ fn main() -> Result<()> {
             for iy in -8_i32..=8 {
                 let (ux, uy) = (f64::from(ix) * 0.01, f64::from(iy) * 0.01);
                 let uz = (1.0 - ux * ux - uy * uy).sqrt();
-                let mut undone = Lab {
-                    name: lab.name.clone(),
-                    trace: lab.trace.clone(),
-                    ..lab
-                };
+                let mut undone = lab.clone();
                 for s in &mut undone.trace.samples {
                     s.accel_mps2[0] += g * ux;
                     s.accel_mps2[1] += g * uy;

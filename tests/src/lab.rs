@@ -15,6 +15,7 @@ use host_sim::trace::Trace;
 use reckon::dead_reckoning::{Estimator, Options, run};
 
 /// A lab trace with a known geometry.
+#[derive(Debug, Clone)]
 pub struct Lab {
     /// The trace's name (its sidecar's).
     pub name: String,
