@@ -155,10 +155,15 @@ pub fn draw(chart: &Chart<'_>, path: &Path) -> anyhow::Result<()> {
             c.draw_series(LineSeries::new(s.points.iter().copied(), style))
                 .map_err(|e| err(&e))?
         };
-        let color = s.color;
-        drawn
-            .label(s.label)
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+        let (color, dashed) = (s.color, s.dashed);
+        drawn.label(s.label).legend(move |(x, y)| {
+            // A dashed series gets a dashed key (two strokes with a gap), so an estimate and
+            // its truth drawn in one colour stay apart in the legend.
+            let (end, restart) = if dashed { (8, 13) } else { (20, 20) };
+            EmptyElement::at((x, y))
+                + PathElement::new([(0, 0), (end, 0)], color.stroke_width(2))
+                + PathElement::new([(restart, 0), (20, 0)], color.stroke_width(2))
+        });
     }
     c.configure_series_labels()
         .background_style(WHITE.mix(0.8))
