@@ -181,6 +181,13 @@ impl Fusion {
                 let yaw = self.ahrs.euler().yaw_rad;
                 self.ahrs.set_quaternion(rp.with_yaw(yaw).to_quaternion());
             }
+        } else if self.seeded && zupt.state().still {
+            // While still, the detector's running mean of the rate stays the better bias:
+            // nothing corrects the AHRS's own about the vertical (without a magnetometer),
+            // and the zero-rate output wanders with temperature. Handed over only once, a
+            // still simulated board's heading crept by 37° in 10 minutes.
+            self.ahrs
+                .set_gyro_bias_rad_s(Vector3::from(zupt.gyro_bias_rad_s()));
         }
         let q = Self::turned(self.attitude_yaw_rad) * self.ahrs.quaternion();
         let euler = Euler::from_quaternion(&q).to_degrees();
@@ -413,6 +420,39 @@ mod tests {
         // heading are where they were.
         // (Without taking the turn back the heading is 3.4° off.)
         assert!(last.tilt_deg < 0.2 && last.yaw_deg.abs() < 1.0, "{last:?}");
+    }
+
+    #[test]
+    fn a_still_boards_heading_follows_a_wandering_gyro_offset() {
+        // A minute still while the gyro's zero-rate output drifts by 0.11 °/s about z (as
+        // with temperature). Its integral, with the offset of the first still second
+        // kept, is 3.4°; the detector's mean over the last 10 s lags the drift by 0.02 °/s,
+        // which leaves 0.9°.
+        let mut f = Fusion::new(FusionSettings {
+            mag: None,
+            simulated: true,
+            noise: ImuNoise::DATASHEET,
+        });
+        let n = 60 * 225_i32;
+        let mut last = Estimate::default();
+        for i in 0..n {
+            let wobble = 1e-4 * (f64::from(i) * 1.7).sin();
+            let drift_rad_s = 2e-3 * f64::from(i) / f64::from(n);
+            let r = Reading {
+                sample: ImuSample::new(
+                    (f64::from(i) * 1e9 / 225.0) as i64,
+                    [wobble, -wobble, drift_rad_s + wobble],
+                    [wobble, wobble, 9.80665 - wobble],
+                ),
+                index: u64::from(i.unsigned_abs()),
+                ..Reading::default()
+            };
+            f.update(&r);
+            last = f.take();
+        }
+        assert!(last.stationary(), "{last:?}");
+        assert!(last.yaw_deg.abs() < 1.5, "{last:?}");
+        assert!(!last.flags.contains(Flags::GYRO_BIAS_RELEARNED), "{last:?}");
     }
 
     #[test]
