@@ -54,6 +54,22 @@ const MAG_SWEEP_AXES: [[f64; 3]; 6] = [
 /// Turn rate of `mag-sweep`, rad/s (90 °/s, whatever `--speed`: a calibration sweep by hand).
 const MAG_SWEEP_RATE_RAD_S: f64 = PI / 2.0;
 
+/// Attitudes `six-position` holds, in order (roll, pitch, yaw, degrees; ZYX): +z up
+/// (level), +x up, −z up, −x up, +y up, −y up: each one body axis pointing up or down. The
+/// turns between are 90°, except −x up to +y up (120°) and the flip to −y up (180°).
+const SIX_POSITION_POSES_DEG: [[f64; 3]; 6] = [
+    [0.0, 0.0, 0.0],
+    [0.0, -90.0, 0.0],
+    [0.0, 180.0, 0.0],
+    [0.0, 90.0, 0.0],
+    [90.0, 0.0, 0.0],
+    [-90.0, 0.0, 0.0],
+];
+
+/// Time `six-position` takes to turn from one pose to the next, s (raised-cosine ramps of a
+/// quarter of it: a 90° turn peaks at 48 °/s, the 180° flip at 96 °/s).
+const SIX_POSITION_TURN_S: f64 = 2.5;
+
 /// How fast the board is moved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Speed {
@@ -180,6 +196,10 @@ pub fn list() -> &'static [Info] {
         Info {
             name: "mag-sweep",
             description: "full turns about x, y, z and three diagonals at 90 deg/s, holding 1 s between: a magnetometer calibration sweep (reckon calibrate mag)",
+        },
+        Info {
+            name: "six-position",
+            description: "each body axis up then down (+z, +x, -z, -x, +y, -y), held 4 s (--hold), 2.5 s turns between, back to level: an accelerometer calibration (reckon calibrate accel)",
         },
         Info {
             name: "FILE",
@@ -336,6 +356,10 @@ pub fn build(name: &str, opts: &Options) -> Result<Scenario, ScenarioError> {
             ("rotate_in_place", Some(0.0), t)
         }
         "mag-sweep" => ("mag_sweep", Some(0.0), pad(mag_sweep(b, hold), opts, name)?),
+        "six-position" => {
+            let b = six_position(b, opts.hold_s.unwrap_or(4.0));
+            ("six_position", Some(0.0), pad(b, opts, name)?)
+        }
         _ => return from_file(Path::new(name), opts),
     };
     let mut gt = truth(path, distance, &traj);
@@ -360,6 +384,23 @@ fn mag_sweep(mut b: TrajectoryBuilder, hold_s: f64) -> TrajectoryBuilder {
         b = b.rotate_at(Vector3::from(*axis), 2.0 * PI, MAG_SWEEP_RATE_RAD_S, 0.5);
     }
     b.hold(hold_s)
+}
+
+/// `six-position`: holds `hold_s` at each of [`SIX_POSITION_POSES_DEG`], turning on the
+/// spot between them, then turns back to level and holds 2 s.
+fn six_position(mut b: TrajectoryBuilder, hold_s: f64) -> TrajectoryBuilder {
+    let turn = |b: TrajectoryBuilder, [r, p, y]: [f64; 3]| {
+        let to = b.position_m();
+        let ramp = SIX_POSITION_TURN_S / 4.0;
+        b.move_and_rotate_to(to, euler_deg(r, p, y), SIX_POSITION_TURN_S, ramp)
+    };
+    for (i, pose) in SIX_POSITION_POSES_DEG.into_iter().enumerate() {
+        if i > 0 {
+            b = turn(b, pose);
+        }
+        b = b.hold(hold_s);
+    }
+    turn(b, [0.0; 3]).hold(2.0)
 }
 
 fn from_file(path: &Path, opts: &Options) -> Result<Scenario, ScenarioError> {
@@ -584,6 +625,51 @@ mod tests {
         eprintln!("largest gap: mag-sweep {gap:.1}°, rotate-in-place {flat:.1}°");
         assert!(gap < 40.0, "{gap}°");
         assert!(flat > 90.0, "{flat}°");
+    }
+
+    #[test]
+    fn six_position_holds_each_axis_up_and_down() {
+        let t = build("six-position", &Options::default())
+            .unwrap()
+            .trajectory;
+        assert!((t.duration_s() - 41.0).abs() < 1e-9, "{}", t.duration_s());
+        assert!(t.state(0.0).q_nb.angle() < 1e-12, "starts level");
+        assert!(t.state(t.duration_s()).q_nb.angle() < 1e-9, "ends level");
+        // Seconds of rest with each body axis (+x, −x, +y, −y, +z, −z) up, and the largest
+        // angle of "up" from that axis while at rest.
+        let (mut held_s, mut worst_rad, mut peak_rad_s) = ([0.0_f64; 6], 0.0_f64, 0.0_f64);
+        let dt = 0.01;
+        for k in 0..(t.duration_s() / dt) as usize {
+            let s = t.state(k as f64 * dt);
+            peak_rad_s = peak_rad_s.max(s.gyro_rad_s.norm());
+            assert!(s.velocity_mps.norm() < 1e-12, "turns on the spot");
+            if s.gyro_rad_s.norm() > 0.0 {
+                continue;
+            }
+            let up = s.q_nb.inverse_transform_vector(&Vector3::z());
+            let axis = up.iamax();
+            held_s[2 * axis + usize::from(up[axis] < 0.0)] += dt;
+            worst_rad = worst_rad.max(up.angle(&(Vector3::ith(axis, 1.0) * up[axis].signum())));
+        }
+        eprintln!("six-position: held {held_s:.2?} s; peak rate {peak_rad_s:.2} rad/s");
+        assert!(worst_rad < 1e-9, "{worst_rad} rad off an axis");
+        // +z up at the start (4 s) and again at the end (2 s).
+        let want = [4.0, 4.0, 4.0, 4.0, 6.0, 4.0];
+        for (h, w) in held_s.iter().zip(want) {
+            assert!((h - w).abs() < 0.05, "{held_s:?}");
+        }
+        assert!(peak_rad_s < 2.0, "{peak_rad_s} rad/s: by hand");
+        let longer = Options {
+            hold_s: Some(6.0),
+            ..Options::default()
+        };
+        assert_eq!(
+            build("six-position", &longer)
+                .unwrap()
+                .trajectory
+                .duration_s(),
+            53.0
+        );
     }
 
     #[test]
