@@ -265,6 +265,7 @@ fn pad(b: TrajectoryBuilder, opts: &Options, name: &str) -> Result<Trajectory, S
 /// # Errors
 /// Unknown name that is not a readable segment file, a bad option, or a segment file
 /// error (naming file and line).
+#[expect(clippy::too_many_lines, reason = "one short arm per named scenario")]
 pub fn build(name: &str, opts: &Options) -> Result<Scenario, ScenarioError> {
     if let Some(d) = opts.duration_s
         && !(d.is_finite() && d >= 0.0)
@@ -356,10 +357,7 @@ pub fn build(name: &str, opts: &Options) -> Result<Scenario, ScenarioError> {
             ("rotate_in_place", Some(0.0), t)
         }
         "mag-sweep" => ("mag_sweep", Some(0.0), pad(mag_sweep(b, hold), opts, name)?),
-        "six-position" => {
-            let b = six_position(b, opts.hold_s.unwrap_or(4.0));
-            ("six_position", Some(0.0), pad(b, opts, name)?)
-        }
+        "six-position" => ("six_position", Some(0.0), six_position(b, opts)?),
         _ => return from_file(Path::new(name), opts),
     };
     let mut gt = truth(path, distance, &traj);
@@ -386,9 +384,10 @@ fn mag_sweep(mut b: TrajectoryBuilder, hold_s: f64) -> TrajectoryBuilder {
     b.hold(hold_s)
 }
 
-/// `six-position`: holds `hold_s` at each of [`SIX_POSITION_POSES_DEG`], turning on the
-/// spot between them, then turns back to level and holds 2 s.
-fn six_position(mut b: TrajectoryBuilder, hold_s: f64) -> TrajectoryBuilder {
+/// `six-position`: holds `opts.hold_s` (default 4 s) at each of [`SIX_POSITION_POSES_DEG`],
+/// turning on the spot between them, then turns back to level and holds 2 s.
+fn six_position(mut b: TrajectoryBuilder, opts: &Options) -> Result<Trajectory, ScenarioError> {
+    let hold_s = opts.hold_s.unwrap_or(4.0);
     let turn = |b: TrajectoryBuilder, [r, p, y]: [f64; 3]| {
         let to = b.position_m();
         let ramp = SIX_POSITION_TURN_S / 4.0;
@@ -400,7 +399,7 @@ fn six_position(mut b: TrajectoryBuilder, hold_s: f64) -> TrajectoryBuilder {
         }
         b = b.hold(hold_s);
     }
-    turn(b, [0.0; 3]).hold(2.0)
+    pad(turn(b, [0.0; 3]).hold(2.0), opts, "six-position")
 }
 
 fn from_file(path: &Path, opts: &Options) -> Result<Scenario, ScenarioError> {
