@@ -40,7 +40,8 @@ pub enum Command {
     /// Allan deviation of every axis of a stationary capture, with the noise parameters.
     Allan(commands::allan::AllanArgs),
     /// Calibrate from a recorded trace: mag fits the magnetometer's hard and soft iron from a
-    /// rotation sweep, for run --mag-cal.
+    /// rotation sweep, for run --mag-cal; accel solves the accelerometer's bias and scale from
+    /// six still poses, for run/replay --accel-cal.
     Calibrate(commands::calibrate::CalibrateArgs),
     /// Simulate a scenario through the real driver and the simulated ICM-20948; write a trace.
     Sim(commands::sim::SimArgs),

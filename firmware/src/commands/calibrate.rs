@@ -1,5 +1,6 @@
 //! `reckon calibrate mag`: the magnetometer's hard- and soft-iron correction from a trace of a
-//! rotation sweep, written as a JSON file that `reckon run --mag-cal` reads.
+//! rotation sweep, written as a JSON file that `reckon run --mag-cal` reads. `reckon
+//! calibrate accel` ([`accel`]) does the accelerometer's bias and scale.
 //!
 //! The AK09916 on the HAT sees the Earth's field offset by tens of µT of hard iron (magnetised
 //! parts of the Pi and the HAT) and distorted by soft iron; uncorrected, the heading is off by
@@ -19,6 +20,8 @@ use fusion_core::mag_calibration::{EllipsoidFit, FitError, MagCalibration, Spher
 use host_sim::trace::TraceReader;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
+
+pub mod accel;
 
 /// Distinct magnetometer samples below which a sweep is refused: one second at the AK09916's
 /// 100 Hz cannot have turned the board through enough attitudes.
@@ -46,6 +49,8 @@ pub struct CalibrateArgs {
 pub enum Calibrate {
     /// Fit the magnetometer's hard and soft iron from a trace of a rotation sweep.
     Mag(MagArgs),
+    /// Solve the accelerometer's bias and scale per axis from a trace of the six still poses.
+    Accel(accel::AccelArgs),
 }
 
 /// Arguments of `reckon calibrate mag`.
@@ -403,10 +408,12 @@ pub fn summary(file: &CalibrationFile, out: &Path) -> String {
 /// Runs `reckon calibrate`.
 ///
 /// # Errors
-/// As [`calibrate_mag`]; the output exists (without `--force`) or cannot be written.
+/// As [`calibrate_mag`] or [`accel::calibrate_accel`]; the output exists (without `--force`) or
+/// cannot be written.
 pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
     match &args.what {
         Calibrate::Mag(args) => run_mag(args),
+        Calibrate::Accel(args) => accel::run(args),
     }
 }
 
