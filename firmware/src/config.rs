@@ -15,6 +15,7 @@
 //! format = "binary"     # text, csv, jsonl, binary
 //! rate_hz = 100.0       # estimates per second
 //! mag_cal = "/etc/reckon/magcal.json"   # heading from the calibrated magnetometer
+//! accel_cal = "/etc/reckon/accelcal.json"   # accelerometer bias and scale removed
 //! declination_deg = 13.0                # magnetic declination, degrees east (true north)
 //! noise = "/etc/reckon/allan.json"      # dead reckoning tuned from reckon allan --json
 //! ```
@@ -68,6 +69,9 @@ pub struct RunConfig {
     /// A magnetometer calibration from `reckon calibrate mag` (JSON): heading from the
     /// corrected magnetometer. A relative path is from the working directory.
     pub mag_cal: Option<PathBuf>,
+    /// An accelerometer calibration from `reckon calibrate accel` (JSON): every sample
+    /// corrected before the estimators. A relative path is from the working directory.
+    pub accel_cal: Option<PathBuf>,
     /// Magnetic declination, degrees east of true north, when the magnetometer is used.
     pub declination_deg: Option<f32>,
     /// A `reckon allan --json` result of this sensor at rest: dead reckoning's Q and R from
@@ -138,7 +142,7 @@ mod tests {
         let text = "[device]\ni2c = \"/dev/i2c-1\"\naddress = 0x68\npreset = \"lab\"\n\
                     [run]\nout = \"/dev/serial0\"\nbaud = 115200\nformat = \"binary\"\nrate_hz = 100.0\n\
                     mag_cal = \"/etc/reckon/magcal.json\"\ndeclination_deg = -3.5\n\
-                    noise = \"allan.json\"\n";
+                    noise = \"allan.json\"\naccel_cal = \"six.accelcal.json\"\n";
         let c = Config::parse(text, Path::new("r.toml")).unwrap();
         assert_eq!(c.device.address, Some(0x68));
         assert_eq!(c.device.preset, Some(Preset::Lab));
@@ -150,6 +154,10 @@ mod tests {
         );
         assert_eq!(c.run.declination_deg, Some(-3.5));
         assert_eq!(c.run.noise.as_deref(), Some(Path::new("allan.json")));
+        assert_eq!(
+            c.run.accel_cal.as_deref(),
+            Some(Path::new("six.accelcal.json"))
+        );
         assert_eq!(
             Config::parse("", Path::new("e.toml")).unwrap(),
             Config::default()

@@ -74,6 +74,7 @@ fn run(
         &mut out,
         100.0,
         use_mag.then(MagSettings::default),
+        None,
         fusion_core::noise::ImuNoise::DATASHEET,
         Some(Duration::from_secs_f64(seconds)),
         &StopFlag::new(),

@@ -40,6 +40,7 @@ fn runtime_loop_every_scenario_through_the_driver() {
             &mut out,
             50.0,
             None,
+            None,
             ImuNoise::DATASHEET,
             Some(end),
             &StopFlag::new(),

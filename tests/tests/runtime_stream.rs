@@ -106,6 +106,7 @@ fn run_to_monitor_over_a_pty_survives_garbage() {
         &mut out,
         100.0,
         None,
+        None,
         fusion_core::noise::ImuNoise::DATASHEET,
         duration,
         &StopFlag::new(),

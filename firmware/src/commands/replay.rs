@@ -4,11 +4,14 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use fusion_core::calibration::AccelCalibration;
 use fusion_core::dead_reckoning::Dims;
 use fusion_core::seed::SeedDims;
 use host_sim::trace::{Trace, TruthSample, read_truth, truth_path};
+use nalgebra::Vector3;
 
 use crate::allan::AllanJson;
+use crate::commands::calibrate::accel::load_accel_calibration;
 use crate::dead_reckoning::{self, Estimator, Options};
 use crate::estimate::Estimate;
 use crate::pipeline::Reading;
@@ -40,6 +43,7 @@ Examples:
   reckon replay walk.csv --dims 1 --model seed  # the lab's 1-D method, for comparison
   reckon replay tab.csv --smooth --json         # one JSON object on stdout
   reckon replay walk.csv --noise still.json     # Q and R from `reckon allan still.csv --json`
+  reckon replay walk.csv --accel-cal six.accelcal.json   # accelerometer bias and scale removed
 
 With NAME.truth.csv beside the trace (reckon record --sim writes one), the errors against it
 are scored and error_vs_distance.png is drawn; ground truth stated in NAME.json (real
@@ -70,6 +74,10 @@ pub struct ReplayArgs {
     /// --json` result of a still capture (default: the datasheet's figures).
     #[arg(long, value_name = "ALLAN_JSON")]
     pub noise: Option<PathBuf>,
+    /// Correct every accelerometer sample by this calibration from `reckon calibrate accel`
+    /// before the estimators.
+    #[arg(long, value_name = "FILE")]
+    pub accel_cal: Option<PathBuf>,
 }
 
 /// The estimator options for these flags.
@@ -122,6 +130,8 @@ pub fn replay(
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut fusion = Fusion::new(FusionSettings {
         mag: None,
+        // `run` corrects the trace's samples themselves, for both estimators.
+        accel: None,
         simulated: trace.sidecar.as_ref().is_some_and(|s| {
             s.ground_truth
                 .as_ref()
@@ -348,14 +358,27 @@ pub fn json(r: &Replay) -> serde_json::Value {
     v
 }
 
+/// Applies an accelerometer calibration to every sample of `trace`, as `reckon run
+/// --accel-cal` does live.
+pub fn correct_accel(trace: &mut Trace, cal: &AccelCalibration) {
+    for s in &mut trace.samples {
+        let a = Vector3::from(s.accel_mps2.map(|v| v as f32));
+        s.accel_mps2 = cal.apply(&a).map(f64::from).into();
+    }
+}
+
 /// Runs `reckon replay`.
 ///
 /// # Errors
 /// The trace cannot be read (naming file and line), the estimator fails, or writing fails.
 pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
-    let trace = Trace::load(&args.trace)?;
+    let mut trace = Trace::load(&args.trace)?;
     if trace.samples.is_empty() {
         anyhow::bail!("{}: no samples", args.trace.display());
+    }
+    if let Some(path) = &args.accel_cal {
+        let cal = load_accel_calibration(path)?;
+        correct_accel(&mut trace, &cal);
     }
     let tp = truth_path(&args.trace);
     let truth = if tp.exists() {

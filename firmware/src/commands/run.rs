@@ -6,8 +6,10 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context;
+use fusion_core::calibration::AccelCalibration;
 use fusion_core::noise::ImuNoise;
 
+use crate::commands::calibrate::accel::load_accel_calibration;
 use crate::commands::calibrate::load_calibration;
 use crate::config::Config;
 use crate::io::{StopFlag, open_output};
@@ -32,6 +34,9 @@ sweep turning the board slowly through full turns about every axis, fit it, then
   reckon record --out sweep --duration 60s
   reckon calibrate mag sweep.csv               # writes sweep.magcal.json
   reckon run --mag-cal sweep.magcal.json
+The accelerometer likewise, from six still poses (each body axis up, then down):
+  reckon calibrate accel six.csv               # writes six.accelcal.json
+  reckon run --accel-cal six.accelcal.json
 
 Ctrl-C or SIGTERM stops cleanly and prints a summary (samples, lost, duplicated) on stderr.
 A simulated run is paced in real time unless --duration is given and the output is a file
@@ -72,6 +77,10 @@ pub struct RunArgs {
     /// --mag or --mag-cal [config: run.declination_deg; default 0: magnetic north].
     #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     pub declination: Option<f32>,
+    /// Correct every accelerometer sample by this calibration from `reckon calibrate accel
+    /// SIX.csv` (bias and scale per axis) before the estimators [config: run.accel_cal].
+    #[arg(long, value_name = "FILE")]
+    pub accel_cal: Option<PathBuf>,
     /// Tune dead reckoning's Q and R from this sensor's noise, a `reckon allan --json` result
     /// of a still capture [config: run.noise; default: the datasheet's figures].
     #[arg(long, value_name = "ALLAN_JSON")]
@@ -94,6 +103,8 @@ pub struct RunSettings {
     pub rate_hz: f64,
     /// The magnetometer for heading, if used.
     pub mag: Option<MagSettings>,
+    /// The accelerometer's correction, if given.
+    pub accel: Option<AccelCalibration>,
     /// Sensor noise dead reckoning is tuned from.
     pub noise: ImuNoise,
 }
@@ -114,6 +125,12 @@ impl RunArgs {
             format: self.format.or(config.run.format).unwrap_or_default(),
             rate_hz: self.rate.or(config.run.rate_hz).unwrap_or(100.0),
             mag: self.mag_settings(config)?,
+            accel: self
+                .accel_cal
+                .as_ref()
+                .or(config.run.accel_cal.as_ref())
+                .map(|p| load_accel_calibration(p))
+                .transpose()?,
             noise: match self.noise.as_ref().or(config.run.noise.as_ref()) {
                 Some(path) => crate::allan::AllanJson::read_imu_noise(path)?,
                 None => ImuNoise::DATASHEET,
@@ -172,17 +189,23 @@ pub struct RunSummary {
 ///
 /// # Errors
 /// The device fails repeatedly, or writing fails (other than the reader going away).
+#[expect(
+    clippy::too_many_arguments,
+    reason = "one argument per setting of `reckon run`, as tests call it"
+)]
 pub fn stream(
     source: &mut dyn crate::pipeline::ImuSource,
     out: &mut EstimateWriter<Box<dyn Write + Send>>,
     rate_hz: f64,
     mag: Option<MagSettings>,
+    accel: Option<AccelCalibration>,
     noise: ImuNoise,
     duration: Option<Duration>,
     stop: &StopFlag,
 ) -> anyhow::Result<RunSummary> {
     let mut fusion = Fusion::new(FusionSettings {
         mag,
+        accel,
         simulated: source.info().simulated,
         noise,
     });
@@ -271,6 +294,7 @@ pub fn run(args: &RunArgs, config: &Config) -> anyhow::Result<()> {
         &mut out,
         s.rate_hz,
         s.mag,
+        s.accel,
         s.noise,
         args.duration,
         &stop,
@@ -332,6 +356,29 @@ mod tests {
         // --mag alone: the field as read.
         let raw = args(&["--mag"]).settings(&Config::default()).unwrap().mag;
         assert_eq!(raw, Some(MagSettings::default()));
+    }
+
+    #[test]
+    fn the_accelerometer_calibration_comes_from_the_flag_or_the_config() {
+        let dir = tempfile::tempdir().unwrap();
+        let write = |name: &str, bias_x_mps2: f32| {
+            let path = dir.path().join(name);
+            let text = format!("{{\"bias_mps2\": [{bias_x_mps2}, 0, 0], \"scale\": [1, 1, 1]}}");
+            std::fs::write(&path, text).unwrap();
+            path
+        };
+        let (from_config, from_flag) = (write("c.json", 0.1), write("f.json", 0.2));
+        let mut config = Config::default();
+        assert_eq!(args(&[]).settings(&config).unwrap().accel, None);
+        config.run.accel_cal = Some(from_config);
+        let cal = args(&[]).settings(&config).unwrap().accel.unwrap();
+        assert!((cal.bias_mps2.x - 0.1).abs() < 1e-7);
+        let flag = from_flag.to_str().unwrap();
+        let cal = args(&["--accel-cal", flag])
+            .settings(&config)
+            .unwrap()
+            .accel;
+        assert!((cal.unwrap().bias_mps2.x - 0.2).abs() < 1e-7);
     }
 
     #[test]

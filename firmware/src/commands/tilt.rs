@@ -80,6 +80,7 @@ impl TiltTracker {
         Self {
             fusion: Fusion::new(FusionSettings {
                 mag: None,
+                accel: None,
                 simulated: false,
                 noise: fusion_core::noise::ImuNoise::DATASHEET,
             }),

@@ -3,6 +3,7 @@
 //! sample; and the decimation of their output to the chosen rate.
 
 use fusion_core::ahrs::{Ahrs, AhrsSettings};
+use fusion_core::calibration::AccelCalibration;
 use fusion_core::convention::Euler;
 use fusion_core::dead_reckoning::{Attitude, DeadReckoning, DeadReckoningSettings, Status};
 use fusion_core::mag_calibration::MagCalibration;
@@ -17,6 +18,9 @@ use crate::estimate::{BRIDGE_MAX_S, Estimate, Flags};
 pub struct FusionSettings {
     /// Use the magnetometer for heading, and how; `None`: heading from the gyro alone.
     pub mag: Option<MagSettings>,
+    /// Bias and scale correction applied to every accelerometer sample before the estimators
+    /// (`reckon calibrate accel`); `None` uses the accelerometer as read.
+    pub accel: Option<AccelCalibration>,
     /// The samples come from the simulator.
     pub simulated: bool,
     /// Sensor noise the dead-reckoning filter is tuned from: the datasheet's, or a
@@ -149,6 +153,7 @@ impl Fusion {
         self.last_t_ns = Some(s.t_ns);
         let gyro = Vector3::from(s.gyro_rad_s.map(|v| v as f32));
         let accel = Vector3::from(s.accel_mps2.map(|v| v as f32));
+        let accel = self.settings.accel.map_or(accel, |c| c.apply(&accel));
         let mag = self
             .settings
             .mag
@@ -345,6 +350,7 @@ mod tests {
         // noise so no two samples repeat.
         let mut f = Fusion::new(FusionSettings {
             mag: None,
+            accel: None,
             simulated: true,
             noise: ImuNoise::DATASHEET,
         });
@@ -388,6 +394,7 @@ mod tests {
         // remaining 4 s of rest.
         let mut f = Fusion::new(FusionSettings {
             mag: None,
+            accel: None,
             simulated: true,
             noise: ImuNoise::DATASHEET,
         });
