@@ -17,7 +17,7 @@
 //! 2 mm/s² at 3σ, taken out here by comparing with the bias at mid-run. So the bias must come
 //! within 0.01 m/s² (1 mg; the parts' biases are tens of mg), the scale within 5e-4: noise
 //! gives ≈ 1e-4 on (r⁺ − r⁻)/2g, and the tilt refinement reads the cross-axis entries (up to
-//! 2 % at 3σ) as a pose off square, (M_yx² + M_zx²)/2 ≈ 1e-4 more; parts' scales are 1e-3 to
+//! 2 % at 3σ) as a pose off square, `(M_yx² + M_zx²)/2` ≈ 1e-4 more; parts' scales are 1e-3 to
 //! 5e-3 off 1. Measured: bias within 0.0009–0.0017 m/s², scale within 0.9–2.9e-4.
 
 use std::path::{Path, PathBuf};
