@@ -437,6 +437,7 @@ mod tests {
         // which leaves 0.9°.
         let mut f = Fusion::new(FusionSettings {
             mag: None,
+            accel: None,
             simulated: true,
             noise: ImuNoise::DATASHEET,
         });
