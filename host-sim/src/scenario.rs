@@ -136,7 +136,8 @@ pub struct Options {
     /// (6 ft side).
     pub distance_m: Option<f64>,
     /// Hold at the start and end, s (default 2 s; `tilt-steps` also holds this long
-    /// between steps, default 3 s there).
+    /// between steps, default 3 s there; `six-position` holds each pose this long, default
+    /// 4 s).
     pub hold_s: Option<f64>,
 }
 
@@ -199,7 +200,7 @@ pub fn list() -> &'static [Info] {
         },
         Info {
             name: "six-position",
-            description: "each body axis up then down (+z, +x, -z, -x, +y, -y), held 4 s (--hold), 2.5 s turns between, back to level: an accelerometer calibration (reckon calibrate accel)",
+            description: "each body axis up then down (+z, +x, -z, -x, +y, -y), held 4 s, 2.5 s turns between, back to level: an accelerometer calibration (reckon calibrate accel)",
         },
         Info {
             name: "FILE",
