@@ -18,9 +18,10 @@
 //! from the datasheet's board-level offset as its prior.
 //!
 //! Readings are the means of [`BATCH_S`] of consecutive still samples (a batch), and each is
-//! compared with the previous one: inside a rest `Φ ≈ I` and the measurement says nothing;
-//! across a move or a turn on the spot it says what the turn revealed. The last batch before
-//! a move is dropped (the detector sees the start of a move late).
+//! compared with the previous one: inside a rest `Φ ≈ I`, the pair is skipped (a turn must
+//! be well beyond the gyro's error over it, [`MIN_TURN_TO_ERROR`]); across a move or a turn on
+//! the spot it says what the turn revealed. The last batch before a move is dropped (the
+//! detector sees the start of a move late).
 //!
 //! ```
 //! use fusion_core::dead_reckoning::{BodyBias, BodyBiasNoise};
@@ -59,6 +60,13 @@ use crate::kalman::{KalmanError, KalmanFilter};
 
 /// Longest stretch of still samples averaged into one reading, s.
 pub const BATCH_S: f32 = 0.1;
+
+/// A turn is measured only when its angle is at least this many times the standard deviation
+/// (per axis) of the gyro's error over it. The error in `Φ` that builds `I − Φ` also makes the
+/// residual `(Φ_true − Φ)·g`: the two are correlated (errors in the variables), which pulls
+/// the estimate towards gravity by about `(σ/θ)²·g` per reading. A rest's noise-only turns
+/// never pass; a real turn of a few degrees does by far.
+const MIN_TURN_TO_ERROR: f32 = 10.0;
 
 /// The body-frame accelerometer bias estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -244,17 +252,22 @@ impl BodyBias {
         noise: &BodyBiasNoise,
     ) -> Result<Vector3<f32>, KalmanError> {
         let mut change = Vector3::zeros();
-        if let Some(anchor) = self.anchor {
+        let g = crate::noise::G_MPS2;
+        let scale = g * noise.gyro_scale_error * reading.turn.path_rad;
+        let turn_var = reading.turn.var + scale * scale;
+        // Only a turn well beyond the gyro's own error over it (a rest's noise-only turns
+        // pulled a simulated still board's estimate 0.045 m/s² towards gravity in 10 minutes).
+        let angle_g = reading.turn.q.angle() * g;
+        let turned = angle_g * angle_g > MIN_TURN_TO_ERROR * MIN_TURN_TO_ERROR * turn_var;
+        if let (Some(anchor), true) = (self.anchor, turned) {
             let phi = reading.turn.q.inverse().to_rotation_matrix().into_inner();
             let h = Matrix3::identity() - phi;
             let z = reading.mean - phi * anchor;
-            let g = crate::noise::G_MPS2;
-            let scale = g * noise.gyro_scale_error * reading.turn.path_rad;
             // Both readings' white noise (the anchor's span taken as this one's), what
             // linear acceleration they may hold, and the gyro's errors over the turn.
             let white = 2.0 * noise.accel_density * noise.accel_density / reading.span_s.max(1e-3);
             let linear = 2.0 * noise.residual_accel_mps2 * noise.residual_accel_mps2;
-            let r = white + linear + reading.turn.var + scale * scale;
+            let r = white + linear + turn_var;
             let kf = update_rows(&self.kf, &h, &z, r)?;
             change = kf.state() - self.kf.state();
             self.kf = kf;
@@ -399,6 +412,31 @@ mod tests {
         );
         let e = est.bias_mps2();
         assert!((e - b).norm() < 0.01, "{e:?}");
+    }
+
+    #[test]
+    fn a_long_rest_with_a_noisy_gyro_learns_nothing() {
+        // Ten minutes still, the gyro showing only its white noise (the datasheet's density,
+        // from a xorshift generator): the noise's tiny turns are no measurement. Taken as
+        // one, their `I − Φ` is their own error, and the estimate crept towards gravity.
+        let b = Vector3::new(0.1, -0.1, 0.2);
+        let f = Vector3::new(0.0, 0.0, 9.80665) + b;
+        let dt = 0.005_f32;
+        let sigma = NOISE.gyro_density / dt.sqrt();
+        let mut state = 0x2545_f491_u32;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32 - 0.5
+        };
+        let mut est = BodyBias::new(0.5).unwrap();
+        for _ in 0..(600.0 / dt) as usize {
+            // Uniform on ±σ√3 has standard deviation σ.
+            let w = [0; 3].map(|_| uniform() * 2.0 * 3f32.sqrt() * sigma);
+            est.update(w, 0.0, f.into(), dt, true, &NOISE).unwrap();
+        }
+        assert!(est.bias_mps2().norm() < 1e-3, "{:?}", est.bias_mps2());
     }
 
     #[test]
