@@ -2,9 +2,11 @@
 
 use std::collections::VecDeque;
 use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
+use fusion_core::calibration::AccelCalibration;
 use fusion_core::gyro_integration::QuaternionIntegrator;
 use fusion_core::tilt::{tilt_from_level_rad, tilt_of_attitude_rad};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -15,6 +17,7 @@ use ratatui::symbols::Marker;
 use ratatui::text::Line;
 use ratatui::widgets::{Axis, Block, Chart, Dataset, GraphType, Paragraph};
 
+use crate::commands::calibrate::accel::load_accel_calibration;
 use crate::config::Config;
 use crate::io::StopFlag;
 use crate::pipeline::device::DeviceArgs;
@@ -29,9 +32,14 @@ Examples:
   reckon tilt --sim tilt-steps             # the simulator tilting the board
   ssh -t pi@raspberrypi.local reckon tilt
   reckon tilt --sim tilt-steps --duration 10s | tee tilt.txt   # not a terminal: lines of numbers
+  reckon tilt --accel-cal six.accelcal.json   # the accelerometer's bias and scale removed
 
 The chart scrolls the angle from level (degrees) by the accelerometer alone (noisy, upset by
 motion), the gyro integrated from the start (smooth, drifts), and the AHRS fusion of both.")]
+#[expect(
+    clippy::doc_markdown,
+    reason = "the doc comments are the --help text, where backticks would show"
+)]
 pub struct TiltArgs {
     /// Where the samples come from.
     #[command(flatten)]
@@ -45,6 +53,10 @@ pub struct TiltArgs {
     /// Stop after this much sensor time.
     #[arg(long, value_parser = crate::cli::parse_duration)]
     pub duration: Option<Duration>,
+    /// Correct every accelerometer sample by this calibration from `reckon calibrate accel
+    /// SIX.csv` (bias and scale per axis) before the tilts [config: run.accel_cal].
+    #[arg(long, value_name = "FILE")]
+    pub accel_cal: Option<PathBuf>,
 }
 
 /// One moment of the three tilts, degrees from level.
@@ -62,6 +74,7 @@ pub struct TiltPoint {
 
 /// The three tilt estimators.
 pub struct TiltTracker {
+    accel_cal: Option<AccelCalibration>,
     fusion: Fusion,
     gyro: Option<QuaternionIntegrator>,
     last_t_ns: Option<i64>,
@@ -69,18 +82,19 @@ pub struct TiltTracker {
 
 impl Default for TiltTracker {
     fn default() -> Self {
-        Self::new()
+        Self::new(None)
     }
 }
 
 impl TiltTracker {
-    /// Fresh estimators.
+    /// Fresh estimators, correcting the accelerometer with `accel_cal` when given.
     #[must_use]
-    pub fn new() -> Self {
+    pub fn new(accel_cal: Option<AccelCalibration>) -> Self {
         Self {
+            accel_cal,
             fusion: Fusion::new(FusionSettings {
                 mag: None,
-                accel: None,
+                accel: accel_cal,
                 simulated: false,
                 noise: fusion_core::noise::ImuNoise::DATASHEET,
             }),
@@ -97,7 +111,8 @@ impl TiltTracker {
             .map_or(0.0, |t| (s.t_ns - t).max(0) as f32 * 1e-9);
         self.last_t_ns = Some(s.t_ns);
         let gyro = Vector3::from(s.gyro_rad_s.map(|v| v as f32));
-        let accel = Vector3::from(s.accel_mps2.map(|v| v as f32));
+        let raw = Vector3::from(s.accel_mps2.map(|v| v as f32));
+        let accel = self.accel_cal.map_or(raw, |c| c.apply(&raw));
         let accel_tilt = tilt_from_level_rad(&accel).unwrap_or(f32::NAN);
         // The gyro starts from the first accelerometer attitude, as the lab's integration did.
         let integrator = self.gyro.get_or_insert_with(|| {
@@ -203,7 +218,13 @@ pub fn run(args: &TiltArgs, config: &Config) -> anyhow::Result<()> {
     let mut source = args.device.open(config, interactive, args.duration)?;
     let description = source.info().description.clone();
     let frame_every = Duration::from_secs_f64(1.0 / args.fps.max(10.0));
-    let mut tracker = TiltTracker::new();
+    let accel_cal = args
+        .accel_cal
+        .as_ref()
+        .or(config.run.accel_cal.as_ref())
+        .map(|p| load_accel_calibration(p))
+        .transpose()?;
+    let mut tracker = TiltTracker::new(accel_cal);
     let mut history: VecDeque<TiltPoint> = VecDeque::new();
     let mut last_frame: Option<Instant> = None;
     let mut next_line_s = 0.0;
@@ -271,7 +292,7 @@ mod tests {
         // Held at 30° about x, still: every estimate says 30° (the AHRS after converging).
         let a = 30.0_f64.to_radians();
         let accel = [0.0, 9.80665 * a.sin(), 9.80665 * a.cos()];
-        let mut t = TiltTracker::new();
+        let mut t = TiltTracker::new(None);
         let mut p = TiltPoint::default();
         for i in 0..2250 {
             let r = Reading {
@@ -281,6 +302,40 @@ mod tests {
             };
             p = t.update(&r);
         }
+        assert!((p.accel_deg - 30.0).abs() < 1e-3, "{p:?}");
+        assert!((p.gyro_deg - 30.0).abs() < 1e-3, "{p:?}");
+        assert!((p.fusion_deg - 30.0).abs() < 0.1, "{p:?}");
+    }
+
+    #[test]
+    fn an_accelerometer_calibration_corrects_all_three_tilts() {
+        // The same 30° hold read by a part with a bias and scale error: uncorrected, every
+        // tilt is off by more than a degree; with the part's calibration, none.
+        let a = 30.0_f64.to_radians();
+        let cal = AccelCalibration {
+            bias_mps2: Vector3::new(0.3, -0.25, 0.2),
+            scale: Vector3::new(1.01, 0.99, 1.0),
+        };
+        let truth = Vector3::new(0.0, 9.80665 * a.sin(), 9.80665 * a.cos()).cast::<f32>();
+        let read = truth.component_mul(&cal.scale) + cal.bias_mps2;
+        let hold = |cal: Option<AccelCalibration>| {
+            let mut t = TiltTracker::new(cal);
+            let mut p = TiltPoint::default();
+            for i in 0..2250 {
+                let r = Reading {
+                    sample: ImuSample::new(i * 4_444_444, [0.0; 3], read.cast::<f64>().into()),
+                    index: i as u64,
+                    ..Reading::default()
+                };
+                p = t.update(&r);
+            }
+            p
+        };
+        let raw = hold(None);
+        for v in [raw.accel_deg, raw.gyro_deg, raw.fusion_deg] {
+            assert!((v - 30.0).abs() > 1.0, "{raw:?}");
+        }
+        let p = hold(Some(cal));
         assert!((p.accel_deg - 30.0).abs() < 1e-3, "{p:?}");
         assert!((p.gyro_deg - 30.0).abs() < 1e-3, "{p:?}");
         assert!((p.fusion_deg - 30.0).abs() < 0.1, "{p:?}");
