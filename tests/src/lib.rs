@@ -16,6 +16,34 @@ pub fn shared_dir() -> Option<PathBuf> {
     dir.is_dir().then_some(dir)
 }
 
+/// Runs the `reckon` command line in-process with `args` (without the program name), as the
+/// binary would, so a test sees the same parsing, defaults and errors.
+///
+/// # Errors
+/// The arguments do not parse, or the command fails.
+pub fn reckon(args: &[&str]) -> anyhow::Result<()> {
+    use clap::Parser as _;
+    let all = std::iter::once("reckon").chain(args.iter().copied());
+    reckon::cli::run(reckon::cli::Cli::try_parse_from(all)?)
+}
+
+/// The errors host-sim draws for part `seed` (datasheet profile, as `reckon sim` and `--sim`
+/// use) on `scenario`'s trajectory: the truth a calibration is checked against.
+///
+/// # Panics
+/// `scenario` is not one of host-sim's named scenarios.
+#[must_use]
+pub fn true_part(scenario: &str, seed: u64) -> host_sim::sensor::PartErrors {
+    let built = host_sim::scenario::build(scenario, &host_sim::scenario::Options::default())
+        .expect("a named scenario");
+    let hat = host_sim::device::SenseHat::new(
+        built.trajectory,
+        &host_sim::errors::SensorErrors::datasheet(),
+        seed,
+    );
+    hat.sensor().part().clone()
+}
+
 /// A `Write` sink a test keeps a handle to and reads afterwards (clones share one buffer), so
 /// it can be boxed into an `EstimateWriter` that the code under test owns.
 #[derive(Clone, Default)]

@@ -1,17 +1,10 @@
 //! `reckon record --allan`: a simulated stationary capture is analysed when it ends, and the
 //! Allan JSON, Kalibr yaml and plots land next to the trace with the simulator's noise in them.
 
-use clap::Parser;
 use host_sim::errors::TriadErrors;
 use host_sim::trace::Sidecar;
 use reckon::allan::AllanJson;
-use reckon::cli::{Cli, run};
-
-fn reckon(args: &[&str]) -> anyhow::Result<()> {
-    let mut all = vec!["reckon"];
-    all.extend_from_slice(args);
-    run(Cli::try_parse_from(all)?)
-}
+use reckon_tests::reckon;
 
 #[test]
 fn record_allan_writes_the_analysis_next_to_the_trace() {

@@ -22,36 +22,18 @@
 
 use std::path::{Path, PathBuf};
 
-use clap::Parser;
-use host_sim::device::SenseHat;
 use host_sim::errors::SensorErrors;
-use host_sim::scenario::{self, Options};
-use host_sim::sensor::PartErrors;
 use host_sim::trace::read_truth;
 use nalgebra::Vector3;
-use reckon::cli::{Cli, run};
 use reckon::commands::calibrate::accel::load_accel_calibration;
+use reckon_tests::{reckon, true_part};
 use serde_json::Value;
 
 /// Three parts; each six-position trace (41 s) takes well under a second in release mode.
 const SEEDS: [u64; 3] = [1, 2, 3];
 
-fn reckon(args: &[&str]) -> anyhow::Result<()> {
-    let mut all = vec!["reckon"];
-    all.extend_from_slice(args);
-    run(Cli::try_parse_from(all)?)
-}
-
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 temp path")
-}
-
-/// The errors host-sim draws for `seed` (datasheet profile, as `reckon sim` uses), built on
-/// `scenario`'s trajectory.
-fn true_part(scenario: &str, seed: u64) -> PartErrors {
-    let built = scenario::build(scenario, &Options::default()).unwrap();
-    let hat = SenseHat::new(built.trajectory, &SensorErrors::datasheet(), seed);
-    hat.sensor().part().clone()
 }
 
 /// `reckon sim SCENARIO --seed SEED` into `dir` as `name`; the trace's path.

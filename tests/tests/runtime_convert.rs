@@ -1,15 +1,8 @@
 //! `reckon convert` on small files in each of the course's formats, written here: the
 //! canonical rows they give, the sidecar, and errors that name the file and line.
 
-use clap::Parser;
 use host_sim::trace::{G_MPS2, Sidecar, Trace};
-use reckon::cli::{Cli, run};
-
-fn reckon(args: &[&str]) -> anyhow::Result<()> {
-    let mut all = vec!["reckon"];
-    all.extend_from_slice(args);
-    run(Cli::try_parse_from(all)?)
-}
+use reckon_tests::reckon;
 
 fn convert(text: &str, file: &str, extra: &[&str]) -> anyhow::Result<Trace> {
     let dir = tempfile::tempdir().unwrap();

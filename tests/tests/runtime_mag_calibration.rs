@@ -12,14 +12,10 @@
 
 use std::path::{Path, PathBuf};
 
-use clap::Parser;
-use host_sim::device::SenseHat;
 use host_sim::errors::SensorErrors;
-use host_sim::scenario::{self, Options};
-use host_sim::sensor::PartErrors;
 use host_sim::trace::read_truth;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
-use reckon::cli::{Cli, run};
+use reckon_tests::{reckon, true_part};
 use serde_json::Value;
 
 /// Three parts; each takes about 0.3 s in release mode.
@@ -28,22 +24,8 @@ const SEEDS: [u64; 3] = [1, 2, 3];
 /// Length of `mag-sweep` (2 s holds, six 4.5 s turns with 1 s between), s.
 const SWEEP_S: &str = "36s";
 
-fn reckon(args: &[&str]) -> anyhow::Result<()> {
-    let mut all = vec!["reckon"];
-    all.extend_from_slice(args);
-    run(Cli::try_parse_from(all)?)
-}
-
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 temp path")
-}
-
-/// The errors host-sim draws for `seed` (datasheet profile, as `--sim` uses), built on
-/// `scenario`'s trajectory.
-fn true_part(scenario: &str, seed: u64) -> PartErrors {
-    let built = scenario::build(scenario, &Options::default()).unwrap();
-    let hat = SenseHat::new(built.trajectory, &SensorErrors::datasheet(), seed);
-    hat.sensor().part().clone()
 }
 
 /// Records the sweep of part `seed` and calibrates it; returns the calibration JSON's path.

@@ -4,16 +4,9 @@
 
 use std::path::Path;
 
-use clap::Parser;
 use host_sim::trace::{Sidecar, Trace, read_truth, truth_path};
-use reckon::cli::{Cli, run};
 use reckon::commands::replay::{self, Model};
-
-fn reckon(args: &[&str]) -> anyhow::Result<()> {
-    let mut all = vec!["reckon"];
-    all.extend_from_slice(args);
-    run(Cli::try_parse_from(all)?)
-}
+use reckon_tests::reckon;
 
 #[test]
 #[expect(clippy::too_many_lines, reason = "one scenario, checked step by step")]
