@@ -464,6 +464,42 @@ mod tests {
     }
 
     #[test]
+    fn a_turn_slower_than_the_detector_sees_is_taken_for_bias() {
+        // The price of following the bias while still (README, `reckon run`): 0.5 °/s about
+        // the vertical for a minute, after 2 s still, is below the detector's threshold and
+        // looks like a wandering zero-rate output. The heading shows a few degrees of 30°.
+        let mut f = Fusion::new(FusionSettings {
+            mag: None,
+            accel: None,
+            simulated: true,
+            noise: ImuNoise::DATASHEET,
+        });
+        let mut last = Estimate::default();
+        for i in 0..(62 * 225_i32) {
+            let wobble = 1e-4 * (f64::from(i) * 1.7).sin();
+            let w = if i < 2 * 225 {
+                0.0
+            } else {
+                0.5_f64.to_radians()
+            };
+            let r = Reading {
+                sample: ImuSample::new(
+                    (f64::from(i) * 1e9 / 225.0) as i64,
+                    [wobble, -wobble, w + wobble],
+                    [wobble, wobble, 9.80665 - wobble],
+                ),
+                index: u64::from(i.unsigned_abs()),
+                ..Reading::default()
+            };
+            f.update(&r);
+            last = f.take();
+        }
+        eprintln!("0.5 °/s for 60 s: heading {:.2}° of 30°", last.yaw_deg);
+        assert!(last.stationary(), "{last:?}");
+        assert!(last.yaw_deg > 1.0 && last.yaw_deg < 5.0, "{last:?}");
+    }
+
+    #[test]
     fn decimates_on_the_sensor_clock() {
         // 225 Hz samples, 100 Hz estimates: 100 in a second.
         let mut d = Decimator::new(100.0);
