@@ -52,7 +52,8 @@ pub const BATCH: usize = 21;
 /// Capacity of the zero-velocity detector's window, samples: its 0.2 s at the default 225 Hz
 /// are 45 samples (46.4 with the sample clock 3 % fast, the datasheet's limit), so 48 lose
 /// nothing (`tests/tests/perf_footprint.rs` checks the estimate is the default's). The
-/// default, 256, is for rates up to 1.28 kHz and costs 6.5 KiB more RAM.
+/// default, 256, is for rates up to 1.28 kHz and costs 10 KiB more RAM at opt-level "s"
+/// (17.4 KiB in all, `bash bench/footprint.sh`).
 pub const ZUPT_WINDOW: usize = 48;
 
 /// The 3-D default dead-reckoning estimator, sized for this device.

@@ -418,9 +418,9 @@ struct Last {
 /// The default dead-reckoning estimator over an orientation source `A`, with a
 /// zero-velocity detector window of up to `W` samples ([`Zupt`]).
 ///
-/// The window is [`ZuptSettings::window_s`] long but holds at most `W` samples (32 bytes
+/// The window is [`ZuptSettings::window_s`] long but holds at most `W` samples (28 bytes
 /// each): the default 256 covers 0.2 s up to 1.28 kHz; a device at 225 Hz needs 45, so
-/// `DeadReckoning<Ahrs, 64>` (2 KiB of window instead of 8 KiB) loses nothing there. With
+/// `DeadReckoning<Ahrs, 64>` (1.75 KiB of window instead of 7 KiB) loses nothing there. With
 /// fewer samples than the duration needs, the window is the latest `W` samples.
 ///
 /// ```

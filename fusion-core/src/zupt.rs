@@ -132,9 +132,12 @@ pub struct ZuptState {
     pub samples: usize,
 }
 
+/// One sample in the window. Its time is kept as the gap since the sample before it (28
+/// bytes an entry instead of 32 with an absolute `i64`: the window is most of a device's
+/// estimator); a gap over `u32::MAX` ns (4.3 s) counts as that much, far beyond any window.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 struct Entry {
-    t_ns: i64,
+    gap_ns: u32,
     a: [f32; 3],
     w: [f32; 3],
 }
@@ -167,6 +170,8 @@ pub struct Zupt<const W: usize = 256> {
     /// Index of the oldest entry.
     head: usize,
     len: usize,
+    /// Time from the oldest entry to the newest, ns (their gaps summed).
+    span_ns: i64,
     pushes_since_refresh: usize,
     centre_a: Vector3<f32>,
     centre_w: Vector3<f32>,
@@ -195,6 +200,7 @@ impl<const W: usize> Zupt<W> {
             ring: [Entry::default(); W],
             head: 0,
             len: 0,
+            span_ns: 0,
             pushes_since_refresh: 0,
             centre_a: Vector3::zeros(),
             centre_w: Vector3::zeros(),
@@ -311,9 +317,12 @@ impl<const W: usize> Zupt<W> {
     /// Samples must come in time order; the caller drops duplicates and non-finite values.
     pub fn update(&mut self, t_ns: i64, gyro_rad_s: [f32; 3], accel_mps2: [f32; 3]) -> ZuptState {
         let dt_s = self.last_ns.map_or(0.0, |l| (t_ns - l) as f32 * 1e-9);
+        let gap_ns = self
+            .last_ns
+            .map_or(0, |l| u32::try_from((t_ns - l).max(0)).unwrap_or(u32::MAX));
         self.last_ns = Some(t_ns);
         let e = Entry {
-            t_ns,
+            gap_ns,
             a: accel_mps2,
             w: gyro_rad_s,
         };
@@ -322,21 +331,18 @@ impl<const W: usize> Zupt<W> {
             self.centre_w = Vector3::from(gyro_rad_s);
         }
         if self.len == W {
-            let old = *self.entry(0);
-            self.add(&old, -1.0);
-            self.head = (self.head + 1) % W;
-            self.len -= 1;
+            self.pop_oldest();
         }
         self.ring[(self.head + self.len) % W] = e;
+        if self.len > 0 {
+            self.span_ns += i64::from(gap_ns);
+        }
         self.len += 1;
         self.add(&e, 1.0);
         let window_ns = (self.settings.window_s * 1e9) as i64;
         let keep = self.settings.min_samples.clamp(1, W);
-        while self.len > keep && t_ns - self.entry(0).t_ns > window_ns {
-            let old = *self.entry(0);
-            self.add(&old, -1.0);
-            self.head = (self.head + 1) % W;
-            self.len -= 1;
+        while self.len > keep && self.span_ns > window_ns {
+            self.pop_oldest();
         }
         self.pushes_since_refresh += 1;
         if self.pushes_since_refresh >= W {
@@ -452,7 +458,18 @@ impl<const W: usize> Zupt<W> {
     }
 
     fn window_ns(&self) -> i64 {
-        self.entry(self.len - 1).t_ns - self.entry(0).t_ns
+        self.span_ns
+    }
+
+    /// Drops the oldest entry; the span loses the gap to the one after it.
+    fn pop_oldest(&mut self) {
+        let old = *self.entry(0);
+        self.add(&old, -1.0);
+        if self.len > 1 {
+            self.span_ns -= i64::from(self.entry(1).gap_ns);
+        }
+        self.head = (self.head + 1) % W;
+        self.len -= 1;
     }
 }
 
@@ -508,6 +525,26 @@ mod tests {
             );
             assert!((z.gyro_bias_rad_s()[0] - 0.08).abs() < 1e-3);
         }
+    }
+
+    #[test]
+    fn the_window_spans_its_samples_across_a_long_pause() {
+        // 200 Hz, then a 10 s pause (more than a gap's 4.3 s field holds), then 200 Hz again:
+        // right after the pause the window keeps its minimum of samples, then fills back to
+        // 0.2 s, and its span is the samples' own.
+        let mut z: Zupt = Zupt::new(ZuptSettings::default());
+        let still = |_: f64, k: u64| ([0.001 * noise(k), 0.0, 0.0], [0.0, 0.0, 9.81]);
+        feed(&mut z, 200.0, 1.0, still);
+        assert_eq!(z.state().samples, 41);
+        assert_eq!(z.window_ns(), 200_000_000);
+        let t = z.last_ns.unwrap();
+        z.update(t + 10_000_000_000, [0.0; 3], [0.0, 0.0, 9.81]);
+        assert_eq!(z.state().samples, 3);
+        assert_eq!(z.window_ns(), 5_000_000 + i64::from(u32::MAX));
+        feed(&mut z, 200.0, 0.5, still);
+        assert_eq!(z.state().samples, 41);
+        assert_eq!(z.window_ns(), 200_000_000);
+        assert!(z.state().still);
     }
 
     #[test]

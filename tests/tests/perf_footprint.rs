@@ -72,6 +72,7 @@ fn the_embedded_window_gives_the_default_estimate_at_225_hz() {
         }
         // The comparison means something only if the detector fired.
         assert!(still > out.imu.len() / 10, "{name}: {still} still samples");
-        assert!(size_of_val(&small) + 6 * 1024 < size_of_val(&default));
+        // 208 fewer window entries of 28 bytes.
+        assert!(size_of_val(&small) + 5 * 1024 < size_of_val(&default));
     }
 }
