@@ -431,7 +431,7 @@ struct Last {
 ///     DeadReckoningSettings::default(),
 ///     Ahrs::new(AhrsSettings::default()),
 /// );
-/// assert!(size_of_val(&dr) + 6 * 1024 <= size_of::<DeadReckoning>());
+/// assert!(size_of_val(&dr) + 5 * 1024 <= size_of::<DeadReckoning>());
 /// ```
 #[derive(Debug, Clone)]
 pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {

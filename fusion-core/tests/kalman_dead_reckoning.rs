@@ -71,8 +71,8 @@ fn rates_from_10_hz_to_1_khz() {
     }
 }
 
-/// A 64-sample detector window (2 KiB instead of 8 KiB, for a device) holds the whole 0.2 s
-/// window at the default 225 Hz: the estimate is the default's.
+/// A 64-sample detector window (1.75 KiB instead of 7 KiB, for a device) holds the whole
+/// 0.2 s window at the default 225 Hz: the estimate is the default's.
 #[test]
 fn a_64_sample_window_is_enough_at_225_hz() {
     use fusion_core::ahrs::{Ahrs, AhrsSettings};
@@ -81,7 +81,8 @@ fn a_64_sample_window_is_enough_at_225_hz() {
     let mut big = DeadReckoning::new(settings);
     let mut small =
         DeadReckoning::<Ahrs, 64>::with_window(settings, Ahrs::new(AhrsSettings::default()));
-    assert!(size_of_val(&small) + 6 * 1024 <= size_of_val(&big));
+    // 192 fewer entries of 28 bytes.
+    assert!(size_of_val(&small) + 5 * 1024 <= size_of_val(&big));
     let mut still = 0;
     for s in &samples {
         let (g, a) = (f32x3(s.gyro_rad_s), f32x3(s.accel_mps2));
