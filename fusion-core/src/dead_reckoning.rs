@@ -58,9 +58,10 @@
 //! the ENU bias, so nothing jumps ([`DeadReckoningSettings::body_bias_sigma_mps2`]).
 //!
 //! # Tuning from noise parameters
-//! `Q` comes from [`ImuNoise`] (a `reckon allan --json` result, or [`ImuNoise::DATASHEET`])
-//! through [`process_noise::position_velocity_bias`]: the white acceleration noise `N_a` (the
-//! largest body axis) and a bias random walk `K` per axis with
+//! `Q` comes from [`ImuNoise`](crate::noise::ImuNoise) (a `reckon allan --json` result, or
+//! [`ImuNoise::DATASHEET`](crate::noise::ImuNoise::DATASHEET)) through
+//! [`process_noise::position_velocity_bias`]: the white acceleration noise `N_a` (the largest
+//! body axis) and a bias random walk `K` per axis with
 //! `K² = K_a² + (g·N_g)² + (g·ε·|ω|)²·3 s + (g·c·|Δω|)²·dt` horizontally (the same without
 //! the `N_g` term vertically): the accelerometer's own random walk `K_a`, the tilt random
 //! walk from the gyro's angle random walk `N_g` leaking gravity, the tilt error that rotations
@@ -86,7 +87,7 @@
 //! bias change, the tilt is levelled on the window ([`Attitude::relevel`]), `v = 0` is
 //! applied without the gate (its position correction is what the velocity error implies)
 //! and the ENU bias restarts ([`DeadReckoning::relevels`]). On host-sim a 2–3 °/s jump of
-//! the gyro offset during a still start costs 0.8–1.5 cm instead of 150 m: after a bias
+//! the gyro offset during a still start costs 0.8–1.6 cm instead of 150 m: after a bias
 //! change the position also goes back to that of the last zero-velocity update, the board
 //! having been still since.
 //!
@@ -116,9 +117,15 @@
 
 mod attitude;
 mod body_bias;
+mod estimate;
+mod settings;
 
 pub use attitude::{Attitude, LevelledGyro, Planar};
 pub use body_bias::{BodyBias, BodyBiasNoise};
+pub use estimate::{Estimate, EstimatorError, Status, Step};
+pub use settings::{DeadReckoningSettings, Dims};
+
+use settings::max3;
 
 use core::ops::AddAssign as _;
 
@@ -126,202 +133,9 @@ use nalgebra::{Matrix1, Matrix1x3, Matrix3, UnitQuaternion, Vector1, Vector3};
 
 use crate::ahrs::{Ahrs, AhrsSettings};
 use crate::kalman::{KalmanError, KalmanFilter};
-use crate::noise::ImuNoise;
 use crate::process_noise;
 use crate::smoother::{StepRecord, rts_smooth};
-use crate::zupt::{Zupt, ZuptSettings, ZuptState};
-
-/// Why an estimator refused a sample. The estimator is unchanged when one is returned.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-#[non_exhaustive]
-pub enum EstimatorError {
-    /// A value of the sample is NaN or infinite.
-    NonFinite,
-    /// The sample's time is before the previous sample's.
-    TimeBackwards {
-        /// Previous sample's time, ns.
-        previous_ns: i64,
-        /// This sample's time, ns.
-        t_ns: i64,
-    },
-    /// The Kalman filter refused a step.
-    Filter(KalmanError),
-}
-
-impl From<KalmanError> for EstimatorError {
-    fn from(e: KalmanError) -> Self {
-        Self::Filter(e)
-    }
-}
-
-impl core::fmt::Display for EstimatorError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            Self::NonFinite => f.write_str("sample has a NaN or infinite value"),
-            Self::TimeBackwards { previous_ns, t_ns } => {
-                write!(f, "time goes backwards: {t_ns} ns after {previous_ns} ns")
-            }
-            Self::Filter(e) => write!(f, "{e}"),
-        }
-    }
-}
-
-impl core::error::Error for EstimatorError {}
-
-/// Which motion the estimator allows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum Dims {
-    /// Along ENU x only (the horizontal direction of body x at start): the y and z
-    /// velocities are held at zero by a pseudo-measurement every step.
-    One,
-    /// In the horizontal plane: the z velocity is held at zero.
-    Two,
-    /// Free in 3-D.
-    #[default]
-    Three,
-}
-
-/// Settings of the default estimator.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct DeadReckoningSettings {
-    /// Sensor noise the filter is tuned from (SI units).
-    pub noise: ImuNoise,
-    /// Motion allowed: 1-D, 2-D (planar) or 3-D.
-    pub dims: Dims,
-    /// Standard deviation of the zero-velocity pseudo-measurement on the axes [`Dims`]
-    /// excludes, m/s. Default 0.01 m/s.
-    pub constraint_sigma_mps: f32,
-    /// The zero-velocity detector.
-    pub zupt: ZuptSettings,
-    /// Standard deviation of the zero-velocity pseudo-measurement, m/s. Default 0.01 m/s.
-    pub zupt_sigma_mps: f32,
-    /// Start navigating after this long even if the board was never still, s. Default 3 s.
-    pub startup_timeout_s: f32,
-    /// A specific force that, rotated into ENU with gravity and the estimated bias removed,
-    /// exceeds this means the board accelerates whatever the detector's window says, m/s².
-    /// Default 0.1 m/s² (5× the accelerometer's noise per sample; a 0.6° tilt error).
-    pub moving_accel_mps2: f32,
-    /// Gate on the normalised innovation squared of the zero-velocity measurement (3 degrees
-    /// of freedom). Default 16.27, the 99.9% chi-square quantile.
-    pub zupt_gate: f32,
-    /// While unaccelerated but refused by the gate, the velocity variance grows by this
-    /// random walk, m/s/√s. Default 0.02 m/s/√s: a 0.3 m/s glide is still refused after 10 s,
-    /// a true stop after 0.1 m/s of drift is accepted within a second.
-    pub coast_velocity_walk_mps: f32,
-    /// Gyroscope scale-factor and cross-axis error, fraction. Rotations turn it into tilt
-    /// error, which the filter's `Q` follows. Default 0.02 (the ICM-20948's ±1.5% sensitivity
-    /// tolerance and ±2% cross-axis sensitivity).
-    pub gyro_scale_error: f32,
-    /// While unaccelerated, use the ENU acceleration as a measurement of the bias (with the
-    /// accelerometer's white noise as its error). Default on: a glide or a stop then refines
-    /// the bias, which is what bounds the vertical drift between stops.
-    pub bias_from_unaccelerated: bool,
-    /// Fraction of the change of rate between two samples that becomes tilt error: the rate
-    /// is known only at the samples, so the angle turned in between is uncertain by up to a
-    /// quarter of `|Δω|·dt`. Default `1/(4√3)` ≈ 0.144 (uniform over that range). This is
-    /// what makes the filter distrust its tilt when a 10 Hz recording rocks.
-    pub unresolved_rotation: f32,
-    /// RMS linear acceleration of a board moved by hand, m/s². While it moves, the ENU
-    /// acceleration is also a weak measurement of the bias with this error (correlated over
-    /// [`DeadReckoningSettings::moving_accel_memory_s`]): it bounds the gravity leak where
-    /// the tilt is known to be poor, and does nothing where the tilt is good. Default
-    /// 0.3 m/s² (the lab's pushes); 0 turns it off.
-    pub moving_accel_sigma_mps2: f32,
-    /// Correlation time of that linear acceleration, s (how long a push lasts). Default 0.5.
-    pub moving_accel_memory_s: f32,
-    /// Also try zero-velocity updates while the board turns: when the detector refuses only
-    /// because of the rotation (its rate is over [`ZuptSettings::gyro_rad_s`]) and the
-    /// specific force, rotated into ENU, has matched gravity plus the estimated bias at every
-    /// sample since the last zero-velocity update, the board is turning on the spot. A turn
-    /// that begins during a move gets none (the gate alone would let a glide be stopped
-    /// once the move has made the velocity uncertain). Without it a turn is integrated blind, and the tilt error that the gyro's
-    /// scale and cross-axis errors and the body-fixed accelerometer bias make during the turn
-    /// leak gravity into the velocity: metres after a 360° turn. Default on.
-    pub zupt_while_turning: bool,
-    /// Up to this many exact repeats of a sample in a row are dropped as a poller reading the
-    /// sensor faster than it updates (the lab's pollers repeat a sample at most twice); a
-    /// longer run is a signal that really is constant (a saturated axis, a noise-free
-    /// simulation) and is processed. Default 3.
-    pub max_duplicates: u32,
-    /// Standard deviation of the levelling error folded into the initial bias, m/s².
-    /// Default 0.005 m/s² (the noise of a 0.2 s window mean, with margin).
-    pub level_sigma_mps2: f32,
-    /// When the detector has said still this long while the orientation, steadily, says the
-    /// board accelerates, the orientation is wrong (after a gyro bias change, say): the
-    /// tilt is levelled again on the window, `v = 0` applied without the gate, and the ENU
-    /// bias restarted, s. A push is never this steady, and a glide matches gravity.
-    /// Default 2 s.
-    pub relevel_after_s: f32,
-    /// Prior standard deviation of the accelerometer's bias in the body frame, m/s²: the bias
-    /// is learned from how gravity turns between rests ([`BodyBias`]) and removed from the
-    /// specific force, so that it does not reappear at a new attitude. Default 0.49 m/s²
-    /// (the datasheet's ±50 mg board-level offset); 0 turns it off.
-    pub body_bias_sigma_mps2: f32,
-}
-
-impl Default for DeadReckoningSettings {
-    fn default() -> Self {
-        Self {
-            noise: ImuNoise::DATASHEET,
-            dims: Dims::Three,
-            constraint_sigma_mps: 0.01,
-            zupt: ZuptSettings::default(),
-            zupt_sigma_mps: 0.01,
-            startup_timeout_s: 3.0,
-            moving_accel_mps2: 0.1,
-            zupt_gate: 16.27,
-            coast_velocity_walk_mps: 0.02,
-            bias_from_unaccelerated: true,
-            moving_accel_sigma_mps2: 0.3,
-            unresolved_rotation: 0.144_337_57,
-            moving_accel_memory_s: 0.5,
-            zupt_while_turning: true,
-            gyro_scale_error: 0.02,
-            max_duplicates: 3,
-            level_sigma_mps2: 0.005,
-            relevel_after_s: 2.0,
-            body_bias_sigma_mps2: 0.49,
-        }
-    }
-}
-
-impl DeadReckoningSettings {
-    /// The default settings with noise parameters `noise` (e.g. from `reckon allan --json`).
-    #[must_use]
-    pub fn with_noise(noise: ImuNoise) -> Self {
-        Self {
-            noise,
-            ..Self::default()
-        }
-    }
-
-    /// White acceleration noise density used in `Q`, m/s²/√Hz.
-    #[must_use]
-    pub fn accel_density(&self) -> f32 {
-        max3(self.noise.accel.noise_density)
-    }
-
-    /// Bias random-walk density per ENU axis, m/s³/√Hz: tilt random walk leaks gravity into
-    /// the horizontal axes.
-    #[must_use]
-    pub fn bias_random_walk(&self) -> [f32; 3] {
-        let k_a = max3(self.noise.accel.random_walk);
-        let tilt = crate::noise::G_MPS2 * max3(self.noise.gyro.noise_density);
-        let h = libm::sqrtf(k_a * k_a + tilt * tilt);
-        [h, h, k_a]
-    }
-
-    /// Initial bias variance, (m/s²)².
-    #[must_use]
-    pub fn initial_bias_variance(&self) -> f32 {
-        let b = max3(self.noise.accel.bias_instability);
-        b * b + self.level_sigma_mps2 * self.level_sigma_mps2
-    }
-}
+use crate::zupt::{Zupt, ZuptState};
 
 /// A disagreement between the detector and the orientation is steady when the ENU residual
 /// of the window mean stays within this range, m/s² (a push varies by more).
@@ -334,70 +148,6 @@ const BODY_BIAS_RELEVEL_MPS2: f32 = 0.01;
 /// Tilt error from gyro scale errors is systematic over a move; as a random walk it is given
 /// this correlation time, s, so its variance after a few seconds of turning is about right.
 const TILT_ERROR_MEMORY_S: f32 = 3.0;
-
-fn max3(v: [f32; 3]) -> f32 {
-    v[0].max(v[1]).max(v[2])
-}
-
-/// What the estimator did with a sample.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum Status {
-    /// Waiting for a still start (the estimate stays at the origin).
-    #[default]
-    Startup,
-    /// Navigating.
-    Navigating,
-    /// An exact duplicate of the previous sample: dropped.
-    Duplicate,
-}
-
-/// The estimate after a sample.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Estimate {
-    /// Time of the sample, ns.
-    pub t_ns: i64,
-    /// Position, m, ENU, from where navigation started.
-    pub position_m: [f32; 3],
-    /// Velocity, m/s, ENU.
-    pub velocity_mps: [f32; 3],
-    /// Estimated acceleration bias in ENU, m/s².
-    pub accel_bias_mps2: [f32; 3],
-    /// Orientation `q_nb` as `[w, x, y, z]`.
-    pub q_nb: [f32; 4],
-    /// A zero-velocity update was applied.
-    pub still: bool,
-    /// Neither accelerating nor rotating (the detector's window and the orientation agree);
-    /// the attitude was levelled. Still, or gliding at constant velocity.
-    pub unaccelerated: bool,
-    /// What happened to this sample.
-    pub status: Status,
-}
-
-/// The filter records of one navigation step, for smoothing.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Step {
-    /// Time from the previous step, s.
-    pub dt_s: f32,
-    /// One record per ENU axis.
-    pub axes: [StepRecord<f32, 3>; 3],
-}
-
-impl Step {
-    /// A step of `dt_s` whose records are still to be filled in.
-    fn empty(dt_s: f32) -> Self {
-        let zero = StepRecord::new(
-            Vector3::zeros(),
-            Matrix3::zeros(),
-            Vector3::zeros(),
-            Matrix3::zeros(),
-        );
-        Self {
-            dt_s,
-            axes: [zero; 3],
-        }
-    }
-}
 
 /// The detector says still, the orientation says accelerating: since when, and the range
 /// of the window mean's ENU residual meanwhile (m/s²).
@@ -418,7 +168,7 @@ struct Last {
 /// The default dead-reckoning estimator over an orientation source `A`, with a
 /// zero-velocity detector window of up to `W` samples ([`Zupt`]).
 ///
-/// The window is [`ZuptSettings::window_s`] long but holds at most `W` samples (28 bytes
+/// The window is [`ZuptSettings::window_s`](crate::zupt::ZuptSettings::window_s) long but holds at most `W` samples (28 bytes
 /// each): the default 256 covers 0.2 s up to 1.28 kHz; a device at 225 Hz needs 45, so
 /// `DeadReckoning<Ahrs, 64>` (1.75 KiB of window instead of 7 KiB) loses nothing there. With
 /// fewer samples than the duration needs, the window is the latest `W` samples.
