@@ -185,8 +185,8 @@ fn tilt_steps(dir: &Path, seed: u64, out: &mut dyn Write) -> anyhow::Result<()> 
         duration_s: None,
     };
     let (trace, truth) = run.simulate(dir, seed)?;
-    // The AHRS as `reckon run` and `reckon replay` run it (gyro bias and level from the
-    // first still period).
+    // The AHRS as `reckon run` and `reckon replay` run it (level from the first still
+    // period, gyro bias from every still sample).
     let r = replay::replay(
         &trace,
         Some(truth.clone()),

@@ -68,7 +68,8 @@ pub struct TiltPoint {
     pub accel_deg: f64,
     /// From the gyro integrated from the start (levelled by the first accelerometer sample).
     pub gyro_deg: f64,
-    /// From the AHRS (given the gyro bias the first still period measures), as `run`.
+    /// From the AHRS (levelled by the first still period, given the gyro bias every still
+    /// sample measures), as `run`.
     pub fusion_deg: f64,
 }
 

@@ -161,7 +161,8 @@ impl Fusion {
         let flags = self.ahrs.update(gyro, accel, mag, dt_s);
         let nav = self.dr.update(s.t_ns, gyro.into(), accel.into());
         // The first still period measures the gyro bias (up to ±5 °/s on this part) far
-        // better than the AHRS learns it: hand it over once, with the levelled attitude.
+        // better than the AHRS learns it: hand it over with the levelled attitude, and keep
+        // handing it over while still (below).
         let zupt = self.dr.zupt();
         if zupt.bias_relearned() != self.bias_relearned {
             // The gyro offset moved while still; the AHRS learns its own bias too slowly to
