@@ -41,7 +41,7 @@ pub enum Command {
     Allan(commands::allan::AllanArgs),
     /// Calibrate from a recorded trace: mag fits the magnetometer's hard and soft iron from a
     /// rotation sweep, for run --mag-cal; accel solves the accelerometer's bias and scale from
-    /// six still poses, for run/replay --accel-cal.
+    /// six still poses, for run/replay --accel-cal (or guides the poses live: accel --live).
     Calibrate(commands::calibrate::CalibrateArgs),
     /// Simulate a scenario through the real driver and the simulated ICM-20948; write a trace.
     Sim(commands::sim::SimArgs),
@@ -88,7 +88,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Record(args) => commands::record::run(&args, &config()?),
         Command::Replay(args) => commands::replay::run(&args),
         Command::Allan(args) => commands::allan::run(&args),
-        Command::Calibrate(args) => commands::calibrate::run(&args),
+        Command::Calibrate(args) => commands::calibrate::run(&args, &config),
         Command::Sim(args) => commands::sim::run(&args),
         Command::Convert(args) => commands::convert::run(&args),
         Command::Monitor(args) => commands::monitor::run(&args),

@@ -49,7 +49,8 @@ pub struct CalibrateArgs {
 pub enum Calibrate {
     /// Fit the magnetometer's hard and soft iron from a trace of a rotation sweep.
     Mag(MagArgs),
-    /// Solve the accelerometer's bias and scale per axis from a trace of the six still poses.
+    /// Solve the accelerometer's bias and scale per axis from a trace of the six still poses
+    /// (or, with --live, guide the six poses on the device now).
     Accel(accel::AccelArgs),
 }
 
@@ -408,12 +409,15 @@ pub fn summary(file: &CalibrationFile, out: &Path) -> String {
 /// Runs `reckon calibrate`.
 ///
 /// # Errors
-/// As [`calibrate_mag`] or [`accel::calibrate_accel`]; the output exists (without `--force`) or
+/// As [`calibrate_mag`] or [`accel::run`] (`config` is read only for `accel --live`); the output exists (without `--force`) or
 /// cannot be written.
-pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
+pub fn run(
+    args: &CalibrateArgs,
+    config: &dyn Fn() -> anyhow::Result<crate::config::Config>,
+) -> anyhow::Result<()> {
     match &args.what {
         Calibrate::Mag(args) => run_mag(args),
-        Calibrate::Accel(args) => accel::run(args),
+        Calibrate::Accel(args) => accel::run(args, config),
     }
 }
 

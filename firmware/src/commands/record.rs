@@ -205,8 +205,9 @@ pub fn record(
     })
 }
 
-/// The trace CSV and, for the simulator, its truth file, as they are written.
-struct TraceFiles<'a> {
+/// The trace CSV and, for the simulator, its truth file, as they are written (also by
+/// `reckon calibrate accel --live --trace`).
+pub(crate) struct TraceFiles<'a> {
     paths: &'a TracePaths,
     /// The CSV before its first row (the columns are those the first sample has).
     file: Option<DurableFile>,
@@ -220,7 +221,7 @@ struct TraceFiles<'a> {
 }
 
 impl<'a> TraceFiles<'a> {
-    fn create(paths: &'a TracePaths, with_truth: bool) -> anyhow::Result<Self> {
+    pub(crate) fn create(paths: &'a TracePaths, with_truth: bool) -> anyhow::Result<Self> {
         let file = DurableFile::create_new(&paths.csv)
             .with_context(|| format!("cannot create {}", paths.csv.display()))?;
         // The simulator knows the truth: one row per IMU row, same timestamps.
@@ -252,7 +253,7 @@ impl<'a> TraceFiles<'a> {
         anyhow::anyhow!("writing {}: {e}", self.paths.truth.display())
     }
 
-    fn write(&mut self, r: &Reading, source: &dyn ImuSource) -> anyhow::Result<()> {
+    pub(crate) fn write(&mut self, r: &Reading, source: &dyn ImuSource) -> anyhow::Result<()> {
         let mut s = r.sample;
         if let Some(f) = self.file.take() {
             let columns = Columns {
@@ -290,7 +291,7 @@ impl<'a> TraceFiles<'a> {
     }
 
     /// Rows so far to the disk.
-    fn flush(&mut self) -> anyhow::Result<()> {
+    pub(crate) fn flush(&mut self) -> anyhow::Result<()> {
         if let Some(w) = self.writer.as_mut()
             && let Err(e) = w.flush()
         {
@@ -305,7 +306,7 @@ impl<'a> TraceFiles<'a> {
     }
 
     /// Flushes and closes; the die temperature at the first and last sample and the mean.
-    fn finish(mut self) -> anyhow::Result<Option<(f64, f64, f64)>> {
+    pub(crate) fn finish(mut self) -> anyhow::Result<Option<(f64, f64, f64)>> {
         self.flush()?;
         // No sample at all: still a valid (empty) trace.
         if let Some(f) = self.file.take() {

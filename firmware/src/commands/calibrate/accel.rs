@@ -13,6 +13,9 @@
 //! reckon calibrate accel six.csv           # writes six.accelcal.json
 //! reckon run --accel-cal six.accelcal.json
 //! ```
+//!
+//! [`live`] does the same live, guiding the user pose by pose, with this module's detector
+//! ([`StillRuns`]), pose book ([`PoseBook`]) and [`solve`].
 
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -23,6 +26,11 @@ use fusion_core::stillness::{StillnessDetector, StillnessSettings};
 use host_sim::trace::{ImuSample, TraceReader};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+
+use crate::config::Config;
+use crate::pipeline::device::DeviceArgs;
+
+pub mod live;
 
 /// What the calibration file says it is (its `kind`).
 pub const FILE_KIND: &str = "reckon accelerometer calibration";
@@ -67,6 +75,7 @@ fn still_settings(gravity_mps2: f64) -> StillnessSettings {
 Examples:
   reckon record --out six --duration 60s     # meanwhile hold the six poses, 4 s each
   reckon calibrate accel six.csv             # writes six.accelcal.json beside the trace
+  reckon calibrate accel --live --trace six.csv   # guided pose by pose, live; keeps the trace
   reckon run --accel-cal six.accelcal.json
   reckon replay walk.csv --accel-cal six.accelcal.json
   reckon sim six-position --out /tmp && reckon calibrate accel /tmp/six-position.csv   # no hardware
@@ -82,18 +91,38 @@ rest in the six poses before and after: a good calibration leaves it within a fe
 g. Cross-axis terms (a misaligned chip, about 1 % on this part) are not modelled.")]
 pub struct AccelArgs {
     /// A trace (reckon record, reckon sim) of the board held still in the six poses.
-    #[arg(value_name = "TRACE.csv")]
-    pub trace: PathBuf,
-    /// Where to write the calibration [default: NAME.accelcal.json beside the trace].
+    #[arg(
+        value_name = "TRACE.csv",
+        required_unless_present = "live",
+        conflicts_with = "live"
+    )]
+    pub trace: Option<PathBuf>,
+    /// Read the IMU (or --sim SCENARIO) now and guide the six poses one by one, instead of
+    /// solving a recorded trace.
+    #[arg(long)]
+    pub live: bool,
+    /// Where to write the calibration [default: NAME.accelcal.json beside the trace; with
+    /// --live, beside --trace, else accel.accelcal.json here].
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Local gravity, m/s² (9.78 at the equator to 9.83 at the poles; the scale factors are
     /// relative to it) [default: standard gravity 9.80665].
     #[arg(long, value_name = "MPS2")]
     pub gravity: Option<f64>,
-    /// Overwrite --out if it exists.
+    /// Overwrite --out (and with --live, --trace) if it exists.
     #[arg(long)]
     pub force: bool,
+    /// With --live: where the samples come from.
+    #[command(flatten, next_help_heading = "Live capture (--live)")]
+    pub device: DeviceArgs,
+    /// With --live: give up after this much sensor time (e.g. 2m) [default: until the six
+    /// poses are in, or Ctrl-C].
+    #[arg(long, value_parser = crate::cli::parse_duration, requires = "live")]
+    pub duration: Option<std::time::Duration>,
+    /// With --live: also write the samples read as a trace (FILE.csv and its sidecar), to
+    /// solve again offline with `reckon calibrate accel FILE.csv`.
+    #[arg(long = "trace", value_name = "FILE.csv", requires = "live")]
+    pub record_trace: Option<PathBuf>,
 }
 
 /// The correction as stored. `kind` is optional so a hand-written
@@ -235,8 +264,12 @@ pub struct AccelCalibrationFile {
     pub calibration: StoredAccelCalibration,
     /// The gravity the scale factors are relative to, m/s².
     pub gravity_mps2: f64,
-    /// The trace it was solved from.
-    pub trace: PathBuf,
+    /// The trace it was solved from (for `--live`, the one written with `--trace`, if any).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trace: Option<PathBuf>,
+    /// For `--live`, the device read.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub live: Option<String>,
     /// The six poses, in the order +x, −x, +y, −y, +z, −z up.
     pub poses: Vec<PoseUse>,
     /// Still periods found but not used.
@@ -286,48 +319,84 @@ pub fn pose_name(p: Pose) -> String {
     format!("{sign}{} up", ["x", "y", "z"][p.axis.min(2)])
 }
 
-/// The still periods of `samples`, as index ranges, found with a `N`-sample window.
+/// One step of a [`StillnessDetector`] of any window length, so [`StillRuns`] can pick the
+/// window from the sample rate at run time.
+trait Detect {
+    fn update(&mut self, gyro_rad_s: &Vector3<f32>, accel_mps2: &Vector3<f32>) -> bool;
+}
+
+impl<const N: usize> Detect for StillnessDetector<N> {
+    fn update(&mut self, gyro_rad_s: &Vector3<f32>, accel_mps2: &Vector3<f32>) -> bool {
+        StillnessDetector::update(self, gyro_rad_s, accel_mps2)
+    }
+}
+
+/// The still periods of a stream of samples, found sample by sample: the same periods for a
+/// whole trace (`reckon calibrate accel`) and for samples as they arrive (`--live`).
 ///
-/// A sample belongs to one when the window ending at it is still. The detector sees the
-/// board start to move only once the motion has filled enough of its window, so the last
-/// `N` samples of each period are dropped.
-fn still_runs<const N: usize>(
-    samples: &[ImuSample],
-    settings: StillnessSettings,
-) -> Vec<Range<usize>> {
-    let mut detector = StillnessDetector::<N>::new(settings);
-    let mut runs = Vec::new();
-    let mut start = None;
-    for (i, s) in samples.iter().enumerate() {
+/// A sample belongs to one when the detector's window (about 0.25 s) ending at it is
+/// still. The detector sees the board start to move only once the motion has filled enough
+/// of its window, so the last window's worth of samples of each period is dropped.
+pub struct StillRuns {
+    detector: Box<dyn Detect>,
+    window: usize,
+    start: Option<usize>,
+    next: usize,
+}
+
+impl StillRuns {
+    /// A detector for samples at `rate_hz` (its window, a power of two, nearest
+    /// 0.25 s) with thresholds for a part not yet calibrated.
+    #[must_use]
+    pub fn new(rate_hz: f64, gravity_mps2: f64) -> Self {
+        let s = still_settings(gravity_mps2);
+        let (detector, window): (Box<dyn Detect>, usize) =
+            match (WINDOW_S * rate_hz).round() as usize {
+                ..=5 => (Box::new(StillnessDetector::<4>::new(s)), 4),
+                6..=11 => (Box::new(StillnessDetector::<8>::new(s)), 8),
+                12..=23 => (Box::new(StillnessDetector::<16>::new(s)), 16),
+                24..=47 => (Box::new(StillnessDetector::<32>::new(s)), 32),
+                48..=95 => (Box::new(StillnessDetector::<64>::new(s)), 64),
+                _ => (Box::new(StillnessDetector::<128>::new(s)), 128),
+            };
+        Self {
+            detector,
+            window,
+            start: None,
+            next: 0,
+        }
+    }
+
+    /// Feeds the next sample (index: the samples fed so far); the still period that ended
+    /// with it, if one did and is not empty once its end is trimmed.
+    pub fn push(&mut self, s: &ImuSample) -> Option<Range<usize>> {
+        let i = self.next;
+        self.next += 1;
         let gyro = Vector3::from(s.gyro_rad_s.map(|v| v as f32));
         let accel = Vector3::from(s.accel_mps2.map(|v| v as f32));
-        let still = detector.update(&gyro, &accel);
-        match (still, start) {
-            (true, None) => start = Some(i),
+        match (self.detector.update(&gyro, &accel), self.start) {
+            (true, None) => self.start = Some(i),
             (false, Some(s0)) => {
-                runs.push(s0..i.saturating_sub(N).max(s0));
-                start = None;
+                self.start = None;
+                let run = s0..i.saturating_sub(self.window).max(s0);
+                return (!run.is_empty()).then_some(run);
             }
             _ => {}
         }
+        None
     }
-    if let Some(s0) = start {
-        runs.push(s0..samples.len());
-    }
-    runs.retain(|r| !r.is_empty());
-    runs
-}
 
-/// The still periods with a window of about [`WINDOW_S`] at `rate_hz`.
-fn still_periods(samples: &[ImuSample], rate_hz: f64, gravity_mps2: f64) -> Vec<Range<usize>> {
-    let s = still_settings(gravity_mps2);
-    match (WINDOW_S * rate_hz).round() as usize {
-        ..=5 => still_runs::<4>(samples, s),
-        6..=11 => still_runs::<8>(samples, s),
-        12..=23 => still_runs::<16>(samples, s),
-        24..=47 => still_runs::<32>(samples, s),
-        48..=95 => still_runs::<64>(samples, s),
-        _ => still_runs::<128>(samples, s),
+    /// Where the still period in progress starts, if the board is still now.
+    #[must_use]
+    pub fn ongoing(&self) -> Option<usize> {
+        self.start
+    }
+
+    /// The still period in progress, as it stands if no sample follows (not trimmed: the
+    /// board has not been seen to move).
+    #[must_use]
+    pub fn finish(&self) -> Option<Range<usize>> {
+        self.start.map(|s0| s0..self.next)
     }
 }
 
@@ -369,24 +438,58 @@ fn refine(means: &[[Vector3<f64>; 2]; 3], first: &AccelCalibration, g: f64) -> A
     }
 }
 
-/// The longest still period of each pose, `[axis][up, down]`, and the still periods not
-/// used (off every axis, or a shorter one of a pose), in trace order.
-fn poses_of(
-    samples: &[ImuSample],
-    rate_hz: f64,
+/// What [`PoseBook::offer`] made of a still period.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Offered {
+    /// Shorter than [`MIN_STILL_S`] (its length, s): ignored.
+    TooShort(f64),
+    /// Too far off every axis: kept in the unused list.
+    OffAxis(Unused),
+    /// The first still period of its pose.
+    Captured(PoseUse),
+    /// A longer still period of a pose already captured: used instead.
+    Longer(PoseUse),
+    /// A still period of a pose already captured by a longer one: not used.
+    Shorter(PoseUse),
+}
+
+/// The poses found so far: the longest still period of each, and the still periods not used
+/// (off every axis, or a shorter one of a pose). The offline and the live capture both
+/// build one, period by period.
+#[derive(Debug, Clone)]
+pub struct PoseBook {
     gravity_mps2: f64,
-) -> ([[Option<PoseUse>; 2]; 3], Vec<Unused>) {
-    let t0 = samples.first().map_or(0, |s| s.t_ns);
-    let at_s = |i: usize| (samples[i].t_ns - t0) as f64 * 1e-9;
-    let mut best: [[Option<PoseUse>; 2]; 3] = Default::default();
-    let mut unused = Vec::new();
-    for run in still_periods(samples, rate_hz, gravity_mps2) {
-        let (start_s, seconds) = (at_s(run.start), at_s(run.end - 1) - at_s(run.start));
+    t0_ns: i64,
+    /// `[axis][up, down]`.
+    best: [[Option<PoseUse>; 2]; 3],
+    unused: Vec<Unused>,
+}
+
+impl PoseBook {
+    /// An empty book; times are from `t0_ns`, the capture's first sample.
+    #[must_use]
+    pub fn new(gravity_mps2: f64, t0_ns: i64) -> Self {
+        Self {
+            gravity_mps2,
+            t0_ns,
+            best: Default::default(),
+            unused: Vec::new(),
+        }
+    }
+
+    /// Averages the still period `run` (its samples), names its pose, and keeps it if it is
+    /// the longest of that pose so far.
+    pub fn offer(&mut self, run: &[ImuSample]) -> Offered {
+        let (Some(first), Some(last)) = (run.first(), run.last()) else {
+            return Offered::TooShort(0.0);
+        };
+        let at_s = |s: &ImuSample| (s.t_ns - self.t0_ns) as f64 * 1e-9;
+        let (start_s, seconds) = (at_s(first), at_s(last) - at_s(first));
         if seconds < MIN_STILL_S {
-            continue;
+            return Offered::TooShort(seconds);
         }
         let mut avg = StillAverager::new();
-        for s in &samples[run] {
+        for s in run {
             avg.add(
                 &Vector3::from(s.gyro_rad_s.map(|v| v as f32)),
                 &Vector3::from(s.accel_mps2.map(|v| v as f32)),
@@ -394,11 +497,11 @@ fn poses_of(
         }
         let mean: Vector3<f64> = avg.accel_mean_mps2().cast();
         let tilt = tilt_deg(&mean);
-        let mut probe = SixPosition::new(gravity_mps2 as f32);
+        let mut probe = SixPosition::new(self.gravity_mps2 as f32);
         let pose = match probe.add_pose(&avg.accel_mean_mps2()) {
             Ok(p) if tilt <= MAX_TILT_DEG => p,
             _ => {
-                unused.push(Unused {
+                let u = Unused {
                     start_s,
                     seconds,
                     mean_mps2: mean.into(),
@@ -406,8 +509,9 @@ fn poses_of(
                         "gravity {tilt:.1}° off the nearest axis, |a| {:.2} m/s² (a pose is within {MAX_TILT_DEG}°)",
                         mean.norm()
                     ),
-                });
-                continue;
+                };
+                self.unused.push(u.clone());
+                return Offered::OffAxis(u);
             }
         };
         let candidate = PoseUse {
@@ -418,25 +522,75 @@ fn poses_of(
             start_s,
             tilt_deg: tilt,
         };
-        let slot = &mut best[pose.axis][usize::from(!pose.positive)];
-        let (keep, drop) = match slot.take() {
-            Some(old) if old.samples >= candidate.samples => (old, candidate),
-            Some(old) => (candidate, old),
+        let slot = &mut self.best[pose.axis][usize::from(!pose.positive)];
+        let (keep, drop, offered) = match slot.take() {
+            Some(old) if old.samples >= candidate.samples => {
+                (old, candidate.clone(), Offered::Shorter(candidate))
+            }
+            Some(old) => (candidate.clone(), old, Offered::Longer(candidate)),
             None => {
-                *slot = Some(candidate);
-                continue;
+                *slot = Some(candidate.clone());
+                return Offered::Captured(candidate);
             }
         };
-        unused.push(Unused {
+        self.unused.push(Unused {
             start_s: drop.start_s,
             seconds: drop.seconds,
             mean_mps2: drop.mean_mps2,
             reason: format!("{}, but a longer still period was used", drop.pose),
         });
         *slot = Some(keep);
+        offered
     }
-    unused.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
-    (best, unused)
+
+    /// The poses not captured yet, in the order +x, −x, +y, −y, +z, −z up.
+    #[must_use]
+    pub fn missing(&self) -> Vec<Pose> {
+        let mut missing = Vec::new();
+        for (axis, sides) in self.best.iter().enumerate() {
+            for (side, p) in sides.iter().enumerate() {
+                if p.is_none() {
+                    missing.push(Pose {
+                        axis,
+                        positive: side == 0,
+                    });
+                }
+            }
+        }
+        missing
+    }
+
+    /// Whether all six poses are captured.
+    #[must_use]
+    pub fn is_complete(&self) -> bool {
+        self.best.iter().flatten().all(Option::is_some)
+    }
+}
+
+/// The poses of a whole trace.
+fn poses_of(samples: &[ImuSample], rate_hz: f64, gravity_mps2: f64) -> PoseBook {
+    let mut book = PoseBook::new(gravity_mps2, samples.first().map_or(0, |s| s.t_ns));
+    let mut runs = StillRuns::new(rate_hz, gravity_mps2);
+    for s in samples {
+        if let Some(run) = runs.push(s) {
+            book.offer(&samples[run]);
+        }
+    }
+    if let Some(run) = runs.finish() {
+        book.offer(&samples[run]);
+    }
+    book
+}
+
+/// Refuses a gravity that is not the Earth's.
+///
+/// # Errors
+/// Says so, naming `--gravity`.
+pub fn check_gravity(gravity_mps2: f64) -> anyhow::Result<()> {
+    if !(gravity_mps2.is_finite() && (9.7..9.9).contains(&gravity_mps2)) {
+        bail!("--gravity {gravity_mps2} is not the Earth's (9.78–9.83 m/s²)");
+    }
+    Ok(())
 }
 
 /// Reads the trace, finds and classifies its still periods, and solves.
@@ -445,61 +599,88 @@ fn poses_of(
 /// The trace cannot be read or has no rows; a pose is missing (the message lists which);
 /// the solution is implausible. Each message names the trace.
 pub fn calibrate_accel(trace: &Path, gravity_mps2: f64) -> anyhow::Result<AccelCalibrationFile> {
-    if !(gravity_mps2.is_finite() && (9.7..9.9).contains(&gravity_mps2)) {
-        bail!("--gravity {gravity_mps2} is not the Earth's (9.78–9.83 m/s²)");
-    }
+    check_gravity(gravity_mps2)?;
     let samples = TraceReader::open(trace)?.collect::<Result<Vec<_>, _>>()?;
     let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
         bail!("{}: the trace has no accelerometer rows", trace.display());
     };
     let span_s = (last.t_ns - first.t_ns) as f64 * 1e-9;
     let rate_hz = (samples.len() - 1) as f64 / span_s.max(1e-9);
-    let (best, unused) = poses_of(&samples, rate_hz, gravity_mps2);
+    let book = poses_of(&samples, rate_hz, gravity_mps2);
+    solve(
+        book,
+        &trace.display().to_string(),
+        Source::Trace(trace.to_path_buf()),
+    )
+}
 
+/// Where the samples of a calibration came from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Source {
+    /// A trace file.
+    Trace(PathBuf),
+    /// Read live (`--live`) from the device this names, and written to the trace, if any.
+    Live(String, Option<PathBuf>),
+}
+
+/// Why the six-position calibration is not there yet: `missing` (not empty) and what was
+/// found, for an error message after `what: `.
+#[must_use]
+pub fn missing_message(book: &PoseBook) -> String {
+    let missing: Vec<String> = book.missing().into_iter().map(pose_name).collect();
+    let found: Vec<&str> = book
+        .best
+        .iter()
+        .flatten()
+        .flatten()
+        .map(|p| p.pose.as_str())
+        .collect();
+    let tilted = book
+        .unused
+        .iter()
+        .filter(|u| u.reason.contains("off the nearest"))
+        .count();
+    format!(
+        "{} missing: the six-position calibration needs the board still for {MIN_STILL_S} s \
+         or more (3-4 s is better) with each body axis pointing up and then down{}{}",
+        missing.join(", "),
+        if found.is_empty() {
+            String::new()
+        } else {
+            format!("; found {}", found.join(", "))
+        },
+        if tilted == 0 {
+            String::new()
+        } else {
+            format!("; {tilted} still period(s) were more than {MAX_TILT_DEG}° off any axis")
+        }
+    )
+}
+
+/// Solves the six poses of `book` (the offline and the live capture alike); `label` starts
+/// each error message.
+///
+/// # Errors
+/// A pose is missing (the message lists which); the solution is implausible.
+pub fn solve(
+    mut book: PoseBook,
+    label: &str,
+    source: Source,
+) -> anyhow::Result<AccelCalibrationFile> {
+    let gravity_mps2 = book.gravity_mps2;
+    if !book.is_complete() {
+        bail!("{label}: {}", missing_message(&book));
+    }
+    book.unused.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
+    let (best, unused) = (book.best, book.unused);
     let mut six = SixPosition::new(gravity_mps2 as f32);
     let mut poses = Vec::new();
-    let mut missing = Vec::new();
-    for (axis, sides) in best.iter().enumerate() {
-        for (side, p) in sides.iter().enumerate() {
-            match p {
-                Some(p) => {
-                    six.add_pose(&Vector3::from(p.mean_mps2).cast())
-                        .map_err(|e| anyhow::anyhow!("{}: {e}", trace.display()))?;
-                    poses.push(p.clone());
-                }
-                None => missing.push(pose_name(Pose {
-                    axis,
-                    positive: side == 0,
-                })),
-            }
-        }
+    for p in best.iter().flatten().flatten() {
+        six.add_pose(&Vector3::from(p.mean_mps2).cast())
+            .map_err(|e| anyhow::anyhow!("{label}: {e}"))?;
+        poses.push(p.clone());
     }
-    if !missing.is_empty() {
-        let tilted = unused
-            .iter()
-            .filter(|u| u.reason.contains("off the nearest"))
-            .count();
-        bail!(
-            "{}: {} missing: the six-position calibration needs the board still for {MIN_STILL_S} s \
-             or more (3-4 s is better) with each body axis pointing up and then down{}{}",
-            trace.display(),
-            missing.join(", "),
-            if poses.is_empty() {
-                String::new()
-            } else {
-                let found: Vec<&str> = poses.iter().map(|p| p.pose.as_str()).collect();
-                format!("; found {}", found.join(", "))
-            },
-            if tilted == 0 {
-                String::new()
-            } else {
-                format!("; {tilted} still period(s) were more than {MAX_TILT_DEG}° off any axis")
-            }
-        );
-    }
-    let first_pass = six
-        .solve()
-        .map_err(|e| anyhow::anyhow!("{}: {e}", trace.display()))?;
+    let first_pass = six.solve().map_err(|e| anyhow::anyhow!("{label}: {e}"))?;
     let means: [[Vector3<f64>; 2]; 3] = std::array::from_fn(|axis| {
         std::array::from_fn(|side| {
             best[axis][side]
@@ -514,12 +695,13 @@ pub fn calibrate_accel(trace: &Path, gravity_mps2: f64) -> anyhow::Result<AccelC
         &stored.scale.map(f64::from),
     )
     .map_err(|e| {
-        anyhow::anyhow!(
-            "{}: {e}: were the poses held still, one axis up at a time?",
-            trace.display()
-        )
+        anyhow::anyhow!("{label}: {e}: were the poses held still, one axis up at a time?")
     })?;
     let (bias, scale): (Vector3<f64>, Vector3<f64>) = (cal.bias_mps2.cast(), cal.scale.cast());
+    let (trace, live) = match source {
+        Source::Trace(t) => (Some(t), None),
+        Source::Live(device, t) => (t, Some(device)),
+    };
     let correct = |a: Vector3<f64>| (a - bias).component_div(&scale);
     let raw = || poses.iter().map(|p| Vector3::from(p.mean_mps2));
     Ok(AccelCalibrationFile {
@@ -528,7 +710,8 @@ pub fn calibrate_accel(trace: &Path, gravity_mps2: f64) -> anyhow::Result<AccelC
             .into(),
         calibration: stored,
         gravity_mps2,
-        trace: trace.to_path_buf(),
+        trace,
+        live,
         magnitude_before: RestMagnitude::of(raw(), gravity_mps2),
         magnitude_after: RestMagnitude::of(raw().map(correct), gravity_mps2),
         unused_after: (!unused.is_empty()).then(|| {
@@ -553,9 +736,13 @@ pub fn default_out(trace: &Path) -> PathBuf {
 pub fn summary(file: &AccelCalibrationFile, out: &Path) -> String {
     use std::fmt::Write as _;
     let c = &file.calibration;
+    let from = match (&file.live, &file.trace) {
+        (Some(device), _) => format!("live from {device}"),
+        (None, Some(t)) => t.display().to_string(),
+        (None, None) => "?".into(),
+    };
     let mut s = format!(
-        "reckon calibrate accel: {}: six poses (g = {} m/s²)\n",
-        file.trace.display(),
+        "reckon calibrate accel: {from}: six poses (g = {} m/s²)\n",
         file.gravity_mps2
     );
     for p in &file.poses {
@@ -603,21 +790,46 @@ pub fn summary(file: &AccelCalibrationFile, out: &Path) -> String {
     s
 }
 
-/// Runs `reckon calibrate accel`.
+/// Fails if `out` exists, unless `force`.
 ///
 /// # Errors
-/// As [`calibrate_accel`]; the output exists (without `--force`) or cannot be written.
-pub fn run(args: &AccelArgs) -> anyhow::Result<()> {
-    let out = args.out.clone().unwrap_or_else(|| default_out(&args.trace));
-    if out.exists() && !args.force {
+/// Says so, naming the file.
+pub fn check_out(out: &Path, force: bool) -> anyhow::Result<()> {
+    if out.exists() && !force {
         bail!("{} exists; add --force to overwrite it", out.display());
     }
-    let file = calibrate_accel(&args.trace, args.gravity.unwrap_or(STANDARD_GRAVITY_MPS2))?;
-    let mut json = serde_json::to_string_pretty(&file).context("encoding the calibration")?;
-    json.push('\n');
-    std::fs::write(&out, json).with_context(|| format!("cannot write {}", out.display()))?;
-    print!("{}", summary(&file, &out));
     Ok(())
+}
+
+/// Writes `file` to `out` and prints the summary.
+///
+/// # Errors
+/// `out` cannot be written.
+pub fn write(file: &AccelCalibrationFile, out: &Path) -> anyhow::Result<()> {
+    let mut json = serde_json::to_string_pretty(file).context("encoding the calibration")?;
+    json.push('\n');
+    std::fs::write(out, json).with_context(|| format!("cannot write {}", out.display()))?;
+    print!("{}", summary(file, out));
+    Ok(())
+}
+
+/// Runs `reckon calibrate accel` (`config` is read only for `--live`).
+///
+/// # Errors
+/// As [`calibrate_accel`] or [`live::run`]; the output exists (without `--force`) or cannot be
+/// written.
+pub fn run(args: &AccelArgs, config: &dyn Fn() -> anyhow::Result<Config>) -> anyhow::Result<()> {
+    let gravity_mps2 = args.gravity.unwrap_or(STANDARD_GRAVITY_MPS2);
+    let Some(trace) = args.trace.as_deref().filter(|_| !args.live) else {
+        return live::run(args, &config()?, gravity_mps2);
+    };
+    if args.device.sim.is_some() || args.device.i2c.is_some() {
+        bail!("--sim and --i2c read a device: add --live (or give only the trace)");
+    }
+    let out = args.out.clone().unwrap_or_else(|| default_out(trace));
+    check_out(&out, args.force)?;
+    let file = calibrate_accel(trace, gravity_mps2)?;
+    write(&file, &out)
 }
 
 #[cfg(test)]
