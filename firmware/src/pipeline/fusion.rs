@@ -345,31 +345,45 @@ mod tests {
     use super::*;
     use host_sim::trace::ImuSample;
 
-    #[test]
-    fn still_then_pushed_along_x() {
-        // 3 s still, then 1 s at +0.5 m/s² along x, at 225 Hz, with a little deterministic
-        // noise so no two samples repeat.
-        let mut f = Fusion::new(FusionSettings {
+    /// The pipeline as `reckon run --sim` sets it up: no magnetometer, datasheet noise.
+    fn fusion() -> Fusion {
+        Fusion::new(FusionSettings {
             mag: None,
             accel: None,
             simulated: true,
             noise: ImuNoise::DATASHEET,
-        });
+        })
+    }
+
+    /// Sample `i` at 225 Hz of `gyro_rad_s` and `accel_mps2`, with a little deterministic
+    /// noise so no two samples repeat.
+    fn reading(i: i32, gyro_rad_s: [f64; 3], accel_mps2: [f64; 3]) -> Reading {
+        let wobble = 1e-4 * (f64::from(i) * 1.7).sin();
+        let [gx, gy, gz] = gyro_rad_s;
+        let [ax, ay, az] = accel_mps2;
+        Reading {
+            sample: ImuSample::new(
+                (f64::from(i) * 1e9 / 225.0) as i64,
+                [gx + wobble, gy - wobble, gz + wobble],
+                [ax + wobble, ay + wobble, az - wobble],
+            ),
+            index: u64::from(i.unsigned_abs()),
+            ..Reading::default()
+        }
+    }
+
+    /// A board lying flat.
+    const FLAT: [f64; 3] = [0.0, 0.0, 9.80665];
+
+    #[test]
+    fn still_then_pushed_along_x() {
+        // 3 s still, then 1 s at +0.5 m/s² along x.
+        let mut f = fusion();
         let n_still = 3 * 225;
         let mut last = Estimate::default();
         for i in 0..(4 * 225_i32) {
-            let wobble = 1e-4 * (f64::from(i) * 1.7).sin();
             let ax = if i < n_still { 0.0 } else { 0.5 };
-            let r = Reading {
-                sample: ImuSample::new(
-                    (f64::from(i) * 1e9 / 225.0) as i64,
-                    [wobble, -wobble, wobble],
-                    [ax + wobble, wobble, 9.80665 - wobble],
-                ),
-                index: u64::from(i.unsigned_abs()),
-                ..Reading::default()
-            };
-            f.update(&r);
+            f.update(&reading(i, [0.0; 3], [ax, 0.0, FLAT[2]]));
             let e = f.take();
             if i == n_still - 1 {
                 assert!(e.stationary(), "still at the end of the still part: {e:?}");
@@ -393,31 +407,16 @@ mod tests {
     fn a_gyro_offset_that_moves_while_still_is_flagged_and_followed() {
         // 2 s still, then the gyro's zero-rate output moves by 2–3 °/s per axis for the
         // remaining 4 s of rest.
-        let mut f = Fusion::new(FusionSettings {
-            mag: None,
-            accel: None,
-            simulated: true,
-            noise: ImuNoise::DATASHEET,
-        });
+        let mut f = fusion();
         let mut flagged = 0;
         let mut last = Estimate::default();
         for i in 0..(6 * 225_i32) {
-            let wobble = 1e-4 * (f64::from(i) * 1.7).sin();
             let jump = if i < 2 * 225 {
                 [0.0; 3]
             } else {
                 [0.04, -0.03, 0.05]
             };
-            let r = Reading {
-                sample: ImuSample::new(
-                    (f64::from(i) * 1e9 / 225.0) as i64,
-                    [jump[0] + wobble, jump[1] - wobble, jump[2] + wobble],
-                    [wobble, wobble, 9.80665 - wobble],
-                ),
-                index: u64::from(i.unsigned_abs()),
-                ..Reading::default()
-            };
-            f.update(&r);
+            f.update(&reading(i, jump, FLAT));
             last = f.take();
             flagged += usize::from(last.flags.contains(Flags::GYRO_BIAS_RELEARNED));
         }
@@ -436,27 +435,12 @@ mod tests {
         // with temperature). Its integral, with the offset of the first still second
         // kept, is 3.4°; the detector's mean over the last 10 s lags the drift by 0.02 °/s,
         // which leaves 0.9°.
-        let mut f = Fusion::new(FusionSettings {
-            mag: None,
-            accel: None,
-            simulated: true,
-            noise: ImuNoise::DATASHEET,
-        });
+        let mut f = fusion();
         let n = 60 * 225_i32;
         let mut last = Estimate::default();
         for i in 0..n {
-            let wobble = 1e-4 * (f64::from(i) * 1.7).sin();
             let drift_rad_s = 2e-3 * f64::from(i) / f64::from(n);
-            let r = Reading {
-                sample: ImuSample::new(
-                    (f64::from(i) * 1e9 / 225.0) as i64,
-                    [wobble, -wobble, drift_rad_s + wobble],
-                    [wobble, wobble, 9.80665 - wobble],
-                ),
-                index: u64::from(i.unsigned_abs()),
-                ..Reading::default()
-            };
-            f.update(&r);
+            f.update(&reading(i, [0.0, 0.0, drift_rad_s], FLAT));
             last = f.take();
         }
         assert!(last.stationary(), "{last:?}");
@@ -469,30 +453,15 @@ mod tests {
         // The price of following the bias while still (README, `reckon run`): 0.5 °/s about
         // the vertical for a minute, after 2 s still, is below the detector's threshold and
         // looks like a wandering zero-rate output. The heading shows a few degrees of 30°.
-        let mut f = Fusion::new(FusionSettings {
-            mag: None,
-            accel: None,
-            simulated: true,
-            noise: ImuNoise::DATASHEET,
-        });
+        let mut f = fusion();
         let mut last = Estimate::default();
         for i in 0..(62 * 225_i32) {
-            let wobble = 1e-4 * (f64::from(i) * 1.7).sin();
             let w = if i < 2 * 225 {
                 0.0
             } else {
                 0.5_f64.to_radians()
             };
-            let r = Reading {
-                sample: ImuSample::new(
-                    (f64::from(i) * 1e9 / 225.0) as i64,
-                    [wobble, -wobble, w + wobble],
-                    [wobble, wobble, 9.80665 - wobble],
-                ),
-                index: u64::from(i.unsigned_abs()),
-                ..Reading::default()
-            };
-            f.update(&r);
+            f.update(&reading(i, [0.0, 0.0, w], FLAT));
             last = f.take();
         }
         eprintln!("0.5 °/s for 60 s: heading {:.2}° of 30°", last.yaw_deg);
