@@ -230,26 +230,55 @@ pub struct CalibrationFile {
 /// The file cannot be read, is not JSON with those fields, or holds no usable correction;
 /// the message names the file.
 pub fn load_calibration(path: &Path) -> anyhow::Result<MagCalibration> {
-    let text = std::fs::read_to_string(path).with_context(|| {
-        format!(
-            "cannot read the magnetometer calibration {}",
-            path.display()
-        )
-    })?;
-    let stored: StoredCalibration = serde_json::from_str(&text).map_err(|e| {
+    read_calibration(
+        path,
+        "a magnetometer",
+        "mag",
+        StoredCalibration::to_calibration,
+    )
+}
+
+/// Reads a calibration file that `reckon calibrate COMMAND` writes, of `a_what` ("a
+/// magnetometer"), and checks it with `check`; every error names the file.
+pub(crate) fn read_calibration<S: serde::de::DeserializeOwned, C>(
+    path: &Path,
+    a_what: &str,
+    command: &str,
+    check: impl FnOnce(&S) -> Result<C, String>,
+) -> anyhow::Result<C> {
+    let what = a_what.split_once(' ').map_or(a_what, |(_, w)| w);
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read the {what} calibration {}", path.display()))?;
+    let stored: S = serde_json::from_str(&text).map_err(|e| {
         anyhow::anyhow!(
-            "{}:{}:{}: not a magnetometer calibration (reckon calibrate mag writes one): {e}",
+            "{}:{}:{}: not {a_what} calibration (reckon calibrate {command} writes one): {e}",
             path.display(),
             e.line(),
             e.column()
         )
     })?;
-    stored.to_calibration().map_err(|e| {
-        anyhow::anyhow!(
-            "{}: not a usable magnetometer calibration: {e}",
-            path.display()
-        )
-    })
+    check(&stored)
+        .map_err(|e| anyhow::anyhow!("{}: not a usable {what} calibration: {e}", path.display()))
+}
+
+/// Refuses to overwrite `out` unless `force`.
+///
+/// # Errors
+/// `out` exists and `force` is not set.
+pub fn check_out(out: &Path, force: bool) -> anyhow::Result<()> {
+    if out.exists() && !force {
+        bail!("{} exists; add --force to overwrite it", out.display());
+    }
+    Ok(())
+}
+
+/// Writes `file` to `out` as JSON and prints `summary`.
+pub(crate) fn write_json(file: &impl Serialize, out: &Path, summary: &str) -> anyhow::Result<()> {
+    let mut json = serde_json::to_string_pretty(file).context("encoding the calibration")?;
+    json.push('\n');
+    std::fs::write(out, json).with_context(|| format!("cannot write {}", out.display()))?;
+    print!("{summary}");
+    Ok(())
 }
 
 /// Each new magnetometer value of a trace once, µT, body frame.
@@ -423,20 +452,14 @@ pub fn run(
 
 fn run_mag(args: &MagArgs) -> anyhow::Result<()> {
     let out = args.out.clone().unwrap_or_else(|| default_out(&args.trace));
-    if out.exists() && !args.force {
-        bail!("{} exists; add --force to overwrite it", out.display());
-    }
+    check_out(&out, args.force)?;
     let method = if args.sphere {
         Method::Sphere
     } else {
         Method::Ellipsoid
     };
     let file = calibrate_mag(&args.trace, method)?;
-    let mut json = serde_json::to_string_pretty(&file).context("encoding the calibration")?;
-    json.push('\n');
-    std::fs::write(&out, json).with_context(|| format!("cannot write {}", out.display()))?;
-    print!("{}", summary(&file, &out));
-    Ok(())
+    write_json(&file, &out, &summary(&file, &out))
 }
 
 #[cfg(test)]

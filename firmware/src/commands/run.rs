@@ -9,7 +9,7 @@ use anyhow::Context;
 use fusion_core::calibration::AccelCalibration;
 use fusion_core::noise::ImuNoise;
 
-use crate::commands::calibrate::accel::load_accel_calibration;
+use crate::commands::calibrate::accel::accel_calibration;
 use crate::commands::calibrate::load_calibration;
 use crate::config::Config;
 use crate::io::{StopFlag, open_output};
@@ -125,12 +125,7 @@ impl RunArgs {
             format: self.format.or(config.run.format).unwrap_or_default(),
             rate_hz: self.rate.or(config.run.rate_hz).unwrap_or(100.0),
             mag: self.mag_settings(config)?,
-            accel: self
-                .accel_cal
-                .as_ref()
-                .or(config.run.accel_cal.as_ref())
-                .map(|p| load_accel_calibration(p))
-                .transpose()?,
+            accel: accel_calibration(self.accel_cal.as_ref(), config)?,
             noise: match self.noise.as_ref().or(config.run.noise.as_ref()) {
                 Some(path) => crate::allan::AllanJson::read_imu_noise(path)?,
                 None => ImuNoise::DATASHEET,

@@ -17,7 +17,7 @@ use ratatui::symbols::Marker;
 use ratatui::text::Line;
 use ratatui::widgets::{Axis, Block, Chart, Dataset, GraphType, Paragraph};
 
-use crate::commands::calibrate::accel::load_accel_calibration;
+use crate::commands::calibrate::accel::accel_calibration;
 use crate::config::Config;
 use crate::io::StopFlag;
 use crate::pipeline::device::DeviceArgs;
@@ -219,13 +219,7 @@ pub fn run(args: &TiltArgs, config: &Config) -> anyhow::Result<()> {
     let mut source = args.device.open(config, interactive, args.duration)?;
     let description = source.info().description.clone();
     let frame_every = Duration::from_secs_f64(1.0 / args.fps.max(10.0));
-    let accel_cal = args
-        .accel_cal
-        .as_ref()
-        .or(config.run.accel_cal.as_ref())
-        .map(|p| load_accel_calibration(p))
-        .transpose()?;
-    let mut tracker = TiltTracker::new(accel_cal);
+    let mut tracker = TiltTracker::new(accel_calibration(args.accel_cal.as_ref(), config)?);
     let mut history: VecDeque<TiltPoint> = VecDeque::new();
     let mut last_frame: Option<Instant> = None;
     let mut next_line_s = 0.0;

@@ -20,13 +20,14 @@
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, bail};
+use anyhow::bail;
 use fusion_core::calibration::{AccelCalibration, Pose, SixPosition, StillAverager};
 use fusion_core::stillness::{StillnessDetector, StillnessSettings};
 use host_sim::trace::{ImuSample, TraceReader};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+use super::{check_out, read_calibration, write_json};
 use crate::config::Config;
 use crate::pipeline::device::DeviceArgs;
 
@@ -290,26 +291,26 @@ pub struct AccelCalibrationFile {
 /// The file cannot be read, is not JSON with `bias_mps2` and `scale`, is of another kind, or
 /// holds no plausible correction; the message names the file.
 pub fn load_accel_calibration(path: &Path) -> anyhow::Result<AccelCalibration> {
-    let text = std::fs::read_to_string(path).with_context(|| {
-        format!(
-            "cannot read the accelerometer calibration {}",
-            path.display()
-        )
-    })?;
-    let stored: StoredAccelCalibration = serde_json::from_str(&text).map_err(|e| {
-        anyhow::anyhow!(
-            "{}:{}:{}: not an accelerometer calibration (reckon calibrate accel writes one): {e}",
-            path.display(),
-            e.line(),
-            e.column()
-        )
-    })?;
-    stored.to_calibration().map_err(|e| {
-        anyhow::anyhow!(
-            "{}: not a usable accelerometer calibration: {e}",
-            path.display()
-        )
-    })
+    read_calibration(
+        path,
+        "an accelerometer",
+        "accel",
+        StoredAccelCalibration::to_calibration,
+    )
+}
+
+/// The calibration `--accel-cal` names, or else the config file's `run.accel_cal`; `None`
+/// when neither does (`run` and `tilt` take it so).
+///
+/// # Errors
+/// As [`load_accel_calibration`].
+pub fn accel_calibration(
+    flag: Option<&PathBuf>,
+    config: &Config,
+) -> anyhow::Result<Option<AccelCalibration>> {
+    flag.or(config.run.accel_cal.as_ref())
+        .map(|p| load_accel_calibration(p))
+        .transpose()
 }
 
 /// `"+x up"`, ..., `"-z up"`.
@@ -790,27 +791,12 @@ pub fn summary(file: &AccelCalibrationFile, out: &Path) -> String {
     s
 }
 
-/// Fails if `out` exists, unless `force`.
-///
-/// # Errors
-/// Says so, naming the file.
-pub fn check_out(out: &Path, force: bool) -> anyhow::Result<()> {
-    if out.exists() && !force {
-        bail!("{} exists; add --force to overwrite it", out.display());
-    }
-    Ok(())
-}
-
 /// Writes `file` to `out` and prints the summary.
 ///
 /// # Errors
 /// `out` cannot be written.
 pub fn write(file: &AccelCalibrationFile, out: &Path) -> anyhow::Result<()> {
-    let mut json = serde_json::to_string_pretty(file).context("encoding the calibration")?;
-    json.push('\n');
-    std::fs::write(out, json).with_context(|| format!("cannot write {}", out.display()))?;
-    print!("{}", summary(file, out));
-    Ok(())
+    write_json(file, out, &summary(file, out))
 }
 
 /// Runs `reckon calibrate accel` (`config` is read only for `--live`).

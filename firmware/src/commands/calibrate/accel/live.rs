@@ -23,8 +23,9 @@ use serde_json::Value;
 
 use super::{
     AccelArgs, MAX_TILT_DEG, MIN_STILL_S, Offered, PoseBook, PoseUse, Source, StillRuns,
-    check_gravity, check_out, default_out, missing_message, pose_name, solve, tilt_deg, write,
+    check_gravity, default_out, missing_message, pose_name, solve, tilt_deg, write,
 };
+use crate::commands::calibrate::check_out;
 use crate::commands::record::{FLUSH_INTERVAL, TraceFiles, initial_sidecar};
 use crate::config::Config;
 use crate::io::StopFlag;
