@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 pub mod lab;
+pub mod trips;
 
 /// The lab's shared data folder (`../shared` beside the workspace, or `$RECKON_SHARED_DIR`),
 /// if it exists. Tests that need it are `#[ignore]`d and named `shared_*`.

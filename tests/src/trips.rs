@@ -1,0 +1,218 @@
+//! Hand-pushed trips drawn at random on host-sim and recorded the ways the lab recorded its
+//! traces: recordings beyond the shared ones, with known truth, for checking that what the
+//! estimator does on the lab's seven files is not fitted to them.
+//!
+//! A trip is a there-and-back (once or three times) of a random length and pace along body x,
+//! starting from a random tilt of a few degrees (a board on a bench), tilting and yawing by a
+//! few degrees while it moves (a hand), with or without a pause at the far end. Each trip is
+//! recorded three ways ([`Recording`]): through the FIFO at 225 Hz, polled at 10 Hz behind
+//! the 5.7 Hz low-pass (the lab's 10 Hz traces), and at 225 Hz with the course recorder's
+//! start-up mean subtracted and gravity put back on z (its "gravity restored" traces).
+//! Motion is the simulator's smooth ramps: no tremor and no jolts, which real hands add.
+
+use fusion_core::dead_reckoning::Dims;
+use host_sim::config::ChipConfig;
+use host_sim::quick::{SimSpec, simulate};
+use host_sim::scenario::{Scenario, parse_segments};
+use host_sim::trace::{GroundTruth, ImuSample, Trace, TruthSample};
+use rand::{Rng as _, SeedableRng as _};
+use rand_chacha::ChaCha8Rng;
+
+use crate::lab::Lab;
+
+/// How a trip was recorded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Recording {
+    /// `reckon record`'s FIFO at 225 Hz.
+    Fifo225,
+    /// A poller reading the data registers every 0.1 s, both low-passes at 5.7 Hz
+    /// (`DLPFCFG` 6).
+    Poll10,
+    /// 225 Hz with the mean of the first second subtracted and `+g` added on z.
+    GravityRestored,
+}
+
+impl Recording {
+    /// All three.
+    pub const ALL: [Self; 3] = [Self::Fifo225, Self::Poll10, Self::GravityRestored];
+
+    /// A short label for tables.
+    #[must_use]
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Fifo225 => "FIFO 225 Hz",
+            Self::Poll10 => "poll 10 Hz",
+            Self::GravityRestored => "225 Hz, gravity restored",
+        }
+    }
+}
+
+/// A trip's plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Its segment file (host-sim's format).
+    pub segments: String,
+    /// How far it goes, m.
+    pub stated_m: f64,
+    /// Its whole path, m.
+    pub travelled_m: f64,
+    /// Pushed in strokes, rocking (else a smooth glide).
+    pub strokes: bool,
+}
+
+/// The plan of trip `index` (the same index, the same trip).
+///
+/// Half the trips glide smoothly along each leg; the other half are pushed in strokes of
+/// about 0.8 s, the board rocking by up to 10° and yawing by up to 5° with each, at up to
+/// about 1 rad/s (the lab's hand-pushed boards rocked at 0.2–0.4 rad/s). Each segment of
+/// host-sim starts and ends at rest, so a stroke does too.
+#[must_use]
+pub fn plan(index: u64) -> Plan {
+    let mut rng = ChaCha8Rng::seed_from_u64(index);
+    let start: [f64; 2] = [(); 2].map(|()| rng.random_range(-5.0..=5.0));
+    let length_m: f64 = rng.random_range(0.3..=1.83);
+    let leg_s: f64 = length_m / rng.random_range(0.2..=0.8);
+    let rounds = if rng.random_bool(0.5) { 1 } else { 3 };
+    let pause_s = if rng.random_bool(0.5) {
+        0.0
+    } else {
+        rng.random_range(0.5..=2.0)
+    };
+    let (strokes, rock_deg) = if rng.random_bool(0.5) {
+        (1, 0.0)
+    } else {
+        ((leg_s / 0.8).ceil().max(2.0) as u32, 10.0)
+    };
+    let mut lines = vec![
+        format!("start 0 0 0 attitude {:.2} {:.2} 0", start[0], start[1]),
+        format!("hold {:.2}", rng.random_range(2.0..=4.0)),
+    ];
+    for _ in 0..rounds {
+        for (from, to) in [(0.0, length_m), (length_m, 0.0)] {
+            for j in 1..=strokes {
+                let x = from + (to - from) * f64::from(j) / f64::from(strokes);
+                let [r, p, y] = if j == strokes {
+                    [0.0; 3]
+                } else {
+                    [rock_deg, rock_deg, 0.5 * rock_deg]
+                        .map(|max: f64| rng.random_range(-max..=max))
+                };
+                lines.push(format!(
+                    "move {x} 0 0 rotate {:.2} {:.2} {y:.2} in {:.3}",
+                    start[0] + r,
+                    start[1] + p,
+                    leg_s / f64::from(strokes)
+                ));
+            }
+            if pause_s > 0.0 && to > 0.0 {
+                lines.push(format!("hold {pause_s:.2}"));
+            }
+        }
+    }
+    lines.push(format!("hold {:.2}", rng.random_range(2.0..=4.0)));
+    Plan {
+        segments: lines.join("\n") + "\n",
+        stated_m: length_m,
+        travelled_m: 2.0 * length_m * f64::from(rounds),
+        strokes: strokes > 1,
+    }
+}
+
+/// One trip as recorded, with its truth.
+#[derive(Debug, Clone)]
+pub struct Trip {
+    /// The recording, scored like a lab trace.
+    pub lab: Lab,
+    /// The true state at every sample of the recording.
+    pub truth: Vec<TruthSample>,
+    /// What was planned.
+    pub plan: Plan,
+}
+
+/// Trip `index` recorded as `recording`, with datasheet sensor errors of part `index`.
+///
+/// # Panics
+/// Never for the segments [`plan`] writes (they always parse).
+#[must_use]
+pub fn trip(index: u64, recording: Recording) -> Trip {
+    let plan = plan(index);
+    let trajectory = parse_segments(&plan.segments)
+        .expect("generated segments parse")
+        .build();
+    let scenario = Scenario {
+        name: format!("trip{index}"),
+        trajectory,
+        truth: GroundTruth::default(),
+    };
+    let mut spec = SimSpec::new(scenario, index);
+    spec.mag = false;
+    if recording == Recording::Poll10 {
+        spec.config = ChipConfig {
+            accel_dlpf: Some(6),
+            gyro_dlpf: Some(6),
+            ..ChipConfig::default()
+        };
+    }
+    let out = simulate(&spec);
+    let (samples, truth) = match recording {
+        Recording::Fifo225 => (out.imu, out.truth),
+        Recording::Poll10 => {
+            let read = polled(&out.imu, 100_000_000);
+            (
+                read.iter().map(|&i| out.imu[i]).collect(),
+                read.iter().map(|&i| out.truth[i]).collect(),
+            )
+        }
+        Recording::GravityRestored => (restore_gravity(out.imu, 1_000_000_000), out.truth),
+    };
+    let rate_hz = if recording == Recording::Poll10 {
+        10.0
+    } else {
+        out.odr_hz
+    };
+    Trip {
+        lab: Lab {
+            name: format!("trip {index}"),
+            trace: Trace {
+                samples,
+                ..Trace::default()
+            },
+            rate_hz,
+            stated_m: plan.stated_m,
+            travelled_m: Some(plan.travelled_m),
+            dims: Dims::Three,
+        },
+        truth,
+        plan,
+    }
+}
+
+/// Which samples a poller reading every `period_ns` gets: the newest at each read (stamped
+/// with the sample's own time, as a recorder that reads the chip's clock would).
+fn polled(samples: &[ImuSample], period_ns: i64) -> Vec<usize> {
+    let mut read = Vec::new();
+    let mut next_ns = 0;
+    for (i, s) in samples.iter().enumerate() {
+        let newer = samples.get(i + 1).map_or(i64::MAX, |n| n.t_ns);
+        if s.t_ns <= next_ns && newer > next_ns {
+            read.push(i);
+            next_ns += period_ns;
+        }
+    }
+    read
+}
+/// The course recorder's treatment: the accelerometer's mean over the first `window_ns`
+/// subtracted from every sample (gravity and the start tilt with it), then `+g` on z.
+fn restore_gravity(mut samples: Vec<ImuSample>, window_ns: i64) -> Vec<ImuSample> {
+    let first: Vec<_> = samples.iter().take_while(|s| s.t_ns < window_ns).collect();
+    let mean =
+        [0, 1, 2].map(|i| first.iter().map(|s| s.accel_mps2[i]).sum::<f64>() / first.len() as f64);
+    let g = f64::from(fusion_core::noise::G_MPS2);
+    for s in &mut samples {
+        for (a, m) in s.accel_mps2.iter_mut().zip(mean) {
+            *a -= m;
+        }
+        s.accel_mps2[2] += g;
+    }
+    samples
+}

@@ -1,0 +1,113 @@
+//! The issue's real-trace targets on recordings beyond the lab's: 30 hand-pushed trips drawn
+//! at random on host-sim (`reckon_tests::trips`: random length, pace, pause, start tilt, half
+//! of them pushed in rocking strokes), each recorded the three ways the lab recorded. The
+//! default estimator must beat the seed preset by geometry error on at least 80% of them and
+//! bring the median back-at-start error under 10% of the distance travelled. Print the table
+//! with
+//!
+//! ```text
+//! cargo run --release -p reckon-tests --example dead_reckoning_trips
+//! ```
+
+use fusion_core::seed::SeedQ;
+use reckon::dead_reckoning::{Metrics, Options, run};
+use reckon_tests::lab::{default_with, geometry_error, median, seed};
+use reckon_tests::trips::{Recording, Trip, trip};
+
+const TRIPS: u64 = 30;
+
+fn metrics(trip: &Trip, options: &Options) -> Metrics {
+    run(&trip.lab.trace, Some(&trip.truth), options)
+        .unwrap()
+        .metrics
+}
+
+fn geometry(trip: &Trip, m: &Metrics) -> f64 {
+    geometry_error(
+        (m.back_at_start_error_m, m.peak_displacement_m),
+        trip.lab.stated_m,
+    )
+}
+
+fn targets(recording: Recording) {
+    let (mut wins, mut back_pct) = (0, Vec::new());
+    let (mut worst_fwd, mut worst_rts) = (Vec::new(), Vec::new());
+    for index in 0..TRIPS {
+        let trip = trip(index, recording);
+        let s = metrics(&trip, &seed(SeedQ::Code));
+        let d = metrics(&trip, &default_with(&trip.lab, false, |_| {}));
+        wins += usize::from(geometry(&trip, &d) < geometry(&trip, &s));
+        back_pct.push(100.0 * d.back_at_start_error_m / trip.plan.travelled_m);
+        if trip.plan.strokes {
+            let r = metrics(&trip, &default_with(&trip.lab, true, |_| {}));
+            worst_fwd.push(d.truth.unwrap().max_m);
+            worst_rts.push(r.truth.unwrap().max_m);
+        }
+    }
+    let median_pct = median(back_pct);
+    let (worst_fwd, worst_rts) = (median(worst_fwd), median(worst_rts));
+    println!(
+        "{}: default beats seed on {wins}/{TRIPS}, median back-at-start {median_pct:.1}% of the \
+         distance travelled; pushed in strokes, median worst error {:.1} cm forward, {:.1} cm \
+         smoothed",
+        recording.label(),
+        100.0 * worst_fwd,
+        100.0 * worst_rts
+    );
+    assert!(
+        5 * wins >= 4 * TRIPS as usize,
+        "beats seed on {wins}/{TRIPS}"
+    );
+    assert!(median_pct < 10.0, "median {median_pct:.1}%");
+    // The smoother is what repairs a trip pushed in rocking strokes (see the README).
+    assert!(worst_rts < 0.5 * worst_fwd, "{worst_rts} vs {worst_fwd}");
+}
+
+#[test]
+fn trips_recorded_through_the_fifo_at_225_hz() {
+    targets(Recording::Fifo225);
+}
+
+#[test]
+fn trips_polled_at_10_hz() {
+    targets(Recording::Poll10);
+}
+
+#[test]
+fn trips_with_gravity_restored() {
+    targets(Recording::GravityRestored);
+}
+
+/// The generator's trips are what the table says: each goes its stated distance and comes
+/// back (by the truth), half are pushed in strokes, the poll reads every 0.1 s, and the
+/// restored recording reads `+g` on z, on average, over its first second.
+#[test]
+fn the_trips_are_what_they_claim() {
+    let mut strokes = 0;
+    for index in 0..TRIPS {
+        let t = trip(index, Recording::Fifo225);
+        let peak = t
+            .truth
+            .iter()
+            .map(|s| s.position_m[0].hypot(s.position_m[1]))
+            .fold(0.0, f64::max);
+        let end = t.truth.last().unwrap().position_m;
+        assert!((peak - t.lab.stated_m).abs() < 1e-6, "trip {index}: {peak}");
+        assert!(end.iter().all(|p| p.abs() < 1e-9), "trip {index}: {end:?}");
+        strokes += usize::from(t.plan.strokes);
+        let polled = trip(index, Recording::Poll10).lab.trace.samples;
+        let dt_s = (polled[1].t_ns - polled[0].t_ns) as f64 * 1e-9;
+        assert!((dt_s - 0.1).abs() < 0.005, "trip {index}: {dt_s} s");
+        let restored = trip(index, Recording::GravityRestored).lab.trace.samples;
+        let first: Vec<_> = restored.iter().filter(|s| s.t_ns < 1_000_000_000).collect();
+        let z = first.iter().map(|s| s.accel_mps2[2]).sum::<f64>() / first.len() as f64;
+        assert!(
+            (z - f64::from(fusion_core::noise::G_MPS2)).abs() < 1e-9,
+            "trip {index}: {z}"
+        );
+    }
+    assert!(
+        (10..=20).contains(&strokes),
+        "{strokes} of {TRIPS} in strokes"
+    );
+}
