@@ -123,7 +123,7 @@ mod settings;
 pub use attitude::{Attitude, LevelledGyro, Planar};
 pub use body_bias::{BodyBias, BodyBiasNoise};
 pub use estimate::{Estimate, EstimatorError, Status, Step};
-pub use settings::{DeadReckoningSettings, Dims};
+pub use settings::{CALIBRATED_BODY_BIAS_SIGMA_MPS2, DeadReckoningSettings, Dims};
 
 use settings::max3;
 
@@ -210,6 +210,10 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     /// Time (ns) and position (m, ENU) of the latest zero-velocity update.
     last_rest: Option<(i64, Vector3<f32>)>,
     body_bias: BodyBias,
+    /// The gyro's rotation since the tilt was last levelled (the integral of the rate), rad.
+    turned_rad: Vector3<f32>,
+    /// The ENU bias variances when the tilt was last levelled, (m/s²)².
+    levelled_bias_var: [f32; 3],
 }
 
 /// `F` of the `[p, v, b]` model for one step of `dt_s`.
@@ -278,6 +282,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             relearned_seen: 0,
             last_rest: None,
             body_bias: BodyBias::new(settings.body_bias_sigma_mps2).expect("finite settings"),
+            turned_rad: Vector3::zeros(),
+            levelled_bias_var: [0.0; 3],
         }
     }
 
@@ -616,6 +622,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             kf.reset(x, p)?;
         }
         self.axes = axes;
+        self.turned_rad = Vector3::zeros();
+        self.levelled_bias_var = [self.settings.initial_bias_variance(); 3];
         self.disagreement = None;
         self.relevels += 1;
         self.a_nav_prev = self.nav_accel(accel_mps2);
@@ -631,17 +639,43 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     }
 
     /// Bias random-walk densities per ENU axis for a step turning at `w` rad/s: rotation turns
-    /// the gyro's scale and cross-axis errors into tilt error, which leaks gravity.
-    fn bias_walk(&self, w: [f32; 3], dw_rad_s: f32, dt_s: f32) -> [f32; 3] {
-        let rot = crate::noise::G_MPS2
-            * self.settings.gyro_scale_error
-            * Vector3::from(w).norm()
-            * libm::sqrtf(TILT_ERROR_MEMORY_S);
+    /// the gyro's scale and cross-axis errors into tilt error, which leaks gravity, and moves
+    /// the accelerometer's unknown body-frame bias into new ENU directions.
+    ///
+    /// Both are fixed errors, so what they can add since the tilt was last levelled depends on
+    /// the net rotation since then, not on how much the board has turned back and forth: at
+    /// most `(g·ε)² + σ_body²` times its square. While the board turns (its rate over the
+    /// detector's) and is not unaccelerated, the walk is held under that bound; a board
+    /// rocked in the hand would otherwise grow a bias variance that lets its pushes move the
+    /// bias and the position.
+    fn bias_walk(&mut self, w: [f32; 3], dw_rad_s: f32, dt_s: f32, levelled: bool) -> [f32; 3] {
+        if levelled {
+            self.turned_rad = Vector3::zeros();
+            self.levelled_bias_var = [0, 1, 2].map(|i| self.axes[i].covariance()[(2, 2)]);
+        }
+        self.turned_rad += Vector3::from(w) * dt_s;
+        let rate = Vector3::from(w).norm();
+        let ge = crate::noise::G_MPS2 * self.settings.gyro_scale_error;
+        let rot = ge * rate * libm::sqrtf(TILT_ERROR_MEMORY_S);
+        let body_var = if self.settings.body_bias_sigma_mps2 > 0.0 {
+            self.body_bias.covariance().trace() / 3.0
+        } else {
+            0.0
+        };
+        let bound = (ge * ge + body_var) * self.turned_rad.norm_squared();
+        // Only while it moves: at rest the bias is measured, and the walk is what lets the
+        // velocity's doubt grow until a stop after drift is accepted.
+        let turning = rate > self.settings.zupt.gyro_rad_s && !levelled;
         let alias = crate::noise::G_MPS2 * self.settings.unresolved_rotation * dw_rad_s;
-        let extra = rot * rot + alias * alias * dt_s;
-        self.settings
-            .bias_random_walk()
-            .map(|k| libm::sqrtf(k * k + extra))
+        let k = self.settings.bias_random_walk();
+        [0, 1, 2].map(|i| {
+            let mut rot2 = rot * rot;
+            if turning {
+                let room = self.levelled_bias_var[i] + bound - self.axes[i].covariance()[(2, 2)];
+                rot2 = rot2.min(room.max(0.0) / dt_s.max(1e-6));
+            }
+            libm::sqrtf(k[i] * k[i] + rot2 + alias * alias * dt_s)
+        })
     }
 
     fn navigate(
@@ -722,7 +756,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         let f = transition(dt_s);
         let b = Vector3::new(0.5 * dt_s * dt_s, dt_s, 0.0);
         let n_a = self.settings.accel_density();
-        let k_b = self.bias_walk(w, dw.norm(), dt_s);
+        let k_b = self.bias_walk(w, dw.norm(), dt_s, unaccelerated);
         // Q = N_a²·(white-acceleration part) + K²·(bias-walk part), the parts shared by the
         // three axes (process_noise::position_velocity_bias, split).
         let q_accel = process_noise::white_noise_acceleration(dt_s, n_a);

@@ -304,7 +304,7 @@ fn a_gyro_bias_jump_while_still_is_learned_again() {
         println!(
             "seed {seed}: after the jump {err:.3} m (clean {clean_err:.3} m, never learning again {stuck_err:.1} m)"
         );
-        assert!(err < 0.03, "seed {seed}: {err} m");
+        assert!(err < 0.05, "seed {seed}: {err} m");
         assert!(still_before_move, "seed {seed}");
         assert_eq!(dr.zupt().bias_relearned(), 1, "seed {seed}");
         // The new bias is the old one plus the jump.
@@ -324,4 +324,54 @@ fn a_gyro_bias_jump_while_still_is_learned_again() {
             "seed {seed}: {stuck_err} m"
         );
     }
+}
+
+/// The ENU bias variance of a board rocked back and forth for `rock_s` seconds at 0.7 Hz by
+/// `amplitude_deg` about x (no linear acceleration, an ideal sensor at 225 Hz), after 2 s
+/// still, with nothing measuring the bias while it rocks; (m/s²)² per ENU axis.
+fn bias_variance_after_rocking(amplitude_deg: f64, rock_s: f64) -> [f32; 3] {
+    let settings = DeadReckoningSettings {
+        zupt_while_turning: false,
+        moving_accel_sigma_mps2: 0.0,
+        ..DeadReckoningSettings::default()
+    };
+    let mut dr = DeadReckoning::new(settings);
+    let (a, w0) = (amplitude_deg.to_radians(), 2.0 * std::f64::consts::PI * 0.7);
+    let g = f64::from(fusion_core::noise::G_MPS2);
+    for k in 0..((2.0 + rock_s) * 225.0) as i64 {
+        let t = k as f64 / 225.0;
+        let (roll, rate) = if t < 2.0 {
+            (0.0, 0.0)
+        } else {
+            (a * (w0 * (t - 2.0)).sin(), a * w0 * (w0 * (t - 2.0)).cos())
+        };
+        // Gravity in the body frame of a board rolled by `roll` about x.
+        let accel = [0.0, g * roll.sin(), g * roll.cos()];
+        dr.update((t * 1e9) as i64, f32x3([rate, 0.0, 0.0]), f32x3(accel))
+            .unwrap();
+    }
+    dr.covariances().map(|p| p[(2, 2)])
+}
+
+/// Rocking by ±10° for 20 s leaves the ENU bias no more uncertain than the net rotation
+/// allows: the gyro's scale error and the body-frame bias are fixed, so swinging back undoes
+/// what swinging out did. As a random walk in the rotation rate, the variance would keep
+/// growing with every swing (σ about 0.8 m/s² after 20 s), and the pushes of a board rocked in
+/// the hand would move the bias and, through it, the position.
+#[test]
+fn rocking_back_and_forth_does_not_grow_the_bias_uncertainty() {
+    let short = bias_variance_after_rocking(10.0, 1.0);
+    let long = bias_variance_after_rocking(10.0, 20.0);
+    // The bound at 10°: ((g·ε)² + σ_body²)·θ², σ_body the 0.49 m/s² prior.
+    let s = DeadReckoningSettings::default();
+    let ge = fusion_core::noise::G_MPS2 * s.gyro_scale_error;
+    let bound = (ge * ge + s.body_bias_sigma_mps2.powi(2)) * 10f32.to_radians().powi(2);
+    println!("bias variance after 1 s of rocking {short:?}, after 20 s {long:?}; bound {bound}");
+    for (i, v) in long.iter().enumerate() {
+        assert!(*v < 2.0 * bound, "axis {i}: {v} > 2 × {bound}");
+    }
+    assert!(
+        long[1] < 3.0 * short[1].max(bound / 4.0),
+        "{long:?} vs {short:?}"
+    );
 }

@@ -1,5 +1,6 @@
 //! The seed preset and the default estimator on hand-pushed trips drawn at random on host-sim
-//! (`reckon_tests::trips`), recorded three ways: recordings beyond the lab's shared ones.
+//! (`reckon_tests::trips`), recorded the three ways the lab recorded and once calibrated:
+//! recordings beyond the lab's shared ones.
 //!
 //! ```text
 //! cargo run --release -p reckon-tests --example dead_reckoning_trips [N]   # N trips, default 30
@@ -14,7 +15,7 @@
 use anyhow::Result;
 use fusion_core::seed::SeedQ;
 use reckon::dead_reckoning::{Options, run};
-use reckon_tests::lab::{default_with, geometry_error, median, seed};
+use reckon_tests::lab::{geometry_error, median, seed};
 use reckon_tests::trips::{Recording, Trip, plan, trip};
 
 /// One estimator on one trip: (back-at-start %, |peak error| %, worst error cm, geometry m).
@@ -46,8 +47,8 @@ fn main() -> Result<()> {
         for index in 0..n {
             let trip = trip(index, recording);
             let s = score(&trip, &seed(SeedQ::Code))?;
-            let d = score(&trip, &default_with(&trip.lab, false, |_| {}))?;
-            let r = score(&trip, &default_with(&trip.lab, true, |_| {}))?;
+            let d = score(&trip, &trip.default_options(false))?;
+            let r = score(&trip, &trip.default_options(true))?;
             rows.push((trip.plan.strokes, [s, d, r]));
         }
         for (kind, pick) in [

@@ -5,20 +5,24 @@
 //! A trip is a there-and-back (once or three times) of a random length and pace along body x,
 //! starting from a random tilt of a few degrees (a board on a bench), tilting and yawing by a
 //! few degrees while it moves (a hand), with or without a pause at the far end. Each trip is
-//! recorded three ways ([`Recording`]): through the FIFO at 225 Hz, polled at 10 Hz behind
-//! the 5.7 Hz low-pass (the lab's 10 Hz traces), and at 225 Hz with the course recorder's
-//! start-up mean subtracted and gravity put back on z (its "gravity restored" traces).
+//! recorded four ways ([`Recording`]): through the FIFO at 225 Hz, polled at 10 Hz behind
+//! the 5.7 Hz low-pass (the lab's 10 Hz traces), at 225 Hz with the course recorder's
+//! start-up mean subtracted and gravity put back on z (its "gravity restored" traces), and
+//! at 225 Hz with the accelerometer calibrated.
 //! Motion is the simulator's smooth ramps: no tremor and no jolts, which real hands add.
 
 use fusion_core::dead_reckoning::Dims;
 use host_sim::config::ChipConfig;
 use host_sim::quick::{SimSpec, simulate};
 use host_sim::scenario::{Scenario, parse_segments};
+use host_sim::sensor::PartErrors;
 use host_sim::trace::{GroundTruth, ImuSample, Trace, TruthSample};
 use rand::{Rng as _, SeedableRng as _};
 use rand_chacha::ChaCha8Rng;
 
-use crate::lab::Lab;
+use reckon::dead_reckoning::Options;
+
+use crate::lab::{Lab, default_with};
 
 /// How a trip was recorded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,11 +34,20 @@ pub enum Recording {
     Poll10,
     /// 225 Hz with the mean of the first second subtracted and `+g` added on z.
     GravityRestored,
+    /// 225 Hz corrected by the part's own accelerometer bias and scale, what a six-position
+    /// calibration finds (`reckon calibrate accel` gets within 2 mm/s² of them on host-sim);
+    /// the cross-axis coupling stays.
+    Calibrated,
 }
 
 impl Recording {
     /// All three.
-    pub const ALL: [Self; 3] = [Self::Fifo225, Self::Poll10, Self::GravityRestored];
+    pub const ALL: [Self; 4] = [
+        Self::Fifo225,
+        Self::Poll10,
+        Self::GravityRestored,
+        Self::Calibrated,
+    ];
 
     /// A short label for tables.
     #[must_use]
@@ -43,6 +56,7 @@ impl Recording {
             Self::Fifo225 => "FIFO 225 Hz",
             Self::Poll10 => "poll 10 Hz",
             Self::GravityRestored => "225 Hz, gravity restored",
+            Self::Calibrated => "225 Hz, calibrated",
         }
     }
 }
@@ -127,6 +141,8 @@ pub struct Trip {
     pub truth: Vec<TruthSample>,
     /// What was planned.
     pub plan: Plan,
+    /// How it was recorded.
+    pub recording: Recording,
 }
 
 /// Trip `index` recorded as `recording`, with datasheet sensor errors of part `index`.
@@ -164,6 +180,7 @@ pub fn trip(index: u64, recording: Recording) -> Trip {
             )
         }
         Recording::GravityRestored => (restore_gravity(out.imu, 1_000_000_000), out.truth),
+        Recording::Calibrated => (calibrate(out.imu, &out.part), out.truth),
     };
     let rate_hz = if recording == Recording::Poll10 {
         10.0
@@ -184,6 +201,21 @@ pub fn trip(index: u64, recording: Recording) -> Trip {
         },
         truth,
         plan,
+        recording,
+    }
+}
+
+impl Trip {
+    /// The default estimator for this trip (told that the accelerometer is calibrated when it
+    /// is, as `reckon replay --accel-cal` does).
+    #[must_use]
+    pub fn default_options(&self, smooth: bool) -> Options {
+        let calibrated = self.recording == Recording::Calibrated;
+        default_with(&self.lab, smooth, |s| {
+            if calibrated {
+                *s = s.with_calibrated_accel();
+            }
+        })
     }
 }
 
@@ -201,6 +233,17 @@ fn polled(samples: &[ImuSample], period_ns: i64) -> Vec<usize> {
     }
     read
 }
+/// `samples` corrected by `part`'s turn-on accelerometer bias and scale (the diagonal of its
+/// matrix).
+fn calibrate(mut samples: Vec<ImuSample>, part: &PartErrors) -> Vec<ImuSample> {
+    for s in &mut samples {
+        for (i, a) in s.accel_mps2.iter_mut().enumerate() {
+            *a = (*a - part.accel_bias_mps2[i]) / part.accel_matrix[i][i];
+        }
+    }
+    samples
+}
+
 /// The course recorder's treatment: the accelerometer's mean over the first `window_ns`
 /// subtracted from every sample (gravity and the start tilt with it), then `+g` on z.
 fn restore_gravity(mut samples: Vec<ImuSample>, window_ns: i64) -> Vec<ImuSample> {

@@ -1,6 +1,7 @@
 //! The real-trace targets on recordings beyond the lab's: 30 hand-pushed trips drawn
 //! at random on host-sim (`reckon_tests::trips`: random length, pace, pause, start tilt, half
-//! of them pushed in rocking strokes), each recorded the three ways the lab recorded. The
+//! of them pushed in rocking strokes), each recorded the three ways the lab recorded and once
+//! with the accelerometer calibrated. The
 //! default estimator must beat the seed preset by geometry error on at least 80% of them and
 //! bring the median back-at-start error under 10% of the distance travelled. Print the table
 //! with
@@ -11,7 +12,7 @@
 
 use fusion_core::seed::SeedQ;
 use reckon::dead_reckoning::{Metrics, Options, run};
-use reckon_tests::lab::{default_with, geometry_error, median, seed};
+use reckon_tests::lab::{geometry_error, median, seed};
 use reckon_tests::trips::{Recording, Trip, trip};
 
 const TRIPS: u64 = 30;
@@ -29,17 +30,17 @@ fn geometry(trip: &Trip, m: &Metrics) -> f64 {
     )
 }
 
-fn targets(recording: Recording) {
+fn targets(recording: Recording, worst_forward_below_m: f64) {
     let (mut wins, mut back_pct) = (0, Vec::new());
     let (mut worst_fwd, mut worst_rts) = (Vec::new(), Vec::new());
     for index in 0..TRIPS {
         let trip = trip(index, recording);
         let s = metrics(&trip, &seed(SeedQ::Code));
-        let d = metrics(&trip, &default_with(&trip.lab, false, |_| {}));
+        let d = metrics(&trip, &trip.default_options(false));
         wins += usize::from(geometry(&trip, &d) < geometry(&trip, &s));
         back_pct.push(100.0 * d.back_at_start_error_m / trip.plan.travelled_m);
         if trip.plan.strokes {
-            let r = metrics(&trip, &default_with(&trip.lab, true, |_| {}));
+            let r = metrics(&trip, &trip.default_options(true));
             worst_fwd.push(d.truth.unwrap().max_m);
             worst_rts.push(r.truth.unwrap().max_m);
         }
@@ -59,23 +60,35 @@ fn targets(recording: Recording) {
         "beats seed on {wins}/{TRIPS}"
     );
     assert!(median_pct < 10.0, "median {median_pct:.1}%");
-    // The smoother is what repairs a trip pushed in rocking strokes (see the README).
+    // Forward, a trip pushed in rocking strokes strays along the way (a median of 1.4 m when
+    // the bias uncertainty grew with every swing; see the README); the smoother repairs it.
+    assert!(
+        worst_fwd < worst_forward_below_m,
+        "{worst_fwd} m ≥ {worst_forward_below_m} m"
+    );
     assert!(worst_rts < 0.5 * worst_fwd, "{worst_rts} vs {worst_fwd}");
 }
 
 #[test]
 fn trips_recorded_through_the_fifo_at_225_hz() {
-    targets(Recording::Fifo225);
+    targets(Recording::Fifo225, 1.0);
 }
 
 #[test]
 fn trips_polled_at_10_hz() {
-    targets(Recording::Poll10);
+    targets(Recording::Poll10, 1.1);
 }
 
 #[test]
 fn trips_with_gravity_restored() {
-    targets(Recording::GravityRestored);
+    targets(Recording::GravityRestored, 1.0);
+}
+
+/// Calibrated, the estimator knows the body-frame bias to 0.1 m/s², not the datasheet's
+/// 0.49, and a rocked trip strays a third as far.
+#[test]
+fn trips_with_a_calibrated_accelerometer() {
+    targets(Recording::Calibrated, 0.4);
 }
 
 /// The generator's trips are what the table says: each goes its stated distance and comes

@@ -100,6 +100,29 @@ pub fn options(dims: u8, model: Model, smooth: bool) -> Options {
     }
 }
 
+/// The estimator options for these arguments: [`options`], with the default estimator told
+/// that the accelerometer is calibrated (`--accel-cal`) and tuned from `--noise`.
+///
+/// # Errors
+/// `--noise` with the seed preset, or an Allan JSON that cannot be read.
+fn estimator_options(args: &ReplayArgs) -> anyhow::Result<Options> {
+    let mut opts = options(args.dims, args.model, args.smooth);
+    if args.accel_cal.is_some()
+        && let Estimator::Default(s) = &mut opts.estimator
+    {
+        *s = s.with_calibrated_accel();
+    }
+    if let Some(path) = &args.noise {
+        let Estimator::Default(s) = &mut opts.estimator else {
+            anyhow::bail!(
+                "--noise tunes the default estimator; the seed preset keeps the lab's Q and R"
+            );
+        };
+        s.noise = AllanJson::read_imu_noise(path)?;
+    }
+    Ok(opts)
+}
+
 /// A replay: estimates per row and their score.
 #[derive(Debug, Clone)]
 pub struct Replay {
@@ -386,16 +409,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     } else {
         None
     };
-    let mut opts = options(args.dims, args.model, args.smooth);
-    if let Some(path) = &args.noise {
-        let Estimator::Default(s) = &mut opts.estimator else {
-            anyhow::bail!(
-                "--noise tunes the default estimator; the seed preset keeps the lab's Q and R"
-            );
-        };
-        s.noise = AllanJson::read_imu_noise(path)?;
-    }
-    let r = replay(&trace, truth, &opts)?;
+    let r = replay(&trace, truth, &estimator_options(args)?)?;
     let dir = args.out.clone().unwrap_or_else(|| {
         let mut d = args.trace.with_extension("").into_os_string();
         d.push("-replay");
@@ -447,4 +461,43 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
         eprintln!("reckon: wrote {}", w.display());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+    use fusion_core::dead_reckoning::{CALIBRATED_BODY_BIAS_SIGMA_MPS2, DeadReckoningSettings};
+
+    #[derive(Parser)]
+    struct Wrap {
+        #[command(flatten)]
+        replay: ReplayArgs,
+    }
+
+    fn body_bias_sigma(flags: &[&str]) -> f32 {
+        let all = ["replay", "walk.csv"]
+            .into_iter()
+            .chain(flags.iter().copied());
+        match estimator_options(&Wrap::parse_from(all).replay)
+            .unwrap()
+            .estimator
+        {
+            Estimator::Default(s) => s.body_bias_sigma_mps2,
+            Estimator::Seed(_) => panic!("the default estimator"),
+        }
+    }
+
+    /// A calibrated accelerometer's body-frame bias is known to the calibration's accuracy,
+    /// not to the datasheet's offset.
+    #[test]
+    fn accel_cal_tells_the_estimator_its_bias_is_known() {
+        let datasheet = DeadReckoningSettings::default().body_bias_sigma_mps2;
+        assert_eq!(body_bias_sigma(&[]), datasheet);
+        assert_eq!(
+            body_bias_sigma(&["--accel-cal", "six.accelcal.json"]),
+            CALIBRATED_BODY_BIAS_SIGMA_MPS2
+        );
+        assert!(CALIBRATED_BODY_BIAS_SIGMA_MPS2 < datasheet);
+    }
 }

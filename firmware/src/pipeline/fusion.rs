@@ -28,6 +28,20 @@ pub struct FusionSettings {
     pub noise: ImuNoise,
 }
 
+impl FusionSettings {
+    /// The dead-reckoning settings these give: tuned from `noise`, and told that the
+    /// accelerometer's body-frame bias is known when it is calibrated.
+    #[must_use]
+    pub fn dead_reckoning(&self) -> DeadReckoningSettings {
+        let s = DeadReckoningSettings::with_noise(self.noise);
+        if self.accel.is_some() {
+            s.with_calibrated_accel()
+        } else {
+            s
+        }
+    }
+}
+
 /// How the magnetometer is used for heading.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct MagSettings {
@@ -96,7 +110,7 @@ impl Fusion {
         Self {
             ahrs: Ahrs::new(MagSettings::ahrs_settings(settings.mag.as_ref())),
             settings,
-            dr: DeadReckoning::new(DeadReckoningSettings::with_noise(settings.noise)),
+            dr: DeadReckoning::new(settings.dead_reckoning()),
             refused: 0,
             seeded: false,
             bias_relearned: 0,
@@ -256,7 +270,7 @@ impl Fusion {
             self.latest.yaw_deg.to_radians()
         };
         self.ahrs = Ahrs::new(*self.ahrs.settings());
-        self.dr = DeadReckoning::new(DeadReckoningSettings::with_noise(self.settings.noise));
+        self.dr = DeadReckoning::new(self.settings.dead_reckoning());
         self.seeded = false;
         self.bias_relearned = 0;
         self.last_t_ns = None;
@@ -353,6 +367,24 @@ mod tests {
             simulated: true,
             noise: ImuNoise::DATASHEET,
         })
+    }
+
+    /// `reckon run --accel-cal` tells the dead reckoning that the body-frame bias is known.
+    #[test]
+    fn a_calibrated_accelerometer_is_told_to_the_dead_reckoning() {
+        let plain = fusion().settings;
+        let calibrated = FusionSettings {
+            accel: Some(AccelCalibration::default()),
+            ..plain
+        };
+        assert_eq!(
+            plain.dead_reckoning().body_bias_sigma_mps2,
+            DeadReckoningSettings::default().body_bias_sigma_mps2
+        );
+        assert_eq!(
+            calibrated.dead_reckoning().body_bias_sigma_mps2,
+            fusion_core::dead_reckoning::CALIBRATED_BODY_BIAS_SIGMA_MPS2
+        );
     }
 
     /// Sample `i` at 225 Hz of `gyro_rad_s` and `accel_mps2`, with a little deterministic

@@ -123,6 +123,11 @@ impl Default for DeadReckoningSettings {
     }
 }
 
+/// What a six-position calibration leaves of the accelerometer's body-frame bias, m/s²: its
+/// own error (under 2 mm/s² on host-sim), the cross-axis coupling it does not model (±2% of
+/// g, 0.07 m/s² typical) and the offset's drift of 0.8 mg/°C over a few degrees.
+pub const CALIBRATED_BODY_BIAS_SIGMA_MPS2: f32 = 0.1;
+
 impl DeadReckoningSettings {
     /// The default settings with noise parameters `noise` (e.g. from `reckon allan --json`).
     #[must_use]
@@ -130,6 +135,17 @@ impl DeadReckoningSettings {
         Self {
             noise,
             ..Self::default()
+        }
+    }
+
+    /// These settings for an accelerometer corrected by a six-position calibration
+    /// (`reckon calibrate accel`): the body-frame bias left is
+    /// [`CALIBRATED_BODY_BIAS_SIGMA_MPS2`], not the datasheet's board-level offset.
+    #[must_use]
+    pub fn with_calibrated_accel(self) -> Self {
+        Self {
+            body_bias_sigma_mps2: CALIBRATED_BODY_BIAS_SIGMA_MPS2,
+            ..self
         }
     }
 
