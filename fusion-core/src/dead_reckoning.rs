@@ -473,6 +473,9 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         for kf in &mut self.axes {
             *kf = KalmanFilter::new(Vector3::zeros(), p0).expect("finite settings");
         }
+        // Levelled just now, whether or not the board was still.
+        self.turned_rad = Vector3::zeros();
+        self.levelled_bias_var = [self.settings.initial_bias_variance(); 3];
         self.a_nav_prev = self.nav_accel(accel_mps2);
         self.navigating = true;
         let q = self.attitude.q_nb();
