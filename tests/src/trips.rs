@@ -41,7 +41,7 @@ pub enum Recording {
 }
 
 impl Recording {
-    /// All three.
+    /// All four, in table order.
     pub const ALL: [Self; 4] = [
         Self::Fifo225,
         Self::Poll10,
