@@ -474,8 +474,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             *kf = KalmanFilter::new(Vector3::zeros(), p0).expect("finite settings");
         }
         // Levelled just now, whether or not the board was still.
-        self.turned_rad = Vector3::zeros();
-        self.levelled_bias_var = [self.settings.initial_bias_variance(); 3];
+        self.mark_levelled();
         self.a_nav_prev = self.nav_accel(accel_mps2);
         self.navigating = true;
         let q = self.attitude.q_nb();
@@ -625,8 +624,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             kf.reset(x, p)?;
         }
         self.axes = axes;
-        self.turned_rad = Vector3::zeros();
-        self.levelled_bias_var = [self.settings.initial_bias_variance(); 3];
+        self.mark_levelled();
         self.disagreement = None;
         self.relevels += 1;
         self.a_nav_prev = self.nav_accel(accel_mps2);
@@ -641,6 +639,13 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         crate::noise::G_MPS2 * Vector3::from(w).norm() * dt_s < self.settings.moving_accel_mps2
     }
 
+    /// The tilt has just been levelled: the rotation the rocking bound counts starts again
+    /// from here, and from the ENU bias variances the filters hold now.
+    fn mark_levelled(&mut self) {
+        self.turned_rad = Vector3::zeros();
+        self.levelled_bias_var = [0, 1, 2].map(|i| self.axes[i].covariance()[(2, 2)]);
+    }
+
     /// Bias random-walk densities per ENU axis for a step turning at `w` rad/s: rotation turns
     /// the gyro's scale and cross-axis errors into tilt error, which leaks gravity, and moves
     /// the accelerometer's unknown body-frame bias into new ENU directions.
@@ -651,12 +656,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     /// detector's) and is not unaccelerated, the walk is held under that bound; a board
     /// rocked in the hand would otherwise grow a bias variance that lets its pushes move the
     /// bias and the position.
-    fn bias_walk(&mut self, w: [f32; 3], dw_rad_s: f32, dt_s: f32, levelled: bool) -> [f32; 3] {
-        if levelled {
-            self.turned_rad = Vector3::zeros();
-            self.levelled_bias_var = [0, 1, 2].map(|i| self.axes[i].covariance()[(2, 2)]);
-        }
-        self.turned_rad += Vector3::from(w) * dt_s;
+    fn bias_walk(&self, w: [f32; 3], dw_rad_s: f32, dt_s: f32, levelled: bool) -> [f32; 3] {
         let rate = Vector3::from(w).norm();
         let ge = crate::noise::G_MPS2 * self.settings.gyro_scale_error;
         let rot = ge * rate * libm::sqrtf(TILT_ERROR_MEMORY_S);
@@ -759,6 +759,10 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         let f = transition(dt_s);
         let b = Vector3::new(0.5 * dt_s * dt_s, dt_s, 0.0);
         let n_a = self.settings.accel_density();
+        if unaccelerated {
+            self.mark_levelled();
+        }
+        self.turned_rad += Vector3::from(w) * dt_s;
         let k_b = self.bias_walk(w, dw.norm(), dt_s, unaccelerated);
         // Q = N_a²·(white-acceleration part) + K²·(bias-walk part), the parts shared by the
         // three axes (process_noise::position_velocity_bias, split).
