@@ -14,20 +14,19 @@
 
 use anyhow::Result;
 use fusion_core::seed::SeedQ;
-use reckon::dead_reckoning::{Options, run};
-use reckon_tests::lab::{geometry_error, median, seed};
+use reckon::dead_reckoning::Options;
+use reckon_tests::lab::{median, seed};
 use reckon_tests::trips::{Recording, Trip, plan, trip};
 
 /// One estimator on one trip: (back-at-start %, |peak error| %, worst error cm, geometry m).
 fn score(trip: &Trip, options: &Options) -> Result<[f64; 4]> {
-    let m = run(&trip.lab.trace, Some(&trip.truth), options)?.metrics;
-    let truth = m.truth.unwrap_or_default();
+    let m = trip.score(options)?;
     let stated = trip.lab.stated_m;
     Ok([
         100.0 * m.back_at_start_error_m / trip.plan.travelled_m,
         100.0 * (m.peak_displacement_m - stated).abs() / stated,
-        100.0 * truth.max_m,
-        geometry_error((m.back_at_start_error_m, m.peak_displacement_m), stated),
+        100.0 * m.truth.unwrap_or_default().max_m,
+        trip.geometry_error(&m),
     ])
 }
 

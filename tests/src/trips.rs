@@ -20,9 +20,9 @@ use host_sim::trace::{GroundTruth, ImuSample, Trace, TruthSample};
 use rand::{Rng as _, SeedableRng as _};
 use rand_chacha::ChaCha8Rng;
 
-use reckon::dead_reckoning::Options;
+use reckon::dead_reckoning::{Metrics, Options, RunError, run};
 
-use crate::lab::{Lab, default_with};
+use crate::lab::{Lab, default_with, geometry_error};
 
 /// How a trip was recorded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -206,6 +206,23 @@ pub fn trip(index: u64, recording: Recording) -> Trip {
 }
 
 impl Trip {
+    /// `options` run over the recording and scored against its truth.
+    ///
+    /// # Errors
+    /// A sample the estimator refuses.
+    pub fn score(&self, options: &Options) -> Result<Metrics, RunError> {
+        Ok(run(&self.lab.trace, Some(&self.truth), options)?.metrics)
+    }
+
+    /// The geometry error of a score ([`geometry_error`]), m.
+    #[must_use]
+    pub fn geometry_error(&self, m: &Metrics) -> f64 {
+        geometry_error(
+            (m.back_at_start_error_m, m.peak_displacement_m),
+            self.lab.stated_m,
+        )
+    }
+
     /// The default estimator for this trip (told that the accelerometer is calibrated when it
     /// is, as `reckon replay --accel-cal` does).
     #[must_use]

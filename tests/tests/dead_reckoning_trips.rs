@@ -11,36 +11,22 @@
 //! ```
 
 use fusion_core::seed::SeedQ;
-use reckon::dead_reckoning::{Metrics, Options, run};
-use reckon_tests::lab::{geometry_error, median, seed};
-use reckon_tests::trips::{Recording, Trip, trip};
+use reckon_tests::lab::{median, seed};
+use reckon_tests::trips::{Recording, trip};
 
 const TRIPS: u64 = 30;
-
-fn metrics(trip: &Trip, options: &Options) -> Metrics {
-    run(&trip.lab.trace, Some(&trip.truth), options)
-        .unwrap()
-        .metrics
-}
-
-fn geometry(trip: &Trip, m: &Metrics) -> f64 {
-    geometry_error(
-        (m.back_at_start_error_m, m.peak_displacement_m),
-        trip.lab.stated_m,
-    )
-}
 
 fn targets(recording: Recording, worst_forward_below_m: f64) {
     let (mut wins, mut back_pct) = (0, Vec::new());
     let (mut worst_fwd, mut worst_rts) = (Vec::new(), Vec::new());
     for index in 0..TRIPS {
         let trip = trip(index, recording);
-        let s = metrics(&trip, &seed(SeedQ::Code));
-        let d = metrics(&trip, &trip.default_options(false));
-        wins += usize::from(geometry(&trip, &d) < geometry(&trip, &s));
+        let s = trip.score(&seed(SeedQ::Code)).unwrap();
+        let d = trip.score(&trip.default_options(false)).unwrap();
+        wins += usize::from(trip.geometry_error(&d) < trip.geometry_error(&s));
         back_pct.push(100.0 * d.back_at_start_error_m / trip.plan.travelled_m);
         if trip.plan.strokes {
-            let r = metrics(&trip, &trip.default_options(true));
+            let r = trip.score(&trip.default_options(true)).unwrap();
             worst_fwd.push(d.truth.unwrap().max_m);
             worst_rts.push(r.truth.unwrap().max_m);
         }
