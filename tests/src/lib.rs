@@ -1,7 +1,7 @@
 //! Workspace-level integration tests for reckon live in `tests/`; this library only holds
 //! helpers they (and the examples beside them) share.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 pub mod lab;
 pub mod trips;
@@ -26,6 +26,24 @@ pub fn reckon(args: &[&str]) -> anyhow::Result<()> {
     use clap::Parser as _;
     let all = std::iter::once("reckon").chain(args.iter().copied());
     reckon::cli::run(reckon::cli::Cli::try_parse_from(all)?)
+}
+
+/// A path as an argument for [`reckon`].
+///
+/// # Panics
+/// The path is not UTF-8 (a temporary directory's always is).
+#[must_use]
+pub fn arg(p: &Path) -> &str {
+    p.to_str().expect("utf-8 temp path")
+}
+
+/// A JSON array of three numbers (a calibration file's `bias_mps2`, say) as a vector.
+///
+/// # Panics
+/// `v` has no three numbers.
+#[must_use]
+pub fn vec3(v: &serde_json::Value) -> nalgebra::Vector3<f64> {
+    nalgebra::Vector3::from_fn(|i, _| v[i].as_f64().expect("a number"))
 }
 
 /// The errors host-sim draws for part `seed` (datasheet profile, as `reckon sim` and `--sim`

@@ -26,15 +26,11 @@ use host_sim::errors::SensorErrors;
 use host_sim::trace::read_truth;
 use nalgebra::Vector3;
 use reckon::commands::calibrate::accel::load_accel_calibration;
-use reckon_tests::{reckon, true_part};
+use reckon_tests::{arg, reckon, true_part, vec3};
 use serde_json::Value;
 
 /// Three parts; each six-position trace (41 s) takes well under a second in release mode.
 const SEEDS: [u64; 3] = [1, 2, 3];
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 temp path")
-}
 
 /// `reckon sim SCENARIO --seed SEED` into `dir` as `name`; the trace's path.
 fn sim(dir: &Path, scenario: &str, seed: u64, name: &str) -> PathBuf {
@@ -45,7 +41,7 @@ fn sim(dir: &Path, scenario: &str, seed: u64, name: &str) -> PathBuf {
         "--seed",
         &seed,
         "--out",
-        s(dir),
+        arg(dir),
         "--name",
         name,
     ])
@@ -56,14 +52,10 @@ fn sim(dir: &Path, scenario: &str, seed: u64, name: &str) -> PathBuf {
 /// Simulates part `seed`'s six poses and calibrates it; returns the calibration's path.
 fn calibrate(dir: &Path, seed: u64) -> PathBuf {
     let csv = sim(dir, "six-position", seed, &format!("six{seed}"));
-    reckon(&["calibrate", "accel", s(&csv)]).unwrap();
+    reckon(&["calibrate", "accel", arg(&csv)]).unwrap();
     let cal = dir.join(format!("six{seed}.accelcal.json"));
     assert!(cal.exists(), "written beside the trace");
     cal
-}
-
-fn vec3(v: &Value) -> Vector3<f64> {
-    Vector3::from_fn(|i, _| v[i].as_f64().unwrap())
 }
 
 #[test]
@@ -159,7 +151,7 @@ fn runtime_replay_and_run_with_accel_cal_stay_closer_to_the_truth() {
         // Replay scores the position against the truth file beside the trace.
         let rms = |extra: &[&str], label: &str| {
             let out = dir.path().join(format!("replay{seed}{label}"));
-            let mut args = vec!["replay", s(&tilt), "--no-plots", "--out", s(&out)];
+            let mut args = vec!["replay", arg(&tilt), "--no-plots", "--out", arg(&out)];
             args.extend_from_slice(extra);
             reckon(&args).unwrap();
             let text = std::fs::read_to_string(out.join("estimates.csv")).unwrap();
@@ -175,11 +167,11 @@ fn runtime_replay_and_run_with_accel_cal_stay_closer_to_the_truth() {
             }
             (sum / n).sqrt()
         };
-        replayed.push((rms(&["--accel-cal", s(&cal)], "cal"), rms(&[], "raw")));
+        replayed.push((rms(&["--accel-cal", arg(&cal)], "cal"), rms(&[], "raw")));
 
         let seed_s = seed.to_string();
         let mut runs = vec![];
-        for (label, extra) in [("cal", vec!["--accel-cal", s(&cal)]), ("raw", vec![])] {
+        for (label, extra) in [("cal", vec!["--accel-cal", arg(&cal)]), ("raw", vec![])] {
             let jsonl = dir.path().join(format!("run{seed}-{label}.jsonl"));
             let mut args = vec![
                 "run",
@@ -192,7 +184,7 @@ fn runtime_replay_and_run_with_accel_cal_stay_closer_to_the_truth() {
                 "--format",
                 "jsonl",
                 "--out",
-                s(&jsonl),
+                arg(&jsonl),
             ];
             args.extend(extra);
             reckon(&args).unwrap();
@@ -220,10 +212,10 @@ fn runtime_calibrate_accel_errors_name_the_file_and_the_missing_poses() {
         "hold 4\nrotate 0 -90 0 in 2.5\nhold 4\nrotate 0 -45 0 in 2\nhold 4\nrotate 0 0 0 in 2\nhold 2\n",
     )
     .unwrap();
-    let three = sim(dir.path(), s(&segments), 1, "three");
-    let e = err(&["calibrate", "accel", s(&three)]);
+    let three = sim(dir.path(), arg(&segments), 1, "three");
+    let e = err(&["calibrate", "accel", arg(&three)]);
     assert!(
-        e.contains(s(&three))
+        e.contains(arg(&three))
             && e.contains("-x up, +y up, -y up, -z up missing")
             && e.contains("found +x up, +z up")
             && e.contains("1 still period(s) were more than 10° off any axis"),
@@ -238,9 +230,9 @@ fn runtime_calibrate_accel_errors_name_the_file_and_the_missing_poses() {
     let empty = dir.path().join("empty.csv");
     let header = std::fs::read_to_string(&three).unwrap();
     std::fs::write(&empty, format!("{}\n", header.lines().next().unwrap())).unwrap();
-    let e = err(&["calibrate", "accel", s(&empty)]);
+    let e = err(&["calibrate", "accel", arg(&empty)]);
     assert!(
-        e.contains(s(&empty)) && e.contains("no accelerometer rows"),
+        e.contains(arg(&empty)) && e.contains("no accelerometer rows"),
         "{e}"
     );
 
@@ -248,12 +240,12 @@ fn runtime_calibrate_accel_errors_name_the_file_and_the_missing_poses() {
     let cal = calibrate(dir.path(), 2);
     let first = std::fs::read_to_string(&cal).unwrap();
     let six = dir.path().join("six2.csv");
-    let e = err(&["calibrate", "accel", s(&six)]);
-    assert!(e.contains(s(&cal)) && e.contains("exists"), "{e}");
+    let e = err(&["calibrate", "accel", arg(&six)]);
+    assert!(e.contains(arg(&cal)) && e.contains("exists"), "{e}");
     reckon(&[
         "calibrate",
         "accel",
-        s(&six),
+        arg(&six),
         "--gravity",
         "9.79",
         "--force",
@@ -266,7 +258,7 @@ fn runtime_calibrate_accel_errors_name_the_file_and_the_missing_poses() {
     let before: Value = serde_json::from_str(&first).unwrap();
     let ratio = again["scale"][2].as_f64().unwrap() / before["scale"][2].as_f64().unwrap();
     assert!((ratio - 9.80665 / 9.79).abs() < 1e-4, "{ratio}");
-    let e = err(&["calibrate", "accel", s(&six), "--gravity", "1", "--force"]);
+    let e = err(&["calibrate", "accel", arg(&six), "--gravity", "1", "--force"]);
     assert!(e.contains("--gravity"), "{e}");
 }
 
@@ -279,7 +271,7 @@ fn runtime_accel_cal_refuses_bad_files() {
             if !tilt.exists() {
                 sim(dir.path(), "stationary", 1, "t");
             }
-            reckon(&["replay", s(&tilt), "--no-plots", "--accel-cal", s(cal)]).unwrap_err()
+            reckon(&["replay", arg(&tilt), "--no-plots", "--accel-cal", arg(cal)]).unwrap_err()
         } else {
             reckon(&[
                 "run",
@@ -288,9 +280,9 @@ fn runtime_accel_cal_refuses_bad_files() {
                 "--duration",
                 "1s",
                 "--out",
-                s(&dir.path().join("o.txt")),
+                arg(&dir.path().join("o.txt")),
                 "--accel-cal",
-                s(cal),
+                arg(cal),
             ])
             .unwrap_err()
         };
@@ -299,13 +291,13 @@ fn runtime_accel_cal_refuses_bad_files() {
     for replay in [false, true] {
         let missing = dir.path().join("missing.accelcal.json");
         let e = with(&missing, replay);
-        assert!(e.contains(s(&missing)), "{e}");
+        assert!(e.contains(arg(&missing)), "{e}");
 
         let broken = dir.path().join("broken.accelcal.json");
         std::fs::write(&broken, "{\"bias_mps2\": [0, 0, 0],\n\"scale\": [1, 1\n").unwrap();
         let e = with(&broken, replay);
         assert!(
-            e.contains(&format!("{}:3:", s(&broken)))
+            e.contains(&format!("{}:3:", arg(&broken)))
                 && e.contains("not an accelerometer calibration"),
             "{e}"
         );
@@ -319,7 +311,7 @@ fn runtime_accel_cal_refuses_bad_files() {
         )
         .unwrap();
         let e = with(&mag, replay);
-        assert!(e.contains(s(&mag)) && e.contains("bias_mps2"), "{e}");
+        assert!(e.contains(arg(&mag)) && e.contains("bias_mps2"), "{e}");
         let kind = dir.path().join("kind.json");
         std::fs::write(
             &kind,
@@ -328,13 +320,13 @@ fn runtime_accel_cal_refuses_bad_files() {
         .unwrap();
         let e = with(&kind, replay);
         assert!(
-            e.contains(s(&kind)) && e.contains("not a \"reckon accelerometer"),
+            e.contains(arg(&kind)) && e.contains("not a \"reckon accelerometer"),
             "{e}"
         );
 
         let wild = dir.path().join("wild.json");
         std::fs::write(&wild, "{\"bias_mps2\": [0, 0, 0], \"scale\": [1, 1.5, 1]}").unwrap();
         let e = with(&wild, replay);
-        assert!(e.contains(s(&wild)) && e.contains("scale of y"), "{e}");
+        assert!(e.contains(arg(&wild)) && e.contains("scale of y"), "{e}");
     }
 }

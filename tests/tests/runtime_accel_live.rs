@@ -19,14 +19,10 @@
 
 use std::path::Path;
 
-use reckon_tests::reckon;
+use reckon_tests::{arg, reckon};
 use serde_json::Value;
 
 const SEEDS: [u64; 3] = [1, 2, 3];
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 temp path")
-}
 
 fn json(p: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
@@ -70,12 +66,12 @@ fn runtime_live_capture_solves_as_the_offline_command_does() {
         );
         let mut args = vec!["calibrate", "accel", "--live"];
         args.extend(sim_args);
-        args.extend(["--trace", s(&trace)]);
+        args.extend(["--trace", arg(&trace)]);
         reckon(&args).unwrap();
         assert!(live.exists(), "written beside --trace by default");
         let live = json(&live);
         assert_eq!(live["kind"], "reckon accelerometer calibration");
-        assert_eq!(live["trace"], s(&trace));
+        assert_eq!(live["trace"], arg(&trace));
         assert!(
             live["live"].as_str().unwrap().contains("six-position"),
             "{}",
@@ -96,7 +92,7 @@ fn runtime_live_capture_solves_as_the_offline_command_does() {
 
         // The trace it wrote, solved offline: the same file.
         let again = d(&format!("again{seed}.json"));
-        reckon(&["calibrate", "accel", s(&trace), "--out", s(&again)]).unwrap();
+        reckon(&["calibrate", "accel", arg(&trace), "--out", arg(&again)]).unwrap();
         assert_eq!(
             solution(json(&again)),
             solution(live.clone()),
@@ -105,11 +101,11 @@ fn runtime_live_capture_solves_as_the_offline_command_does() {
 
         // `reckon record` of the same simulated chip, solved offline: the same numbers.
         let rec = d(&format!("rec{seed}"));
-        let mut args = vec!["record", "--out", s(&rec)];
+        let mut args = vec!["record", "--out", arg(&rec)];
         args.extend(sim_args);
         reckon(&args).unwrap();
         let rec_csv = rec.with_extension("csv");
-        reckon(&["calibrate", "accel", s(&rec_csv)]).unwrap();
+        reckon(&["calibrate", "accel", arg(&rec_csv)]).unwrap();
         let offline = json(&rec.with_extension("accelcal.json"));
         for key in ["bias_mps2", "scale"] {
             assert_eq!(
@@ -127,12 +123,12 @@ fn runtime_live_capture_solves_as_the_offline_command_does() {
             "--seed",
             &seed_s,
             "--out",
-            s(dir.path()),
+            arg(dir.path()),
             "--name",
             &format!("sim{seed}"),
         ])
         .unwrap();
-        reckon(&["calibrate", "accel", s(&d(&format!("sim{seed}.csv")))]).unwrap();
+        reckon(&["calibrate", "accel", arg(&d(&format!("sim{seed}.csv")))]).unwrap();
         let sim = json(&d(&format!("sim{seed}.accelcal.json")));
         let diff = |key: &str| {
             numbers(&sim, key)
@@ -165,7 +161,7 @@ fn runtime_live_capture_stopped_early_names_the_missing_poses_and_writes_no_cali
         "--duration",
         "5s",
         "--trace",
-        s(&trace),
+        arg(&trace),
     ])
     .unwrap_err();
     let e = format!("{e:#}");
@@ -173,7 +169,7 @@ fn runtime_live_capture_stopped_early_names_the_missing_poses_and_writes_no_cali
         e.contains("--duration reached")
             && e.contains("+x up, -x up, +y up, -y up, -z up missing")
             && e.contains("found +z up")
-            && e.contains(&format!("nothing written but the trace {}", s(&trace))),
+            && e.contains(&format!("nothing written but the trace {}", arg(&trace))),
         "{e}"
     );
     assert!(!out.exists(), "no calibration written");
@@ -187,7 +183,7 @@ fn runtime_live_capture_stopped_early_names_the_missing_poses_and_writes_no_cali
     // Offline, that trace is missing the same poses.
     let e = format!(
         "{:#}",
-        reckon(&["calibrate", "accel", s(&trace)]).unwrap_err()
+        reckon(&["calibrate", "accel", arg(&trace)]).unwrap_err()
     );
     assert!(
         e.contains("+x up, -x up, +y up, -y up, -z up missing"),
@@ -207,11 +203,11 @@ fn runtime_live_capture_stopped_early_names_the_missing_poses_and_writes_no_cali
             "--duration",
             "41s",
             "--out",
-            s(&out),
+            arg(&out),
         ])
         .unwrap_err()
     );
-    assert!(e.contains(s(&out)) && e.contains("exists"), "{e}");
+    assert!(e.contains(arg(&out)) && e.contains("exists"), "{e}");
     let e = format!(
         "{:#}",
         reckon(&[
@@ -223,9 +219,9 @@ fn runtime_live_capture_stopped_early_names_the_missing_poses_and_writes_no_cali
             "--duration",
             "41s",
             "--trace",
-            s(&trace),
+            arg(&trace),
             "--out",
-            s(&dir.path().join("x.json")),
+            arg(&dir.path().join("x.json")),
         ])
         .unwrap_err()
     );
@@ -233,7 +229,7 @@ fn runtime_live_capture_stopped_early_names_the_missing_poses_and_writes_no_cali
     // Device flags without --live are a mistake, not ignored.
     let e = format!(
         "{:#}",
-        reckon(&["calibrate", "accel", s(&trace), "--sim", "stationary"]).unwrap_err()
+        reckon(&["calibrate", "accel", arg(&trace), "--sim", "stationary"]).unwrap_err()
     );
     assert!(e.contains("--live"), "{e}");
 }

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use host_sim::errors::SensorErrors;
 use host_sim::trace::read_truth;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
-use reckon_tests::{reckon, true_part};
+use reckon_tests::{arg, reckon, true_part, vec3};
 use serde_json::Value;
 
 /// Three parts; each takes about 0.3 s in release mode.
@@ -23,10 +23,6 @@ const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// Length of `mag-sweep` (2 s holds, six 4.5 s turns with 1 s between), s.
 const SWEEP_S: &str = "36s";
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 temp path")
-}
 
 /// Records the sweep of part `seed` and calibrates it; returns the calibration JSON's path.
 fn record_and_calibrate(dir: &Path, seed: u64) -> PathBuf {
@@ -43,18 +39,14 @@ fn record_and_calibrate(dir: &Path, seed: u64) -> PathBuf {
         "--pace",
         "fast",
         "--out",
-        s(&name),
+        arg(&name),
     ])
     .unwrap();
     let csv = name.with_extension("csv");
-    reckon(&["calibrate", "mag", s(&csv)]).unwrap();
+    reckon(&["calibrate", "mag", arg(&csv)]).unwrap();
     let cal = dir.join(format!("sweep{seed}.magcal.json"));
     assert!(cal.exists(), "written beside the trace");
     cal
-}
-
-fn vec3(v: &Value) -> Vector3<f64> {
-    Vector3::from_fn(|i, _| v[i].as_f64().unwrap())
 }
 
 fn rows(v: &Value) -> Matrix3<f64> {
@@ -160,17 +152,17 @@ fn runtime_run_with_mag_cal_beats_the_uncalibrated_field() {
             "--duration",
             "20s",
         ];
-        let mut args = vec!["record", "--pace", "fast", "--out", s(&truth)];
+        let mut args = vec!["record", "--pace", "fast", "--out", arg(&truth)];
         args.extend(sim);
         reckon(&args).unwrap();
         let truth_csv = truth.with_extension("truth.csv");
         let ways = [
-            ("cal", vec!["--mag-cal", s(&cal)], &mut calibrated),
+            ("cal", vec!["--mag-cal", arg(&cal)], &mut calibrated),
             ("raw", vec!["--mag"], &mut raw),
         ];
         for (label, mag, out) in ways {
             let jsonl = dir.path().join(format!("run{seed}-{label}.jsonl"));
-            let mut args = vec!["run", "--format", "jsonl", "--out", s(&jsonl)];
+            let mut args = vec!["run", "--format", "jsonl", "--out", arg(&jsonl)];
             args.extend(sim);
             args.extend(["--declination", &declination]);
             args.extend(mag);
@@ -191,7 +183,7 @@ fn runtime_calibrate_mag_errors_name_the_file() {
     let err = |args: &[&str]| format!("{:#}", reckon(args).unwrap_err());
 
     // No magnetometer columns.
-    let out = s(dir.path());
+    let out = arg(dir.path());
     reckon(&[
         "sim",
         "stationary",
@@ -205,9 +197,9 @@ fn runtime_calibrate_mag_errors_name_the_file() {
     ])
     .unwrap();
     let nomag = dir.path().join("nomag.csv");
-    let e = err(&["calibrate", "mag", s(&nomag)]);
+    let e = err(&["calibrate", "mag", arg(&nomag)]);
     assert!(
-        e.contains(s(&nomag)) && e.contains("no magnetometer columns"),
+        e.contains(arg(&nomag)) && e.contains("no magnetometer columns"),
         "{e}"
     );
 
@@ -224,19 +216,25 @@ fn runtime_calibrate_mag_errors_name_the_file() {
     ])
     .unwrap();
     let short = dir.path().join("short.csv");
-    let e = err(&["calibrate", "mag", s(&short)]);
+    let e = err(&["calibrate", "mag", arg(&short)]);
     assert!(
-        e.contains(s(&short)) && e.contains("distinct magnetometer samples"),
+        e.contains(arg(&short)) && e.contains("distinct magnetometer samples"),
         "{e}"
     );
 
     // A turn about one axis only: the ellipsoid is not determined.
     reckon(&["sim", "rotate-in-place", "--out", out, "--name", "flat"]).unwrap();
     let flat = dir.path().join("flat.csv");
-    let e = err(&["calibrate", "mag", s(&flat)]);
-    assert!(e.contains(s(&flat)) && e.contains("all three axes"), "{e}");
-    let e = err(&["calibrate", "mag", s(&flat), "--sphere"]);
-    assert!(e.contains(s(&flat)) && e.contains("all three axes"), "{e}");
+    let e = err(&["calibrate", "mag", arg(&flat)]);
+    assert!(
+        e.contains(arg(&flat)) && e.contains("all three axes"),
+        "{e}"
+    );
+    let e = err(&["calibrate", "mag", arg(&flat), "--sphere"]);
+    assert!(
+        e.contains(arg(&flat)) && e.contains("all three axes"),
+        "{e}"
+    );
     assert!(
         !dir.path().join("flat.magcal.json").exists(),
         "nothing written"
@@ -246,10 +244,18 @@ fn runtime_calibrate_mag_errors_name_the_file() {
     reckon(&["sim", "mag-sweep", "--out", out, "--name", "sweep"]).unwrap();
     let sweep = dir.path().join("sweep.csv");
     let cal = dir.path().join("sweep.magcal.json");
-    reckon(&["calibrate", "mag", s(&sweep), "--sphere"]).unwrap();
-    let e = err(&["calibrate", "mag", s(&sweep)]);
+    reckon(&["calibrate", "mag", arg(&sweep), "--sphere"]).unwrap();
+    let e = err(&["calibrate", "mag", arg(&sweep)]);
     assert!(e.contains("exists"), "{e}");
-    reckon(&["calibrate", "mag", s(&sweep), "--force", "--out", s(&cal)]).unwrap();
+    reckon(&[
+        "calibrate",
+        "mag",
+        arg(&sweep),
+        "--force",
+        "--out",
+        arg(&cal),
+    ])
+    .unwrap();
 }
 
 #[test]
@@ -265,16 +271,16 @@ fn runtime_run_refuses_a_bad_calibration_file() {
             "--duration",
             "1s",
             "--out",
-            s(&out),
+            arg(&out),
             "--mag-cal",
-            s(cal),
+            arg(cal),
         ])
         .unwrap_err();
         format!("{e:#}")
     };
     let missing = dir.path().join("missing.magcal.json");
     let e = run_with(&missing);
-    assert!(e.contains(s(&missing)), "{e}");
+    assert!(e.contains(arg(&missing)), "{e}");
 
     let broken = dir.path().join("broken.magcal.json");
     std::fs::write(
@@ -284,14 +290,14 @@ fn runtime_run_refuses_a_bad_calibration_file() {
     .unwrap();
     let e = run_with(&broken);
     assert!(
-        e.contains(&format!("{}:2:", s(&broken))) && e.contains("not a magnetometer calibration"),
+        e.contains(&format!("{}:2:", arg(&broken))) && e.contains("not a magnetometer calibration"),
         "{e}"
     );
 
     let wrong = dir.path().join("allan.json");
     std::fs::write(&wrong, "{\"series\": [], \"noise\": {}}").unwrap();
     let e = run_with(&wrong);
-    assert!(e.contains(s(&wrong)) && e.contains("hard_iron_ut"), "{e}");
+    assert!(e.contains(arg(&wrong)) && e.contains("hard_iron_ut"), "{e}");
 
     let e = format!(
         "{:#}",
@@ -315,5 +321,5 @@ fn runtime_run_refuses_a_bad_calibration_file() {
     )
     .unwrap();
     let e = run_with(&mirror);
-    assert!(e.contains(s(&mirror)) && e.contains("determinant"), "{e}");
+    assert!(e.contains(arg(&mirror)) && e.contains("determinant"), "{e}");
 }
