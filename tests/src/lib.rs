@@ -28,7 +28,7 @@ pub fn reckon(args: &[&str]) -> anyhow::Result<()> {
     reckon::cli::run(reckon::cli::Cli::try_parse_from(all)?)
 }
 
-/// A path as an argument for [`reckon`].
+/// A path as an argument for [`reckon()`].
 ///
 /// # Panics
 /// The path is not UTF-8 (a temporary directory's always is).
