@@ -6,7 +6,8 @@
 //! (`a = A·sin²(π t / T_r)`), a cruise at constant speed, and the mirrored deceleration.
 //! Acceleration is continuous (it starts and ends at zero), so the specific force a real
 //! accelerometer would see has no steps. Rotations are about a fixed body axis, so the body
-//! angular rate is that axis times the profile's rate.
+//! angular rate is that axis times the profile's rate. A move may also [`Wobble`], as a hand
+//! shakes what it pushes: a second rotation about another fixed axis, also in closed form.
 //!
 //! Frames: navigation frame ENU (x east, y north, z up); `q_nb` rotates body vectors into ENU.
 //!
@@ -179,6 +180,8 @@ pub enum Segment {
         translation: Profile,
         /// Rotation axis, body frame (unit), and profile (distance = angle, rad).
         rotation: Option<(Vector3<f64>, Profile)>,
+        /// A shake on top of the rotation, back to nothing at the end.
+        wobble: Option<Wobble>,
     },
     /// A figure-eight (lemniscate of Gerono) in the x-y plane, starting and ending at the
     /// current point: `x = A sin φ`, `y = (B/2) sin 2φ`, φ from 0 to 2π·laps.
@@ -190,6 +193,39 @@ pub enum Segment {
         /// Phase profile (distance = 2π·laps).
         phase: Profile,
     },
+}
+
+/// A hand's shake during a move of duration `T`: a rotation about the fixed body axis
+/// `axis_b` by `δ(t) = A·sin²(π t / T)·sin(2π f t)`.
+///
+/// The envelope starts and ends with zero angle and zero rate, so the move ends where it
+/// would without it; `f` puts rotation at the frequencies a 10 Hz poll cannot follow.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wobble {
+    /// Axis, body frame (unit).
+    pub axis_b: Vector3<f64>,
+    /// Amplitude `A`, rad.
+    pub amplitude_rad: f64,
+    /// Frequency `f`, Hz.
+    pub freq_hz: f64,
+}
+
+impl Wobble {
+    /// `(δ, δ̇)` at `t` s into a move of `duration_s`, rad and rad/s.
+    fn eval(&self, t: f64, duration_s: f64) -> (f64, f64) {
+        if duration_s <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let t = t.clamp(0.0, duration_s);
+        let (se, ce) = (PI * t / duration_s).sin_cos();
+        let w = 2.0 * PI * self.freq_hz;
+        let (sw, cw) = (w * t).sin_cos();
+        let a = self.amplitude_rad;
+        (
+            a * se * se * sw,
+            a * (2.0 * se * ce * (PI / duration_s) * sw + se * se * w * cw),
+        )
+    }
 }
 
 impl Segment {
@@ -306,6 +342,7 @@ fn eval_segment(p: &Placed, t: f64) -> State {
             displacement_m,
             translation,
             rotation,
+            wobble,
         } => {
             let norm = displacement_m.norm();
             let dir = if norm > 0.0 {
@@ -321,6 +358,19 @@ fn eval_segment(p: &Placed, t: f64) -> State {
                     (q, axis * thd)
                 }
                 None => (p.q0, Vector3::zeros()),
+            };
+            // q = q_move·exp(u·δ): the body rate is the move's, seen from the shaken body,
+            // plus u·δ̇.
+            let (q, w) = match wobble {
+                Some(wb) => {
+                    let (d, dd) = wb.eval(t, p.segment.duration_s());
+                    let shake = UnitQuaternion::from_scaled_axis(wb.axis_b * d);
+                    (
+                        q * shake,
+                        shake.inverse_transform_vector(&w) + wb.axis_b * dd,
+                    )
+                }
+                None => (q, w),
             };
             State {
                 position_m: p.p0 + dir * s,
@@ -421,6 +471,7 @@ impl TrajectoryBuilder {
             displacement_m: d,
             translation: Profile::new(d.norm(), duration_s, ramp_s),
             rotation: None,
+            wobble: None,
         })
     }
 
@@ -431,6 +482,7 @@ impl TrajectoryBuilder {
             displacement_m,
             translation: Profile::with_peak(displacement_m.norm(), peak_mps, ramp_s),
             rotation: None,
+            wobble: None,
         })
     }
 
@@ -449,6 +501,7 @@ impl TrajectoryBuilder {
             displacement_m: Vector3::zeros(),
             translation: Profile::new(0.0, prof.duration_s, 0.0),
             rotation: Some((axis, prof)),
+            wobble: None,
         })
     }
 
@@ -471,7 +524,24 @@ impl TrajectoryBuilder {
             displacement_m: d,
             translation: Profile::new(d.norm(), duration_s, ramp_s),
             rotation,
+            wobble: None,
         })
+    }
+
+    /// Shakes the last segment, if it is a move, by `wobble` (its end is unchanged).
+    #[must_use]
+    pub fn wobble(mut self, wobble: Wobble) -> Self {
+        if let Some(Placed {
+            segment: Segment::Move { wobble: w, .. },
+            ..
+        }) = self.placed.last_mut()
+        {
+            *w = Some(Wobble {
+                axis_b: wobble.axis_b.normalize(),
+                ..wobble
+            });
+        }
+        self
     }
 
     /// Runs `laps` figure-eights from the current point.

@@ -32,7 +32,7 @@ use std::path::Path;
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::motion::{Trajectory, TrajectoryBuilder};
+use crate::motion::{Trajectory, TrajectoryBuilder, Wobble};
 use crate::trace::GroundTruth;
 
 /// One foot, m.
@@ -497,7 +497,8 @@ pub fn parse_segments(text: &str) -> Result<TrajectoryBuilder, (usize, String)> 
     Ok(b)
 }
 
-/// A `move`/`rotate` line: targets, `in SECONDS`, optional `ramp SECONDS`.
+/// A `move`/`rotate` line: targets, `in SECONDS`, optional `ramp SECONDS` and
+/// `wobble DEG HZ X Y Z`.
 fn parse_motion(
     b: TrajectoryBuilder,
     words: &[&str],
@@ -514,6 +515,7 @@ fn parse_motion(
     let mut target_q = b.attitude();
     let mut duration = None;
     let mut ramp = None;
+    let mut wobble = None;
     let mut k = 0;
     while k < words.len() {
         match words[k] {
@@ -534,6 +536,25 @@ fn parse_motion(
                 ramp = Some(num(k + 1, "ramp (s)")?);
                 k += 2;
             }
+            "wobble" => {
+                let amplitude_deg = num(k + 1, "wobble amplitude (deg)")?;
+                let freq_hz = num(k + 2, "wobble frequency (Hz)")?;
+                let axis = Vector3::from(three(k + 3, "wobble axis (body x y z)")?);
+                if freq_hz <= 0.0 {
+                    return Err(err(format!(
+                        "wobble frequency {freq_hz} Hz must be positive"
+                    )));
+                }
+                if axis.norm() == 0.0 {
+                    return Err(err("wobble axis 0 0 0 has no direction".into()));
+                }
+                wobble = Some(Wobble {
+                    axis_b: axis,
+                    amplitude_rad: amplitude_deg.to_radians(),
+                    freq_hz,
+                });
+                k += 6;
+            }
             other => return Err(err(format!("unexpected {other:?}"))),
         }
     }
@@ -545,7 +566,11 @@ fn parse_motion(
     if r <= 0.0 || r > d / 2.0 {
         return Err(err(format!("ramp {r} s must be in (0, {}] s", d / 2.0)));
     }
-    Ok(b.move_and_rotate_to(target_p, target_q, d, r))
+    let b = b.move_and_rotate_to(target_p, target_q, d, r);
+    Ok(match wobble {
+        Some(w) => b.wobble(w),
+        None => b,
+    })
 }
 
 fn parse_num(w: Option<&str>, what: &str) -> Result<f64, String> {
@@ -790,5 +815,36 @@ mod tests {
         );
         let e = build("no-such-scenario", &Options::default()).unwrap_err();
         assert!(e.0.contains("not a named scenario"), "{e}");
+    }
+
+    #[test]
+    fn a_wobble_shakes_the_move_and_ends_where_it_would() {
+        let plain = parse_segments("move 1 0 0 rotate 0 5 0 in 2\n")
+            .unwrap()
+            .build();
+        let shaken = parse_segments("move 1 0 0 rotate 0 5 0 in 2 wobble 3 4 1 0 0\n")
+            .unwrap()
+            .build();
+        for t in [0.0, 2.0] {
+            let (a, b) = (plain.state(t), shaken.state(t));
+            assert!(
+                a.q_nb.angle_to(&b.q_nb) < 1e-12 && (b.gyro_rad_s - a.gyro_rad_s).norm() < 1e-12
+            );
+        }
+        let mid = |t: &Trajectory| t.state(1.0);
+        assert_eq!(mid(&plain).position_m, mid(&shaken).position_m);
+        // 1 s into 2 s the envelope is 1 and sin(2π·4·1) = 0: the shake crosses zero at its
+        // peak rate A·2π·f about x.
+        let extra = mid(&shaken).gyro_rad_s - mid(&plain).gyro_rad_s;
+        let peak = 3f64.to_radians() * 2.0 * PI * 4.0;
+        assert!((extra.x - peak).abs() < 1e-9, "{extra}");
+        for (line, says) in [
+            ("move 1 0 0 in 2 wobble 3 0 1 0 0\n", "must be positive"),
+            ("move 1 0 0 in 2 wobble 3 4 0 0 0\n", "no direction"),
+            ("move 1 0 0 in 2 wobble 3 4 1 0\n", "wobble axis"),
+        ] {
+            let e = parse_segments(line).unwrap_err();
+            assert!(e.0 == 1 && e.1.contains(says), "{line}: {e:?}");
+        }
     }
 }

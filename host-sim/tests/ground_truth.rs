@@ -27,7 +27,8 @@ fn integrate(t: &Trajectory) -> (f64, f64) {
         p += v * h + (a0 + am * 2.0) * (h * h / 6.0);
         v += (a0 + am * 4.0 + a1) * (h / 6.0);
         // Rotations in one segment are about a fixed body axis, so the Simpson mean rate
-        // over the step gives the rotation exactly up to O(h⁵).
+        // over the step gives the rotation exactly up to O(h⁵); a wobble's second axis adds
+        // a coning error far below the bound at this step.
         let w = (t.state(t0).gyro_rad_s
             + t.state(t0 + h / 2.0).gyro_rad_s * 4.0
             + t.state(t0 + h).gyro_rad_s)
@@ -47,7 +48,8 @@ fn every_scenario_integrates_to_its_own_truth() {
     std::fs::write(
         &file,
         "start 0.5 0 0 attitude 10 -5 30\nhold 1\nmove 1 1 0.2 rotate 20 10 -60 in 4\n\
-         rotate 0 0 0 in 2 ramp 0.4\nmove 0.5 0 0 in 3\nhold 1\n",
+         rotate 0 0 0 in 2 ramp 0.4\nmove 0.5 0 0 in 3\nhold 1\n\
+         move 0 0.3 0 rotate 5 -3 10 in 1.5 wobble 2 4.5 1 0.5 0\nmove 0 0 0 in 1 wobble 1 7 0 0 1\n",
     )
     .unwrap();
     let mut names: Vec<String> = scenario::list()
