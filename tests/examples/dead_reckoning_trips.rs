@@ -1,5 +1,5 @@
 //! The seed preset and the default estimator on hand-pushed trips drawn at random on host-sim
-//! (`reckon_tests::trips`), recorded the three ways the lab recorded and once calibrated:
+//! (`reckon_tests::trips`), recorded the ways the lab recorded and once calibrated:
 //! recordings beyond the lab's shared ones.
 //!
 //! ```text

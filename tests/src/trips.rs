@@ -3,13 +3,14 @@
 //! estimator does on the lab's seven files is not fitted to them.
 //!
 //! A trip is a there-and-back (once or three times) of a random length and pace along body x,
-//! starting from a random tilt of a few degrees (a board on a bench), tilting and yawing by a
-//! few degrees while it moves (a hand), with or without a pause at the far end. Each trip is
-//! recorded four ways ([`Recording`]): through the FIFO at 225 Hz, polled at 10 Hz behind
-//! the 5.7 Hz low-pass (the lab's 10 Hz traces), at 225 Hz with the course recorder's
-//! start-up mean subtracted and gravity put back on z (its "gravity restored" traces), and
-//! at 225 Hz with the accelerometer calibrated.
-//! Motion is the simulator's smooth ramps: no tremor and no jolts, which real hands add.
+//! starting from a random tilt of up to 8° (a board on a bench; the lab's restored traces
+//! started 7.4–7.7° off level), with or without a pause at the far end. Half the trips glide;
+//! the others are pushed in strokes that rock, yaw and shake the board as a hand does. Each
+//! trip is recorded five ways ([`Recording`]): through the FIFO at 225 Hz, polled at 10 Hz
+//! behind the 5.7 Hz low-pass, as the lab's 10 Hz recorder did (late reads, 10 ms stamps,
+//! gravity restored), at 225 Hz with the course recorder's start-up mean subtracted and
+//! gravity put back on z (its "gravity restored" traces), and at 225 Hz with the
+//! accelerometer calibrated.
 
 use fusion_core::dead_reckoning::Dims;
 use host_sim::config::ChipConfig;
@@ -34,6 +35,11 @@ pub enum Recording {
     Poll10,
     /// 225 Hz with the mean of the first second subtracted and `+g` added on z.
     GravityRestored,
+    /// The lab's 10 Hz recorder: the vendor driver's settings ([`ChipConfig::lab`], 140.6 Hz
+    /// behind the 5.7 Hz low-pass) read by a loop sleeping 0.1 s, each reading stamped with
+    /// the time it was read to 10 ms (`time.time()` printed with two decimals), and gravity
+    /// restored as in [`Recording::GravityRestored`].
+    LabPoll10,
     /// 225 Hz corrected by the part's own accelerometer bias and scale, what a six-position
     /// calibration finds (`reckon calibrate accel` gets within 2 mm/s² of them on host-sim);
     /// the cross-axis coupling stays.
@@ -42,9 +48,10 @@ pub enum Recording {
 
 impl Recording {
     /// All four, in table order.
-    pub const ALL: [Self; 4] = [
+    pub const ALL: [Self; 5] = [
         Self::Fifo225,
         Self::Poll10,
+        Self::LabPoll10,
         Self::GravityRestored,
         Self::Calibrated,
     ];
@@ -55,6 +62,7 @@ impl Recording {
         match self {
             Self::Fifo225 => "FIFO 225 Hz",
             Self::Poll10 => "poll 10 Hz",
+            Self::LabPoll10 => "lab's 10 Hz recorder",
             Self::GravityRestored => "225 Hz, gravity restored",
             Self::Calibrated => "225 Hz, calibrated",
         }
@@ -78,12 +86,17 @@ pub struct Plan {
 ///
 /// Half the trips glide smoothly along each leg; the other half are pushed in strokes of
 /// about 0.8 s, the board rocking by up to 10° and yawing by up to 5° with each, at up to
-/// about 1 rad/s (the lab's hand-pushed boards rocked at 0.2–0.4 rad/s). Each segment of
-/// host-sim starts and ends at rest, so a stroke does too.
+/// about 1 rad/s (the lab's hand-pushed boards rocked at 0.2–0.4 rad/s), and shaking by
+/// 0.5–2° at 2–7 Hz about a random axis (a [`host_sim::motion::Wobble`]): the lab's traces
+/// turn at 0.06–0.19 rad/s RMS above 2 Hz while moving, these at 0.19–0.26 behind the same
+/// low-pass (`examples/dead_reckoning_motion.rs`). Each segment of host-sim starts and ends
+/// at rest, so a stroke does too. The shake is drawn from its own stream, so the glides and
+/// the strokes' paths are the same as without it.
 #[must_use]
 pub fn plan(index: u64) -> Plan {
     let mut rng = ChaCha8Rng::seed_from_u64(index);
-    let start: [f64; 2] = [(); 2].map(|()| rng.random_range(-5.0..=5.0));
+    let mut shake = ChaCha8Rng::seed_from_u64(index | 1 << 32);
+    let start: [f64; 2] = [(); 2].map(|()| rng.random_range(-8.0..=8.0));
     let length_m: f64 = rng.random_range(0.3..=1.83);
     let leg_s: f64 = length_m / rng.random_range(0.2..=0.8);
     let rounds = if rng.random_bool(0.5) { 1 } else { 3 };
@@ -111,8 +124,21 @@ pub fn plan(index: u64) -> Plan {
                     [rock_deg, rock_deg, 0.5 * rock_deg]
                         .map(|max: f64| rng.random_range(-max..=max))
                 };
+                let wobble = if strokes > 1 {
+                    let axis: [f64; 3] = [(); 3].map(|()| shake.random_range(-1.0..=1.0));
+                    format!(
+                        " wobble {:.2} {:.2} {:.3} {:.3} {:.3}",
+                        shake.random_range(0.5..=2.0),
+                        shake.random_range(2.0..=7.0),
+                        axis[0],
+                        axis[1],
+                        axis[2] + 1e-3
+                    )
+                } else {
+                    String::new()
+                };
                 lines.push(format!(
-                    "move {x} 0 0 rotate {:.2} {:.2} {y:.2} in {:.3}",
+                    "move {x} 0 0 rotate {:.2} {:.2} {y:.2} in {:.3}{wobble}",
                     start[0] + r,
                     start[1] + p,
                     leg_s / f64::from(strokes)
@@ -162,12 +188,16 @@ pub fn trip(index: u64, recording: Recording) -> Trip {
     };
     let mut spec = SimSpec::new(scenario, index);
     spec.mag = false;
-    if recording == Recording::Poll10 {
-        spec.config = ChipConfig {
-            accel_dlpf: Some(6),
-            gyro_dlpf: Some(6),
-            ..ChipConfig::default()
-        };
+    match recording {
+        Recording::Poll10 => {
+            spec.config = ChipConfig {
+                accel_dlpf: Some(6),
+                gyro_dlpf: Some(6),
+                ..ChipConfig::default()
+            };
+        }
+        Recording::LabPoll10 => spec.config = ChipConfig::lab(),
+        _ => {}
     }
     let out = simulate(&spec);
     let (samples, truth) = match recording {
@@ -179,10 +209,24 @@ pub fn trip(index: u64, recording: Recording) -> Trip {
                 read.iter().map(|&i| out.truth[i]).collect(),
             )
         }
+        Recording::LabPoll10 => {
+            let reads = read_late(&out.imu, index);
+            let samples = reads
+                .iter()
+                .map(|&(i, stamp_ns)| ImuSample {
+                    t_ns: stamp_ns,
+                    ..out.imu[i]
+                })
+                .collect();
+            (
+                restore_gravity(samples, 1_000_000_000),
+                reads.iter().map(|&(i, _)| out.truth[i]).collect(),
+            )
+        }
         Recording::GravityRestored => (restore_gravity(out.imu, 1_000_000_000), out.truth),
         Recording::Calibrated => (calibrate(out.imu, &out.part), out.truth),
     };
-    let rate_hz = if recording == Recording::Poll10 {
+    let rate_hz = if matches!(recording, Recording::Poll10 | Recording::LabPoll10) {
         10.0
     } else {
         out.odr_hz
@@ -250,6 +294,24 @@ fn polled(samples: &[ImuSample], period_ns: i64) -> Vec<usize> {
     }
     read
 }
+/// What a Python loop sleeping 0.1 s between reads gets: a read every 100.15 ms (the lab's
+/// 10 Hz stamps step by 0.10 s, and by 0.11 s once in about 70 reads), each the newest
+/// sample, stamped with the read time rounded to 10 ms. The first read's phase is random.
+fn read_late(samples: &[ImuSample], seed: u64) -> Vec<(usize, i64)> {
+    const PERIOD_NS: i64 = 100_150_000;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed | 2 << 32);
+    let mut read_ns = rng.random_range(0..PERIOD_NS);
+    let mut reads = Vec::new();
+    for (i, s) in samples.iter().enumerate() {
+        let newer = samples.get(i + 1).map_or(i64::MAX, |n| n.t_ns);
+        if s.t_ns <= read_ns && newer > read_ns {
+            reads.push((i, (read_ns + 5_000_000) / 10_000_000 * 10_000_000));
+            read_ns += PERIOD_NS;
+        }
+    }
+    reads
+}
+
 /// `samples` corrected by `part`'s turn-on accelerometer bias and scale (the diagonal of its
 /// matrix).
 fn calibrate(mut samples: Vec<ImuSample>, part: &PartErrors) -> Vec<ImuSample> {

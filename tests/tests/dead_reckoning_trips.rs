@@ -1,7 +1,7 @@
 //! The real-trace targets on recordings beyond the lab's: 30 hand-pushed trips drawn
 //! at random on host-sim (`reckon_tests::trips`: random length, pace, pause, start tilt, half
-//! of them pushed in rocking strokes), each recorded the three ways the lab recorded and once
-//! with the accelerometer calibrated. The
+//! of them pushed in rocking, shaking strokes), each recorded the ways the lab recorded and
+//! once with the accelerometer calibrated. The
 //! default estimator must beat the seed preset by geometry error on at least 80% of them and
 //! bring the median back-at-start error under 10% of the distance travelled. Print the table
 //! with
@@ -46,8 +46,9 @@ fn targets(recording: Recording, worst_forward_below_m: f64) {
         "beats seed on {wins}/{TRIPS}"
     );
     assert!(median_pct < 10.0, "median {median_pct:.1}%");
-    // Forward, a trip pushed in rocking strokes strays along the way (a median of 1.4 m when
-    // the bias uncertainty grew with every swing; see the README); the smoother repairs it.
+    // Forward, a trip pushed in rocking strokes strays along the way (a median of 1.4 m at
+    // 225 Hz when the bias uncertainty grew with every swing; see the README); the smoother
+    // repairs it.
     assert!(
         worst_fwd < worst_forward_below_m,
         "{worst_fwd} m ≥ {worst_forward_below_m} m"
@@ -60,9 +61,16 @@ fn trips_recorded_through_the_fifo_at_225_hz() {
     targets(Recording::Fifo225, 1.0);
 }
 
+/// At 10 Hz the strokes' 2–7 Hz shake is aliased, the attitude is off by up to a few
+/// degrees between stops, and forward a stroked trip strays twice as far as at 225 Hz.
 #[test]
 fn trips_polled_at_10_hz() {
-    targets(Recording::Poll10, 1.1);
+    targets(Recording::Poll10, 2.0);
+}
+
+#[test]
+fn trips_recorded_as_the_lab_did_at_10_hz() {
+    targets(Recording::LabPoll10, 2.0);
 }
 
 #[test]
@@ -78,8 +86,9 @@ fn trips_with_a_calibrated_accelerometer() {
 }
 
 /// The generator's trips are what the table says: each goes its stated distance and comes
-/// back (by the truth), half are pushed in strokes, the poll reads every 0.1 s, and the
-/// restored recording reads `+g` on z, on average, over its first second.
+/// back (by the truth), half are pushed in strokes and only those shake, the poll reads every
+/// 0.1 s, the lab's recorder stamps to 10 ms in steps of 0.10 and 0.11 s, and the restored
+/// recordings read `+g` on z, on average, over their first second.
 #[test]
 fn the_trips_are_what_they_claim() {
     let mut strokes = 0;
@@ -94,16 +103,36 @@ fn the_trips_are_what_they_claim() {
         assert!((peak - t.lab.stated_m).abs() < 1e-6, "trip {index}: {peak}");
         assert!(end.iter().all(|p| p.abs() < 1e-9), "trip {index}: {end:?}");
         strokes += usize::from(t.plan.strokes);
+        assert_eq!(
+            t.plan.segments.contains("wobble"),
+            t.plan.strokes,
+            "trip {index}"
+        );
         let polled = trip(index, Recording::Poll10).lab.trace.samples;
         let dt_s = (polled[1].t_ns - polled[0].t_ns) as f64 * 1e-9;
         assert!((dt_s - 0.1).abs() < 0.005, "trip {index}: {dt_s} s");
-        let restored = trip(index, Recording::GravityRestored).lab.trace.samples;
-        let first: Vec<_> = restored.iter().filter(|s| s.t_ns < 1_000_000_000).collect();
-        let z = first.iter().map(|s| s.accel_mps2[2]).sum::<f64>() / first.len() as f64;
+        let lab = trip(index, Recording::LabPoll10).lab.trace.samples;
+        let steps_ms: Vec<i64> = lab
+            .windows(2)
+            .map(|w| (w[1].t_ns - w[0].t_ns) / 1_000_000)
+            .collect();
         assert!(
-            (z - f64::from(fusion_core::noise::G_MPS2)).abs() < 1e-9,
-            "trip {index}: {z}"
+            lab.iter().all(|s| s.t_ns % 10_000_000 == 0)
+                && steps_ms.iter().all(|&d| d == 100 || d == 110)
+                && steps_ms.contains(&110),
+            "trip {index}: {steps_ms:?}"
         );
+        for restored in [
+            trip(index, Recording::GravityRestored).lab.trace.samples,
+            lab,
+        ] {
+            let first: Vec<_> = restored.iter().filter(|s| s.t_ns < 1_000_000_000).collect();
+            let z = first.iter().map(|s| s.accel_mps2[2]).sum::<f64>() / first.len() as f64;
+            assert!(
+                (z - f64::from(fusion_core::noise::G_MPS2)).abs() < 1e-9,
+                "trip {index}: {z}"
+            );
+        }
     }
     assert!(
         (10..=20).contains(&strokes),
