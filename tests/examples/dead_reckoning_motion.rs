@@ -9,7 +9,10 @@
 //! of what is left after a 0.5 s moving mean (the shake, above about 2 Hz). And the tilt
 //! check: between two still periods, the gravity direction the gyro's rotation predicts from
 //! the first against the one the accelerometer reads at the second, summed over the trip, as
-//! degrees and as a share of the rotation turned through. Without `RECKON_SHARED_DIR` only
+//! degrees and as a share of the rotation turned through, and the net rotation between the
+//! stops. A recording with its start-up mean subtracted and gravity restored misses in
+//! proportion to the net rotation (by about the start tilt, in radians, times it); a gyro
+//! that loses the rotation misses by more. Without `RECKON_SHARED_DIR` only
 //! the N (default 10) trips, of which the stroked ones are printed.
 
 use std::path::Path;
@@ -92,11 +95,12 @@ fn still_runs(s: &[ImuSample], bias: Vector3<f64>, g: f64) -> Vec<(usize, usize)
     runs
 }
 
-/// (tilt check error, rotation turned through), degrees, summed over the moves between stops.
-fn tilt_check(s: &[ImuSample], bias: Vector3<f64>, g: f64) -> (f64, f64) {
+/// (tilt check error, rotation turned through, net rotation), degrees, summed over the moves
+/// between stops.
+fn tilt_check(s: &[ImuSample], bias: Vector3<f64>, g: f64) -> (f64, f64, f64) {
     let down =
         |(a, b): (usize, usize)| s[a..=b].iter().map(accel).sum::<Vector3<f64>>().normalize();
-    let (mut error, mut turned) = (0.0, 0.0);
+    let (mut error, mut turned, mut net) = (0.0, 0.0, 0.0);
     for pair in still_runs(s, bias, g).windows(2) {
         let mut q = UnitQuaternion::identity();
         for j in pair[0].1..pair[1].0 {
@@ -107,23 +111,27 @@ fn tilt_check(s: &[ImuSample], bias: Vector3<f64>, g: f64) -> (f64, f64) {
         }
         let predicted = q.inverse_transform_vector(&down(pair[0]));
         error += predicted.dot(&down(pair[1])).clamp(-1.0, 1.0).acos();
+        net += q.angle();
     }
-    (error.to_degrees(), turned.to_degrees())
+    (error.to_degrees(), turned.to_degrees(), net.to_degrees())
 }
 
 fn row(name: &str, s: &[ImuSample]) {
     let (bias, g) = at_rest(s);
     let (all, fast) = shake(s, bias);
-    let (error, turned) = tilt_check(s, bias, g);
+    let (error, turned, net) = tilt_check(s, bias, g);
     println!(
-        "| {name} | {all:.3} | {fast:.3} | {error:.2} of {turned:.0} ({:.2}%) |",
+        "| {name} | {all:.3} | {fast:.3} | {error:.2} of {turned:.0} ({:.2}%) | {net:.1} |",
         100.0 * error / turned.max(1e-9)
     );
 }
 
 fn main() -> Result<()> {
-    println!("| recording | RMS rate rad/s | above ~2 Hz rad/s | tilt check deg of deg turned |");
-    println!("|---|---:|---:|---|");
+    println!(
+        "| recording | RMS rate rad/s | above ~2 Hz rad/s | tilt check deg of deg turned \
+         | net turn deg |"
+    );
+    println!("|---|---:|---:|---|---:|");
     if let Some(dir) = std::env::var_os("RECKON_SHARED_DIR") {
         for lab in reckon_tests::lab::labs(&Path::new(&dir).join("traces"))? {
             if lab.stated_m > 0.0 && lab.rate_hz >= 10.0 {
