@@ -116,6 +116,19 @@ fn tilt_check(s: &[ImuSample], bias: Vector3<f64>, g: f64) -> (f64, f64, f64) {
     (error.to_degrees(), turned.to_degrees(), net.to_degrees())
 }
 
+/// The newest sample at each 0.1 s (a 10 Hz poll of the same recording).
+fn every_tenth_s(s: &[ImuSample]) -> Vec<ImuSample> {
+    let mut next_ns = s[0].t_ns;
+    let mut out = Vec::new();
+    for x in s {
+        if x.t_ns >= next_ns {
+            out.push(*x);
+            next_ns += 100_000_000;
+        }
+    }
+    out
+}
+
 fn row(name: &str, s: &[ImuSample]) {
     let (bias, g) = at_rest(s);
     let (all, fast) = shake(s, bias);
@@ -138,6 +151,12 @@ fn main() -> Result<()> {
                 row(
                     &format!("{} ({:.0} Hz)", lab.name, lab.rate_hz),
                     &lab.trace.samples,
+                );
+            }
+            if lab.stated_m > 0.0 && lab.rate_hz > 50.0 {
+                row(
+                    &format!("{}, read every 0.1 s", lab.name),
+                    &every_tenth_s(&lab.trace.samples),
                 );
             }
         }
