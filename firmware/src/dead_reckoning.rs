@@ -26,6 +26,8 @@
 
 use std::fmt;
 
+pub mod notes;
+
 use fusion_core::ahrs::{Ahrs, AhrsSettings};
 use fusion_core::dead_reckoning::{
     Attitude, DeadReckoning, DeadReckoningSettings, Dims, EstimatorError, LevelledGyro, Planar,

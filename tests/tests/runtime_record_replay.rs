@@ -129,6 +129,8 @@ fn runtime_record_then_replay_reproduces_the_truth() {
     assert_eq!(b.len(), 3);
     assert!((b[1].as_f64().unwrap() - learned[1]).abs() < 1e-12, "{b:?}");
     assert!(replay::json(&seed)["body_accel_bias_mps2"].is_null());
+    // A 225 Hz recording with stops: nothing in it limits dead reckoning.
+    assert_eq!(j["notes"], serde_json::json!([]));
     for f in ["position.png", "trajectory.png", "error_vs_distance.png"] {
         assert!(Path::new(&out.join(f)).exists(), "{f}");
     }

@@ -12,6 +12,7 @@ use nalgebra::Vector3;
 
 use crate::allan::AllanJson;
 use crate::commands::calibrate::accel::load_accel_calibration;
+use crate::dead_reckoning::notes::{Note, notes};
 use crate::dead_reckoning::{self, Estimator, Options};
 use crate::estimate::Estimate;
 use crate::pipeline::Reading;
@@ -138,6 +139,8 @@ pub struct Replay {
     /// The dead-reckoning runner's own metrics (error as a percentage of the distance
     /// travelled, duplicates dropped).
     pub metrics: dead_reckoning::Metrics,
+    /// What in the recording limits the result.
+    pub notes: Vec<Note>,
 }
 
 /// Runs the estimator over `trace` (with `truth` when given).
@@ -187,6 +190,7 @@ pub fn replay(
     let stated = trace.sidecar.as_ref().and_then(|s| s.ground_truth.as_ref());
     let score = score::score(&estimates, truth.as_deref(), stated);
     Ok(Replay {
+        notes: notes(trace, &run, options),
         label: run.label,
         estimates,
         score,
@@ -374,6 +378,14 @@ pub fn json(r: &Replay) -> serde_json::Value {
         );
         o.insert("relevels".into(), r.metrics.relevels.into());
         o.insert(
+            "notes".into(),
+            r.notes
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .into(),
+        );
+        o.insert(
             "body_accel_bias_mps2".into(),
             serde_json::to_value(r.metrics.body_accel_bias_mps2).unwrap_or_default(),
         );
@@ -455,6 +467,9 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
             println!(
                 "  accelerometer bias learned from the turns (body frame): {x:+.3} {y:+.3} {z:+.3} m/s²"
             );
+        }
+        for note in &r.notes {
+            println!("  note: {note}");
         }
     }
     for w in &written {
