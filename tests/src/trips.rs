@@ -47,7 +47,7 @@ pub enum Recording {
 }
 
 impl Recording {
-    /// All four, in table order.
+    /// All five, in table order.
     pub const ALL: [Self; 5] = [
         Self::Fifo225,
         Self::Poll10,
@@ -132,7 +132,7 @@ pub fn plan(index: u64) -> Plan {
                         shake.random_range(2.0..=7.0),
                         axis[0],
                         axis[1],
-                        axis[2] + 1e-3
+                        axis[2] + 1e-3 // never the zero axis, which does not parse
                     )
                 } else {
                     String::new()

@@ -100,8 +100,18 @@ pub fn notes(trace: &Trace, run: &Run, options: &Options) -> Vec<Note> {
         .saturating_sub(usize::try_from(m.duplicates_dropped).unwrap_or(0));
     if span_s > 0.0 && distinct > 1 {
         let rate_hz = (distinct - 1) as f64 / span_s;
+        // Against the first second's mean: a still gyro's offset can be up to 0.09 rad/s.
+        let t0_ns = trace.samples[0].t_ns;
+        let first: Vec<_> = trace
+            .samples
+            .iter()
+            .take_while(|x| x.t_ns - t0_ns < 1_000_000_000)
+            .collect();
+        let offset: [f64; 3] = std::array::from_fn(|i| {
+            first.iter().map(|x| x.gyro_rad_s[i]).sum::<f64>() / first.len() as f64
+        });
         let turned = trace.samples.iter().any(|x| {
-            let [a, b, c] = x.gyro_rad_s;
+            let [a, b, c]: [f64; 3] = std::array::from_fn(|i| x.gyro_rad_s[i] - offset[i]);
             a.hypot(b).hypot(c) > HAND_RATE_RAD_S
         });
         if rate_hz < LOW_RATE_HZ && turned {
@@ -205,8 +215,14 @@ mod tests {
             assert!((rate_hz - 10.0).abs() < 0.1 && smoothed == smooth, "{n:?}");
             assert_eq!(n[0].to_string().contains("--smooth"), !smooth);
         }
-        // Polled at 10 Hz, a trip that does not turn loses nothing to the rate.
+        // Polled at 10 Hz, a trip that does not turn loses nothing to the rate, nor does a
+        // still board whose gyro reads 0.15 rad/s (an offset, as the first second shows).
         assert_eq!(notes_of(polled(&trip()), None, &Options::default()), []);
+        let mut still = simulate(&SimSpec::named("stationary", 4).unwrap()).imu;
+        for s in &mut still {
+            s.gyro_rad_s[0] += 0.15;
+        }
+        assert_eq!(notes_of(polled(&still), None, &Options::default()), []);
     }
 
     #[test]
