@@ -204,7 +204,7 @@ pub fn list() -> &'static [Info] {
         },
         Info {
             name: "FILE",
-            description: "any other name is read as a segment file (hold / move / rotate lines)",
+            description: "any other name is read as a segment file (start / hold / move / rotate lines; `wobble` shakes a move)",
         },
     ];
     LIST
