@@ -203,10 +203,11 @@ pub fn trip(index: u64, recording: Recording) -> Trip {
     let (samples, truth) = match recording {
         Recording::Fifo225 => (out.imu, out.truth),
         Recording::Poll10 => {
-            let read = polled(&out.imu, 100_000_000);
+            // Stamped with the sample's own time, as a recorder that reads the chip's clock.
+            let read = newest_at_each_read(&out.imu, 0, 100_000_000);
             (
-                read.iter().map(|&i| out.imu[i]).collect(),
-                read.iter().map(|&i| out.truth[i]).collect(),
+                read.iter().map(|&(i, _)| out.imu[i]).collect(),
+                read.iter().map(|&(i, _)| out.truth[i]).collect(),
             )
         }
         Recording::LabPoll10 => {
@@ -280,36 +281,36 @@ impl Trip {
     }
 }
 
-/// Which samples a poller reading every `period_ns` gets: the newest at each read (stamped
-/// with the sample's own time, as a recorder that reads the chip's clock would).
-fn polled(samples: &[ImuSample], period_ns: i64) -> Vec<usize> {
-    let mut read = Vec::new();
-    let mut next_ns = 0;
+/// What a poller reading every `period_ns` from `first_ns` on gets: at each read the newest
+/// sample, as (its index, the read's time), ns.
+#[must_use]
+pub fn newest_at_each_read(
+    samples: &[ImuSample],
+    first_ns: i64,
+    period_ns: i64,
+) -> Vec<(usize, i64)> {
+    let mut reads = Vec::new();
+    let mut read_ns = first_ns;
     for (i, s) in samples.iter().enumerate() {
         let newer = samples.get(i + 1).map_or(i64::MAX, |n| n.t_ns);
-        if s.t_ns <= next_ns && newer > next_ns {
-            read.push(i);
-            next_ns += period_ns;
+        if s.t_ns <= read_ns && newer > read_ns {
+            reads.push((i, read_ns));
+            read_ns += period_ns;
         }
     }
-    read
+    reads
 }
+
 /// What a Python loop sleeping 0.1 s between reads gets: a read every 100.15 ms (the lab's
 /// 10 Hz stamps step by 0.10 s, and by 0.11 s once in about 70 reads), each the newest
 /// sample, stamped with the read time rounded to 10 ms. The first read's phase is random.
 fn read_late(samples: &[ImuSample], seed: u64) -> Vec<(usize, i64)> {
     const PERIOD_NS: i64 = 100_150_000;
     let mut rng = ChaCha8Rng::seed_from_u64(seed | 2 << 32);
-    let mut read_ns = rng.random_range(0..PERIOD_NS);
-    let mut reads = Vec::new();
-    for (i, s) in samples.iter().enumerate() {
-        let newer = samples.get(i + 1).map_or(i64::MAX, |n| n.t_ns);
-        if s.t_ns <= read_ns && newer > read_ns {
-            reads.push((i, (read_ns + 5_000_000) / 10_000_000 * 10_000_000));
-            read_ns += PERIOD_NS;
-        }
-    }
-    reads
+    newest_at_each_read(samples, rng.random_range(0..PERIOD_NS), PERIOD_NS)
+        .into_iter()
+        .map(|(i, read_ns)| (i, (read_ns + 5_000_000) / 10_000_000 * 10_000_000))
+        .collect()
 }
 
 /// `samples` corrected by `part`'s turn-on accelerometer bias and scale (the diagonal of its
