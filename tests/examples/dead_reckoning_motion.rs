@@ -10,17 +10,19 @@
 //! check: between two still periods, the gravity direction the gyro's rotation predicts from
 //! the first against the one the accelerometer reads at the second, summed over the trip, as
 //! degrees and as a share of the rotation turned through, and the net rotation between the
-//! stops. A recording with its start-up mean subtracted and gravity restored misses in
-//! proportion to the net rotation (by about the start tilt, in radians, times it); a gyro
-//! that loses the rotation misses by more. Without `RECKON_SHARED_DIR` only
-//! the N (default 10) trips, of which the stroked ones are printed.
+//! stops. The lab's fast traces are also read every 0.1 s, from five phases of the first
+//! read (what a 10 Hz poll of the same hand would have got). A recording with its start-up
+//! mean subtracted and gravity restored misses in proportion to the net rotation (by about
+//! the start tilt, in radians, times it); a gyro that loses the rotation misses by more.
+//! Without `RECKON_SHARED_DIR` only the N (default 10) trips, of which the stroked ones are
+//! printed.
 
 use std::path::Path;
 
 use anyhow::Result;
 use host_sim::trace::ImuSample;
 use nalgebra::{UnitQuaternion, Vector3};
-use reckon_tests::trips::{Recording, trip};
+use reckon_tests::trips::{Recording, newest_at_each_read, trip};
 
 const STILL_HALF_WINDOW_NS: i64 = 150_000_000;
 
@@ -73,11 +75,10 @@ fn still_runs(s: &[ImuSample], bias: Vector3<f64>, g: f64) -> Vec<(usize, usize)
     let still: Vec<bool> = s
         .iter()
         .map(|c| {
-            let near: Vec<_> = s
-                .iter()
-                .filter(|x| (x.t_ns - c.t_ns).abs() <= STILL_HALF_WINDOW_NS)
-                .collect();
-            near.len() >= 3 && near.into_iter().all(quiet)
+            // The samples within the window of `c` (the times are in order).
+            let from = s.partition_point(|x| x.t_ns < c.t_ns - STILL_HALF_WINDOW_NS);
+            let to = s.partition_point(|x| x.t_ns <= c.t_ns + STILL_HALF_WINDOW_NS);
+            to - from >= 3 && s[from..to].iter().all(quiet)
         })
         .collect();
     let mut runs = Vec::new();
@@ -116,19 +117,6 @@ fn tilt_check(s: &[ImuSample], bias: Vector3<f64>, g: f64) -> (f64, f64, f64) {
     (error.to_degrees(), turned.to_degrees(), net.to_degrees())
 }
 
-/// The newest sample at each 0.1 s (a 10 Hz poll of the same recording).
-fn every_tenth_s(s: &[ImuSample]) -> Vec<ImuSample> {
-    let mut next_ns = s[0].t_ns;
-    let mut out = Vec::new();
-    for x in s {
-        if x.t_ns >= next_ns {
-            out.push(*x);
-            next_ns += 100_000_000;
-        }
-    }
-    out
-}
-
 fn row(name: &str, s: &[ImuSample]) {
     let (bias, g) = at_rest(s);
     let (all, fast) = shake(s, bias);
@@ -154,20 +142,33 @@ fn main() -> Result<()> {
                 );
             }
             if lab.stated_m > 0.0 && lab.rate_hz > 50.0 {
-                row(
-                    &format!("{}, read every 0.1 s", lab.name),
-                    &every_tenth_s(&lab.trace.samples),
-                );
+                let samples = &lab.trace.samples;
+                for phase_ms in [0i64, 20, 40, 60, 80] {
+                    row(
+                        &format!("{}, read every 0.1 s from +{phase_ms} ms", lab.name),
+                        &newest_at_each_read(
+                            samples,
+                            samples[0].t_ns + phase_ms * 1_000_000,
+                            100_000_000,
+                        )
+                        .into_iter()
+                        .map(|(i, _)| samples[i])
+                        .collect::<Vec<_>>(),
+                    );
+                }
             }
         }
     }
     let n: u64 = std::env::args().nth(1).map_or(Ok(10), |a| a.parse())?;
     for recording in [Recording::Fifo225, Recording::Poll10, Recording::LabPoll10] {
-        for index in (0..n).filter(|&i| trip(i, recording).plan.strokes) {
-            row(
-                &format!("trip {index}, {}", recording.label()),
-                &trip(index, recording).lab.trace.samples,
-            );
+        for index in 0..n {
+            let t = trip(index, recording);
+            if t.plan.strokes {
+                row(
+                    &format!("trip {index}, {}", recording.label()),
+                    &t.lab.trace.samples,
+                );
+            }
         }
     }
     Ok(())
