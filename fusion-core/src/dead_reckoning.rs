@@ -216,6 +216,21 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     levelled_bias_var: [f32; 3],
 }
 
+/// The NIS above which a "barely accelerates" sample counts as no more than this (the 99%
+/// point of chi-square with one degree of freedom).
+const MOVING_ACCEL_GATE: f32 = 6.635;
+
+/// The measurement variance that keeps a sample with innovation `y` (prior variance `p`)
+/// from counting for more than [`MOVING_ACCEL_GATE`]: `r` itself unless the NIS
+/// `y²/(p + r)` exceeds the gate, then the variance that puts it exactly there (a Huber
+/// weight). A hand's acceleration has heavy tails, a knock or a stroke's peak, and at
+/// 10 Hz one such sample, read as bias, moved a lab trace's position by 1.3 m through the
+/// bias's correlation with it.
+fn huber_variance(y: f32, p: f32, r: f32) -> f32 {
+    let s = y * y / MOVING_ACCEL_GATE;
+    if s > p + r { s - p } else { r }
+}
+
 /// `F` of the `[p, v, b]` model for one step of `dt_s`.
 #[must_use]
 pub fn transition(dt_s: f32) -> Matrix3<f32> {
@@ -873,9 +888,10 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
                 kf.update(&Vector1::new(a_nav[i]), &hb, &rb)?;
             } else if !unaccelerated && self.settings.moving_accel_sigma_mps2 > 0.0 {
                 let sm = self.settings.moving_accel_sigma_mps2;
-                let rm =
-                    Matrix1::new(sm * sm * self.settings.moving_accel_memory_s / dt_s.max(1e-6));
-                kf.update(&Vector1::new(a_nav[i]), &hb, &rm)?;
+                let r = sm * sm * self.settings.moving_accel_memory_s / dt_s.max(1e-6);
+                let y = a_nav[i] - kf.state()[2];
+                let r = huber_variance(y, kf.covariance()[(2, 2)], r);
+                kf.update(&Vector1::new(a_nav[i]), &hb, &Matrix1::new(r))?;
             }
             if i >= first_constrained {
                 kf.update(&zero, &h, &rc)?;
@@ -927,6 +943,24 @@ mod tests {
             );
         }
         assert_eq!(dr.duplicates_dropped(), 3);
+    }
+
+    #[test]
+    fn an_outlying_acceleration_counts_as_no_more_than_the_gate() {
+        let (p, r) = (0.01, 0.45);
+        // Within the gate the measurement keeps its own variance.
+        assert_eq!(huber_variance(1.0, p, r), r);
+        assert_eq!(huber_variance(-1.0, p, r), r);
+        // Beyond it, the NIS is held at the gate, and the variance only grows.
+        for y in [2.0_f32, -2.5, 10.0] {
+            let r_y = huber_variance(y, p, r);
+            assert!(r_y > r, "{y}: {r_y}");
+            let nis = y * y / (p + r_y);
+            assert!((nis - MOVING_ACCEL_GATE).abs() < 1e-4, "{y}: {nis}");
+        }
+        // Continuous at the gate's edge.
+        let edge = libm::sqrtf(MOVING_ACCEL_GATE * (p + r));
+        assert!((huber_variance(edge * 1.0001, p, r) - r).abs() < 1e-3);
     }
 
     #[test]

@@ -62,15 +62,16 @@ fn trips_recorded_through_the_fifo_at_225_hz() {
 }
 
 /// At 10 Hz the strokes' 2–7 Hz shake is aliased, the attitude is off by up to a few
-/// degrees between stops, and forward a stroked trip strays twice as far as at 225 Hz.
+/// degrees between stops, and forward a stroked trip strays a little further than at
+/// 225 Hz (twice as far before the "barely accelerates" measurement's Huber weight).
 #[test]
 fn trips_polled_at_10_hz() {
-    targets(Recording::Poll10, 2.0);
+    targets(Recording::Poll10, 1.3);
 }
 
 #[test]
 fn trips_recorded_as_the_lab_did_at_10_hz() {
-    targets(Recording::LabPoll10, 2.0);
+    targets(Recording::LabPoll10, 1.3);
 }
 
 #[test]
