@@ -225,10 +225,12 @@ const MOVING_ACCEL_GATE: f32 = 6.635;
 /// `y²/(p + r)` exceeds the gate, then the variance that puts it exactly there (a Huber
 /// weight). A hand's acceleration has heavy tails, a knock or a stroke's peak, and at
 /// 10 Hz one such sample, read as bias, moved a lab trace's position by 1.3 m through the
-/// bias's correlation with it.
-fn huber_variance(y: f32, p: f32, r: f32) -> f32 {
+/// bias's correlation with it. `None` when that variance is not finite: the sample says
+/// nothing.
+fn huber_variance(y: f32, p: f32, r: f32) -> Option<f32> {
     let s = y * y / MOVING_ACCEL_GATE;
-    if s > p + r { s - p } else { r }
+    let v = if s > p + r { s - p } else { r };
+    v.is_finite().then_some(v)
 }
 
 /// `F` of the `[p, v, b]` model for one step of `dt_s`.
@@ -890,8 +892,9 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
                 let sm = self.settings.moving_accel_sigma_mps2;
                 let r = sm * sm * self.settings.moving_accel_memory_s / dt_s.max(1e-6);
                 let y = a_nav[i] - kf.state()[2];
-                let r = huber_variance(y, kf.covariance()[(2, 2)], r);
-                kf.update(&Vector1::new(a_nav[i]), &hb, &Matrix1::new(r))?;
+                if let Some(r) = huber_variance(y, kf.covariance()[(2, 2)], r) {
+                    kf.update(&Vector1::new(a_nav[i]), &hb, &Matrix1::new(r))?;
+                }
             }
             if i >= first_constrained {
                 kf.update(&zero, &h, &rc)?;
@@ -949,18 +952,48 @@ mod tests {
     fn an_outlying_acceleration_counts_as_no_more_than_the_gate() {
         let (p, r) = (0.01, 0.45);
         // Within the gate the measurement keeps its own variance.
-        assert_eq!(huber_variance(1.0, p, r), r);
-        assert_eq!(huber_variance(-1.0, p, r), r);
+        assert_eq!(huber_variance(1.0, p, r), Some(r));
+        assert_eq!(huber_variance(-1.0, p, r), Some(r));
         // Beyond it, the NIS is held at the gate, and the variance only grows.
         for y in [2.0_f32, -2.5, 10.0] {
-            let r_y = huber_variance(y, p, r);
+            let r_y = huber_variance(y, p, r).unwrap();
             assert!(r_y > r, "{y}: {r_y}");
             let nis = y * y / (p + r_y);
             assert!((nis - MOVING_ACCEL_GATE).abs() < 1e-4, "{y}: {nis}");
         }
         // Continuous at the gate's edge.
         let edge = libm::sqrtf(MOVING_ACCEL_GATE * (p + r));
-        assert!((huber_variance(edge * 1.0001, p, r) - r).abs() < 1e-3);
+        assert!((huber_variance(edge * 1.0001, p, r).unwrap() - r).abs() < 1e-3);
+        // So far out that the variance overflows: no measurement at all.
+        assert_eq!(huber_variance(1e30, p, r), None);
+    }
+
+    #[test]
+    fn an_absurd_acceleration_while_moving_is_not_an_error() {
+        // Still for a second, then pushed, then one finite but absurd sample: the weight
+        // that would overflow is skipped, and nothing turns NaN.
+        let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
+        let mut t_ns = 0;
+        for k in 0..200 {
+            let a = if k < 100 { 0.0 } else { 0.5 };
+            dr.update(t_ns, [0.0; 3], [a, 0.01 * (k % 2) as f32, 9.8])
+                .unwrap();
+            t_ns += 10_000_000;
+        }
+        let e = dr.update(t_ns, [0.0; 3], [1e30, 0.0, 9.8]).unwrap();
+        assert_eq!(e.status, Status::Navigating);
+        assert!(
+            e.position_m
+                .iter()
+                .chain(&e.velocity_mps)
+                .all(|v| v.is_finite()),
+            "{e:?}"
+        );
+        assert!(
+            dr.covariances()
+                .iter()
+                .all(|p| p.iter().all(|v| v.is_finite()))
+        );
     }
 
     #[test]
