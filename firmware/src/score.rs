@@ -16,6 +16,11 @@ fn f64s(v: [f32; 3]) -> [f64; 3] {
     v.map(f64::from)
 }
 
+/// Speed of an estimate, m/s.
+fn speed(e: &Estimate) -> f64 {
+    dist(f64s(e.velocity_mps), [0.0; 3])
+}
+
 /// The numbers `reckon replay --json` prints (one JSON object).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Score {
@@ -29,7 +34,11 @@ pub struct Score {
     pub final_distance_m: f64,
     /// Largest distance from the first position, m.
     pub max_displacement_m: f64,
-    /// Sum of the distances between consecutive positions, m.
+    /// Distance the estimate travelled, m: the integral of its speed (trapezoidal), except
+    /// between two estimates at rest (zero-velocity updates), where it went nowhere. The sum
+    /// of the steps between positions would also count every correction the filter makes to
+    /// the position (50 m for a simulated 4.9 m trip, forward), and the speed's noise at rest
+    /// would add up over a long still capture.
     pub path_length_m: f64,
     /// Last roll, degrees.
     pub final_roll_deg: f64,
@@ -102,13 +111,16 @@ pub fn score(
     let p0 = f64s(first.position_m);
     let mut max_displacement_m = 0.0_f64;
     let mut path_length_m = 0.0;
-    let mut prev = p0;
+    let mut prev = first;
     let mut still = 0usize;
     for e in estimates {
         let p = f64s(e.position_m);
         max_displacement_m = max_displacement_m.max(dist(p, p0));
-        path_length_m += dist(p, prev);
-        prev = p;
+        if !(e.stationary() && prev.stationary()) {
+            let dt_s = e.t_ns.saturating_sub(prev.t_ns) as f64 * 1e-9;
+            path_length_m += 0.5 * (speed(e) + speed(&prev)) * dt_s;
+        }
+        prev = *e;
         still += usize::from(e.stationary());
     }
     let final_position_m = f64s(last.position_m);
@@ -203,12 +215,18 @@ fn stated_errors(s: &Score, g: &GroundTruth) -> StatedTruthErrors {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::estimate::Flags;
 
     fn est(t_s: f64, x: f32) -> Estimate {
+        est_v(t_s, x, 0.0)
+    }
+
+    fn est_v(t_s: f64, x: f32, v: f32) -> Estimate {
         Estimate {
             t_ns: (t_s * 1e9) as u64,
             q_nb: [1.0, 0.0, 0.0, 0.0],
             position_m: [x, 0.0, 0.0],
+            velocity_mps: [v, 0.0, 0.0],
             ..Estimate::default()
         }
     }
@@ -224,14 +242,18 @@ mod tests {
 
     #[test]
     fn there_and_back() {
-        // Out 1 m and back to 0.1 m short.
-        let e = [est(0.0, 0.0), est(1.0, 1.0), est(2.0, 0.1)];
+        // Out 1 m and back to 0.1 m short, at 1 m/s slowing to 0.8 m/s on the way back.
+        let e = [
+            est_v(0.0, 0.0, 1.0),
+            est_v(1.0, 1.0, -1.0),
+            est_v(2.0, 0.1, -0.8),
+        ];
         let s = score(&e, None, None);
         assert_eq!(s.samples, 3);
         assert_eq!(s.duration_s, 2.0);
         assert!((s.final_distance_m - 0.1).abs() < 1e-6);
         assert!((s.max_displacement_m - 1.0).abs() < 1e-6);
-        assert!((s.path_length_m - 1.9).abs() < 1e-6);
+        assert!((s.path_length_m - 1.9).abs() < 1e-6, "{}", s.path_length_m);
         assert!(s.truth.is_none());
 
         let t = [truth(0.0, 0.0), truth(1.0, 1.2), truth(2.0, 0.0)];
@@ -243,6 +265,26 @@ mod tests {
         assert!((te.true_path_length_m - 2.4).abs() < 1e-9);
         assert!((te.rms_error_m - ((0.04 + 0.01) / 3.0_f64).sqrt()).abs() < 1e-6);
         assert!(te.final_attitude_error_deg.abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_board_at_rest_travels_nowhere() {
+        // Positions that jitter by a millimetre and a speed that is noise, as the filter's
+        // are at rest: no distance travelled while at rest, and the second the board moves
+        // at 0.5 m/s counts.
+        let mut e: Vec<Estimate> = (0..100)
+            .map(|k| {
+                let mut e = est_v(0.01 * f64::from(k), 0.001 * (k % 2) as f32, 0.002);
+                e.flags.set(Flags::STATIONARY, true);
+                e
+            })
+            .collect();
+        let s = score(&e, None, None);
+        assert_eq!(s.path_length_m, 0.0);
+        assert!((s.max_displacement_m - 0.001).abs() < 1e-6);
+        e.extend((100..201).map(|k| est_v(0.01 * f64::from(k), 0.0, 0.5)));
+        let s = score(&e, None, None);
+        assert!((s.path_length_m - 0.5).abs() < 5e-3, "{}", s.path_length_m);
     }
 
     #[test]
