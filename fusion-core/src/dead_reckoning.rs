@@ -677,20 +677,22 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         let rate = Vector3::from(w).norm();
         let ge = crate::noise::G_MPS2 * self.settings.gyro_scale_error;
         let rot = ge * rate * libm::sqrtf(TILT_ERROR_MEMORY_S);
-        let body_var = if self.settings.body_bias_sigma_mps2 > 0.0 {
-            self.body_bias.covariance().trace() / 3.0
-        } else {
-            0.0
-        };
-        let bound = (ge * ge + body_var) * self.turned_rad.norm_squared();
         // Only while it moves: at rest the bias is measured, and the walk is what lets the
         // velocity's doubt grow until a stop after drift is accepted.
         let turning = rate > self.settings.zupt.gyro_rad_s && !levelled;
+        let bound = turning.then(|| {
+            let body_var = if self.settings.body_bias_sigma_mps2 > 0.0 {
+                self.body_bias.covariance().trace() / 3.0
+            } else {
+                0.0
+            };
+            (ge * ge + body_var) * self.turned_rad.norm_squared()
+        });
         let alias = crate::noise::G_MPS2 * self.settings.unresolved_rotation * dw_rad_s;
         let k = self.settings.bias_random_walk();
         [0, 1, 2].map(|i| {
             let mut rot2 = rot * rot;
-            if turning {
+            if let Some(bound) = bound {
                 let room = self.levelled_bias_var[i] + bound - self.axes[i].covariance()[(2, 2)];
                 rot2 = rot2.min(room.max(0.0) / dt_s.max(1e-6));
             }
