@@ -218,7 +218,7 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
 
 /// The NIS above which a "barely accelerates" sample counts as no more than this (the 99%
 /// point of chi-square with one degree of freedom).
-const MOVING_ACCEL_GATE: f32 = 6.635;
+const MOVING_ACCEL_GATE: f32 = crate::kalman::CHI_SQUARE_99[0] as f32;
 
 /// The measurement variance that keeps a sample with innovation `y` (prior variance `p`)
 /// from counting for more than [`MOVING_ACCEL_GATE`]: `r` itself unless the NIS
