@@ -170,8 +170,7 @@ pub struct Metrics {
     pub back_at_start_error_m: f64,
     /// Largest distance of an estimated position from the first one, m.
     pub peak_displacement_m: f64,
-    /// Distance the estimate travelled, m: the integral of its speed (trapezoidal), except
-    /// between two points at rest (as [`crate::score::Score::path_length_m`]).
+    /// Distance the estimate travelled, m ([`crate::score::distance_travelled`]).
     pub path_length_m: f64,
     /// Distance really travelled, m: the truth file's path length, else the sidecar's
     /// `ground_truth.distance_travelled_m`, else unknown.
@@ -480,18 +479,6 @@ fn path_length(points: impl Iterator<Item = [f64; 3]>) -> f64 {
     total
 }
 
-/// The integral of the points' speed, m, except between two at rest.
-fn distance_travelled(points: &[Point]) -> f64 {
-    points
-        .windows(2)
-        .filter(|w| !(w[0].zero_velocity && w[1].zero_velocity))
-        .map(|w| {
-            let dt_s = (w[1].t_ns - w[0].t_ns) as f64 * 1e-9;
-            0.5 * (norm(w[0].velocity_mps) + norm(w[1].velocity_mps)) * dt_s
-        })
-        .sum()
-}
-
 fn score(
     trace: &Trace,
     truth: Option<&[TruthSample]>,
@@ -520,7 +507,11 @@ fn score(
     Metrics {
         back_at_start_error_m: back,
         peak_displacement_m: peak,
-        path_length_m: distance_travelled(points),
+        path_length_m: crate::score::distance_travelled(
+            points
+                .iter()
+                .map(|p| (p.t_ns, p.velocity_mps, p.zero_velocity)),
+        ),
         distance_travelled_m: travelled,
         error_pct_of_distance: travelled.filter(|d| *d > 0.0).map(|d| 100.0 * back / d),
         truth: truth_errors,

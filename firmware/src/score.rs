@@ -16,9 +16,24 @@ fn f64s(v: [f32; 3]) -> [f64; 3] {
     v.map(f64::from)
 }
 
-/// Speed of an estimate, m/s.
-fn speed(e: &Estimate) -> f64 {
-    dist(f64s(e.velocity_mps), [0.0; 3])
+/// Distance travelled, m, over `(time ns, velocity m/s, at rest)` in time order: the
+/// integral of the speed (trapezoidal), except between two samples at rest (zero-velocity
+/// updates), where the board went nowhere. Summing the steps between positions would also
+/// count every correction the filter makes to the position, and integrating the speed
+/// through rests would add up its noise over a long still capture.
+pub fn distance_travelled(samples: impl IntoIterator<Item = (i64, [f64; 3], bool)>) -> f64 {
+    let mut total = 0.0;
+    let mut prev: Option<(i64, f64, bool)> = None;
+    for (t_ns, v, at_rest) in samples {
+        let speed = dist(v, [0.0; 3]);
+        if let Some((t0_ns, speed0, rest0)) = prev
+            && !(rest0 && at_rest)
+        {
+            total += 0.5 * (speed0 + speed) * (t_ns - t0_ns).max(0) as f64 * 1e-9;
+        }
+        prev = Some((t_ns, speed, at_rest));
+    }
+    total
 }
 
 /// The numbers `reckon replay --json` prints (one JSON object).
@@ -34,11 +49,8 @@ pub struct Score {
     pub final_distance_m: f64,
     /// Largest distance from the first position, m.
     pub max_displacement_m: f64,
-    /// Distance the estimate travelled, m: the integral of its speed (trapezoidal), except
-    /// between two estimates at rest (zero-velocity updates), where it went nowhere. The sum
-    /// of the steps between positions would also count every correction the filter makes to
-    /// the position (50 m for a simulated 4.9 m trip, forward), and the speed's noise at rest
-    /// would add up over a long still capture.
+    /// Distance the estimate travelled, m ([`distance_travelled`]; summing the steps between
+    /// positions gave 50 m for a simulated 4.9 m trip, forward).
     pub path_length_m: f64,
     /// Last roll, degrees.
     pub final_roll_deg: f64,
@@ -110,19 +122,15 @@ pub fn score(
     let last = estimates.last().copied().unwrap_or_default();
     let p0 = f64s(first.position_m);
     let mut max_displacement_m = 0.0_f64;
-    let mut path_length_m = 0.0;
-    let mut prev = first;
     let mut still = 0usize;
     for e in estimates {
-        let p = f64s(e.position_m);
-        max_displacement_m = max_displacement_m.max(dist(p, p0));
-        if !(e.stationary() && prev.stationary()) {
-            let dt_s = e.t_ns.saturating_sub(prev.t_ns) as f64 * 1e-9;
-            path_length_m += 0.5 * (speed(e) + speed(&prev)) * dt_s;
-        }
-        prev = *e;
+        max_displacement_m = max_displacement_m.max(dist(f64s(e.position_m), p0));
         still += usize::from(e.stationary());
     }
+    let path_length_m = distance_travelled(estimates.iter().map(|e| {
+        let t_ns = i64::try_from(e.t_ns).unwrap_or(i64::MAX);
+        (t_ns, f64s(e.velocity_mps), e.stationary())
+    }));
     let final_position_m = f64s(last.position_m);
     let mut s = Score {
         samples: estimates.len(),
