@@ -20,9 +20,9 @@
 use std::path::Path;
 
 use anyhow::Result;
-use host_sim::trace::ImuSample;
+use host_sim::trace::{ImuSample, newest_at_each_read};
 use nalgebra::{UnitQuaternion, Vector3};
-use reckon_tests::trips::{Recording, newest_at_each_read, trip};
+use reckon_tests::trips::{Recording, trip};
 
 const STILL_HALF_WINDOW_NS: i64 = 150_000_000;
 

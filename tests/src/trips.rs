@@ -17,7 +17,7 @@ use host_sim::config::ChipConfig;
 use host_sim::quick::{SimSpec, simulate};
 use host_sim::scenario::{Scenario, parse_segments};
 use host_sim::sensor::PartErrors;
-use host_sim::trace::{GroundTruth, ImuSample, Trace, TruthSample};
+use host_sim::trace::{GroundTruth, ImuSample, Trace, TruthSample, newest_at_each_read};
 use rand::{Rng as _, SeedableRng as _};
 use rand_chacha::ChaCha8Rng;
 
@@ -279,26 +279,6 @@ impl Trip {
             }
         })
     }
-}
-
-/// What a poller reading every `period_ns` from `first_ns` on gets: at each read the newest
-/// sample, as (its index, the read's time), ns.
-#[must_use]
-pub fn newest_at_each_read(
-    samples: &[ImuSample],
-    first_ns: i64,
-    period_ns: i64,
-) -> Vec<(usize, i64)> {
-    let mut reads = Vec::new();
-    let mut read_ns = first_ns;
-    for (i, s) in samples.iter().enumerate() {
-        let newer = samples.get(i + 1).map_or(i64::MAX, |n| n.t_ns);
-        if s.t_ns <= read_ns && newer > read_ns {
-            reads.push((i, read_ns));
-            read_ns += period_ns;
-        }
-    }
-    reads
 }
 
 /// What a Python loop sleeping 0.1 s between reads gets: a read every 100.15 ms (the lab's

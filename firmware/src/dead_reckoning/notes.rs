@@ -74,8 +74,9 @@ impl fmt::Display for Note {
             ),
             Self::NeverStill => write!(
                 f,
-                "the board was never still long enough for a zero-velocity update: the tilt was never levelled and nothing stops the drift. Start and end with \
-                 2-3 s of stillness"
+                "the board was never still long enough for a zero-velocity update: the tilt \
+                 was never levelled and nothing stops the drift. Start and end with 2-3 s of \
+                 stillness"
             ),
             Self::Duplicates { dropped, rows } => write!(
                 f,
@@ -153,7 +154,7 @@ pub fn notes(trace: &Trace, run: &Run, options: &Options) -> Vec<Note> {
 #[cfg(test)]
 mod tests {
     use host_sim::quick::{SimSpec, simulate};
-    use host_sim::trace::{ImuSample, Sidecar};
+    use host_sim::trace::{ImuSample, Sidecar, newest_at_each_read};
 
     use super::*;
     use crate::dead_reckoning::run;
@@ -171,17 +172,12 @@ mod tests {
         notes(&trace, &run(&trace, None, options).unwrap(), options)
     }
 
-    /// The newest sample at every 0.1 s.
+    /// What a poller reading every 0.1 s records, stamped with the samples' own times.
     fn polled(samples: &[ImuSample]) -> Vec<ImuSample> {
-        let mut next_ns = 0;
-        let mut out = Vec::new();
-        for s in samples {
-            if s.t_ns >= next_ns {
-                out.push(*s);
-                next_ns += 100_000_000;
-            }
-        }
-        out
+        newest_at_each_read(samples, 0, 100_000_000)
+            .into_iter()
+            .map(|(i, _)| samples[i])
+            .collect()
     }
 
     #[test]
