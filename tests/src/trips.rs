@@ -4,13 +4,16 @@
 //!
 //! A trip is a there-and-back (once or three times) of a random length and pace along body x,
 //! starting from a random tilt of up to 8° (a board on a bench; the lab's restored traces
-//! started 7.4–7.7° off level), with or without a pause at the far end. Half the trips glide;
+//! started 7.4–7.7° off level), with or without a pause at the far end, still or held by a hand
+//! that keeps rocking the board. Half the trips glide;
 //! the others are pushed in strokes that rock, yaw and shake the board as a hand does. Each
 //! trip is recorded five ways ([`Recording`]): through the FIFO at 225 Hz, polled at 10 Hz
 //! behind the 5.7 Hz low-pass, as the lab's 10 Hz recorder did (late reads, 10 ms stamps,
 //! gravity restored), at 225 Hz with the course recorder's start-up mean subtracted and
 //! gravity put back on z (its "gravity restored" traces), and at 225 Hz with the
 //! accelerometer calibrated.
+
+use std::ops::RangeInclusive;
 
 use fusion_core::dead_reckoning::Dims;
 use host_sim::config::ChipConfig;
@@ -80,6 +83,9 @@ pub struct Plan {
     pub travelled_m: f64,
     /// Pushed in strokes, rocking (else a smooth glide).
     pub strokes: bool,
+    /// It pauses at the far end with the hand keeping hold of the board, which rocks on the
+    /// spot (else a pause, if any, is still).
+    pub held_pause: bool,
 }
 
 /// The plan of trip `index` (the same index, the same trip).
@@ -92,6 +98,12 @@ pub struct Plan {
 /// low-pass (`examples/dead_reckoning_motion.rs`). Each segment of host-sim starts and ends
 /// at rest, so a stroke does too. The shake is drawn from its own stream, so the glides and
 /// the strokes' paths are the same as without it.
+///
+/// Half the trips pause at the far end, for 0.5–2 s, and in half of those the hand keeps
+/// hold of the board: it rocks on the spot by 0.5–2° at 0.5–1.5 Hz about a random axis
+/// (0.01–0.14 rad/s RMS) without moving. The lab's boards did: their stops turn at
+/// 0.003–0.07 rad/s RMS on the 99 Hz traces and 0.05–0.13 on `…withStop` (in 0.5 s windows).
+/// That choice, too, has its own stream.
 #[must_use]
 pub fn plan(index: u64) -> Plan {
     let mut rng = ChaCha8Rng::seed_from_u64(index);
@@ -105,6 +117,8 @@ pub fn plan(index: u64) -> Plan {
     } else {
         rng.random_range(0.5..=2.0)
     };
+    let mut hand = ChaCha8Rng::seed_from_u64(index | 3 << 32);
+    let held_pause = hand.random_bool(0.5) && pause_s > 0.0;
     let (strokes, rock_deg) = if rng.random_bool(0.5) {
         (1, 0.0)
     } else {
@@ -125,15 +139,7 @@ pub fn plan(index: u64) -> Plan {
                         .map(|max: f64| rng.random_range(-max..=max))
                 };
                 let wobble = if strokes > 1 {
-                    let axis: [f64; 3] = [(); 3].map(|()| shake.random_range(-1.0..=1.0));
-                    format!(
-                        " wobble {:.2} {:.2} {:.3} {:.3} {:.3}",
-                        shake.random_range(0.5..=2.0),
-                        shake.random_range(2.0..=7.0),
-                        axis[0],
-                        axis[1],
-                        axis[2] + 1e-3 // never the zero axis, which does not parse
-                    )
+                    wobble(&mut shake, 0.5..=2.0, 2.0..=7.0)
                 } else {
                     String::new()
                 };
@@ -145,7 +151,15 @@ pub fn plan(index: u64) -> Plan {
                 ));
             }
             if pause_s > 0.0 && to > 0.0 {
-                lines.push(format!("hold {pause_s:.2}"));
+                if held_pause {
+                    let rock = wobble(&mut hand, 0.5..=2.0, 0.5..=1.5);
+                    lines.push(format!(
+                        "move {to} 0 0 rotate {:.2} {:.2} 0 in {pause_s:.2}{rock}",
+                        start[0], start[1]
+                    ));
+                } else {
+                    lines.push(format!("hold {pause_s:.2}"));
+                }
             }
         }
     }
@@ -155,7 +169,22 @@ pub fn plan(index: u64) -> Plan {
         stated_m: length_m,
         travelled_m: 2.0 * length_m * f64::from(rounds),
         strokes: strokes > 1,
+        held_pause,
     }
+}
+
+/// A segment's ` wobble DEG HZ X Y Z` with the amplitude (degrees) and frequency (Hz) drawn
+/// from the ranges and the axis at random.
+fn wobble(rng: &mut ChaCha8Rng, deg: RangeInclusive<f64>, hz: RangeInclusive<f64>) -> String {
+    let axis: [f64; 3] = [(); 3].map(|()| rng.random_range(-1.0..=1.0));
+    format!(
+        " wobble {:.2} {:.2} {:.3} {:.3} {:.3}",
+        rng.random_range(deg),
+        rng.random_range(hz),
+        axis[0],
+        axis[1],
+        axis[2] + 1e-3 // never the zero axis, which does not parse
+    )
 }
 
 /// One trip as recorded, with its truth.

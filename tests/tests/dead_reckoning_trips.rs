@@ -1,5 +1,5 @@
 //! The real-trace targets on recordings beyond the lab's: 30 hand-pushed trips drawn
-//! at random on host-sim (`reckon_tests::trips`: random length, pace, pause, start tilt, half
+//! at random on host-sim (`reckon_tests::trips`: random length, pace, pause (still or held), start tilt, half
 //! of them pushed in rocking, shaking strokes), each recorded the ways the lab recorded and
 //! once with the accelerometer calibrated. The
 //! default estimator must beat the seed preset by geometry error on at least 80% of them and
@@ -87,12 +87,13 @@ fn trips_with_a_calibrated_accelerometer() {
 }
 
 /// The generator's trips are what the table says: each goes its stated distance and comes
-/// back (by the truth), half are pushed in strokes and only those shake, the poll reads every
+/// back (by the truth), half are pushed in strokes and only those shake, a quarter pause at
+/// the far end held by the hand (rocking at the lab's rates) and the other pauses are still, the poll reads every
 /// 0.1 s, the lab's recorder stamps to 10 ms in steps of 0.10 and 0.11 s, and the restored
 /// recordings read `+g` on z, on average, over their first second.
 #[test]
 fn the_trips_are_what_they_claim() {
-    let mut strokes = 0;
+    let (mut strokes, mut held) = (0, 0);
     for index in 0..TRIPS {
         let t = trip(index, Recording::Fifo225);
         let peak = t
@@ -104,11 +105,37 @@ fn the_trips_are_what_they_claim() {
         assert!((peak - t.lab.stated_m).abs() < 1e-6, "trip {index}: {peak}");
         assert!(end.iter().all(|p| p.abs() < 1e-9), "trip {index}: {end:?}");
         strokes += usize::from(t.plan.strokes);
+        held += usize::from(t.plan.held_pause);
         assert_eq!(
             t.plan.segments.contains("wobble"),
-            t.plan.strokes,
+            t.plan.strokes || t.plan.held_pause,
             "trip {index}"
         );
+        // At the far end and not moving: a held pause rocks as the lab's stops did, a still
+        // one does not turn.
+        let at_far_end: Vec<_> = t
+            .truth
+            .iter()
+            .filter(|s| {
+                (s.position_m[0] - t.lab.stated_m).abs() < 1e-9
+                    && s.velocity_mps.iter().all(|v| v.abs() < 1e-12)
+            })
+            .collect();
+        let rate_rms = (at_far_end
+            .iter()
+            .map(|s| s.gyro_rad_s.iter().map(|w| w * w).sum::<f64>())
+            .sum::<f64>()
+            / at_far_end.len().max(1) as f64)
+            .sqrt();
+        if t.plan.held_pause {
+            assert!(
+                (0.005..0.15).contains(&rate_rms) && at_far_end.len() > 100,
+                "trip {index}: {rate_rms} rad/s over {} samples",
+                at_far_end.len()
+            );
+        } else {
+            assert!(rate_rms < 1e-9, "trip {index}: {rate_rms} rad/s");
+        }
         let polled = trip(index, Recording::Poll10).lab.trace.samples;
         let dt_s = (polled[1].t_ns - polled[0].t_ns) as f64 * 1e-9;
         assert!((dt_s - 0.1).abs() < 0.005, "trip {index}: {dt_s} s");
@@ -138,5 +165,9 @@ fn the_trips_are_what_they_claim() {
     assert!(
         (10..=20).contains(&strokes),
         "{strokes} of {TRIPS} in strokes"
+    );
+    assert!(
+        (3..=12).contains(&held),
+        "{held} of {TRIPS} held at the far end"
     );
 }
