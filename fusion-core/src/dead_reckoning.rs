@@ -29,7 +29,9 @@
 //!    its specific force in ENU stays gravity: when the board has stopped, that has held
 //!    at every sample since, and the turn between samples is fine enough to tell
 //!    (`g·|ω|·dt` under the motion threshold), the gated zero-velocity update is applied too
-//!    ([`DeadReckoningSettings::zupt_while_turning`]); otherwise the tilt error a turn makes
+//!    ([`DeadReckoningSettings::zupt_while_turning`]), and so it is once the specific force
+//!    has matched gravity within the threshold itself for as long as a push lasts (a hand
+//!    that stops the board but keeps rocking it); otherwise the tilt error a turn makes
 //!    (gyro scale and cross-axis errors, the body-fixed accelerometer bias seen at a new
 //!    heading) would be integrated into metres of drift.
 //!    While moving, `a` is a weak measurement of the bias too (a hand-moved board's linear
@@ -203,6 +205,9 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     /// The board has had a zero-velocity update while unaccelerated, and the specific force
     /// in ENU has matched gravity plus the bias at every sample since.
     quiet_since_rest: bool,
+    /// How long the specific force in ENU has matched gravity plus the bias within the motion
+    /// threshold itself, without the bias's doubt added, s.
+    matched_for_s: f32,
     disagreement: Option<Disagreement>,
     relevels: u32,
     /// The detector's count of bias changes this estimator has acted on.
@@ -294,6 +299,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             duplicates: 0,
             repeats: 0,
             quiet_since_rest: false,
+            matched_for_s: 0.0,
             disagreement: None,
             relevels: 0,
             relearned_seen: 0,
@@ -555,12 +561,16 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     /// into ENU with gravity and the bias removed, is within the threshold plus three
     /// standard deviations of the bias estimate (so a tilt error the filter knows it has
     /// does not read as motion for ever). Unaccelerated: this and the detector says still.
-    fn matches_gravity(&self, accel_mps2: [f32; 3]) -> bool {
+    ///
+    /// Also returns whether it is within the threshold itself, the bias's doubt left out.
+    fn matches_gravity(&self, accel_mps2: [f32; 3]) -> (bool, bool) {
         let residual = self.residual(accel_mps2);
-        (0..3).all(|i| {
+        let threshold = self.settings.moving_accel_mps2;
+        let within = (0..3).all(|i| {
             let sigma_b = libm::sqrtf(self.axes[i].covariance()[(2, 2)].max(0.0));
-            residual[i].abs() < self.settings.moving_accel_mps2 + 3.0 * sigma_b
-        })
+            residual[i].abs() < threshold + 3.0 * sigma_b
+        });
+        (within, residual.iter().all(|r| r.abs() < threshold))
     }
 
     /// The specific force rotated into ENU with gravity and the estimated bias removed, m/s²:
@@ -650,6 +660,20 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         Ok(())
     }
 
+    /// Turning on the spot: stopped, then turning without a sign of acceleration since (a
+    /// turn during a move is not one, however the gate would judge it); or turning while the
+    /// specific force has matched gravity closely for as long as a push lasts
+    /// (`moving_accel_memory_s`: a push would have shown by now), as when a hand stops the
+    /// board but keeps rocking it. Either way the turn between samples must be fine enough
+    /// to tell a turn from a push.
+    fn turning_on_the_spot(&self, zupt: &ZuptState, w: [f32; 3], dt_s: f32) -> bool {
+        self.settings.zupt_while_turning
+            && !zupt.still
+            && zupt.gyro_rms_rad_s > self.settings.zupt.gyro_rad_s
+            && (self.quiet_since_rest || self.matched_for_s >= self.settings.moving_accel_memory_s)
+            && self.resolves_rotation(w, dt_s)
+    }
+
     /// The turn between two samples is fine enough for the ENU specific force to tell a turn
     /// from a push: the gravity it moves, `g·|ω|·dt`, is under the motion threshold.
     fn resolves_rotation(&self, w: [f32; 3], dt_s: f32) -> bool {
@@ -713,7 +737,13 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         let bias = self.zupt.gyro_bias_rad_s();
         let w = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
         let f_c = self.corrected(accel_mps2);
-        let quiet = !moving && self.matches_gravity(f_c);
+        let (quiet, matched) = self.matches_gravity(f_c);
+        let quiet = quiet && !moving;
+        self.matched_for_s = if matched && !moving {
+            self.matched_for_s + dt_s
+        } else {
+            0.0
+        };
         // The orientation found wrong: after a gyro bias change (going back to the last rest
         // position if the board has been still since), or after a steady disagreement.
         let relevel_to = if self.zupt.bias_relearned() == self.relearned_seen {
@@ -745,13 +775,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         }
         self.quiet_since_rest &= quiet;
         let unaccelerated = zupt.still && quiet;
-        // Turning on the spot: stopped, then turning without a sign of acceleration since
-        // (a turn during a move is not one, however the gate would judge it).
-        let turning = self.settings.zupt_while_turning
-            && !zupt.still
-            && zupt.gyro_rms_rad_s > self.settings.zupt.gyro_rad_s
-            && self.quiet_since_rest
-            && self.resolves_rotation(w, dt_s);
+        let turning = self.turning_on_the_spot(&zupt, w, dt_s);
         // Trapezoidal rate over the interval: second-order accurate, which matters when the
         // board turns between samples of a 10 Hz recording.
         let w_mid = [0, 1, 2].map(|i| 0.5 * (w[i] + self.w_prev[i]));

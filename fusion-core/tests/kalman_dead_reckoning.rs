@@ -375,3 +375,69 @@ fn rocking_back_and_forth_does_not_grow_the_bias_uncertainty() {
         "{long:?} vs {short:?}"
     );
 }
+
+/// Pushed 0.4 m along x from rest (1 s at +0.4 m/s² and, with `stop`, 1 s at −0.4 m/s²),
+/// then rolled back and forth by ±1° at 1 Hz for 3 s, as a hand that keeps hold of the
+/// board does; 225 Hz, ideal sensor. Returns the fraction of the rocking's samples with a
+/// zero-velocity update and the final x position and velocity.
+fn push_then_rock(stop: bool) -> (f64, f32, f32) {
+    let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
+    let (a, w0) = (1f64.to_radians(), 2.0 * std::f64::consts::PI);
+    let g = f64::from(fusion_core::noise::G_MPS2);
+    let rock_from_s = if stop { 4.0 } else { 3.0 };
+    let (mut rocking, mut stopped) = (0, 0);
+    let mut e = dr.estimate();
+    for k in 0..((rock_from_s + 3.0) * 225.0) as i64 {
+        let t = k as f64 / 225.0;
+        let push = if (2.0..3.0).contains(&t) {
+            0.4
+        } else if stop && (3.0..4.0).contains(&t) {
+            -0.4
+        } else {
+            0.0
+        };
+        let (roll, rate) = if t < rock_from_s {
+            (0.0, 0.0)
+        } else {
+            let s = t - rock_from_s;
+            (a * (w0 * s).sin(), a * w0 * (w0 * s).cos())
+        };
+        // Gravity in the body frame of a board rolled by `roll` about x, and the push.
+        let accel = [push, g * roll.sin(), g * roll.cos()];
+        e = dr
+            .update((t * 1e9) as i64, f32x3([rate, 0.0, 0.0]), f32x3(accel))
+            .unwrap();
+        if t >= rock_from_s {
+            rocking += 1;
+            stopped += usize::from(e.still);
+        }
+    }
+    (
+        stopped as f64 / f64::from(rocking),
+        e.position_m[0],
+        e.velocity_mps[0],
+    )
+}
+
+/// A board stopped by a hand that keeps rocking it is not still to the detector (its rate is
+/// over 0.02 rad/s), but once its specific force has matched gravity for longer than a push
+/// lasts it is turning on the spot, and gets zero-velocity updates; the same rocking while
+/// gliding at 0.4 m/s does not stop the glide (the gate refuses).
+#[test]
+fn a_stop_the_hand_keeps_rocking_is_a_stop() {
+    let (stopped, x_m, v_mps) = push_then_rock(true);
+    println!("held stop: {stopped:.2} of the rocking stopped, x {x_m:.4} m, v {v_mps:.5} m/s");
+    assert!(stopped > 0.7, "{stopped}");
+    assert!(
+        (x_m - 0.4).abs() < 0.01 && v_mps.abs() < 1e-3,
+        "{x_m} {v_mps}"
+    );
+    let (stopped, x_m, v_mps) = push_then_rock(false);
+    println!("glide: {stopped:.2} of the rocking stopped, x {x_m:.4} m, v {v_mps:.5} m/s");
+    assert_eq!(stopped, 0.0);
+    // 0.2 m while accelerating, then 3 s at 0.4 m/s.
+    assert!(
+        (x_m - 1.4).abs() < 0.05 && (v_mps - 0.4).abs() < 0.02,
+        "{x_m} {v_mps}"
+    );
+}

@@ -65,14 +65,19 @@ pub struct DeadReckoningSettings {
     /// the tilt is known to be poor, and does nothing where the tilt is good. Default
     /// 0.3 m/s² (the lab's pushes); 0 turns it off.
     pub moving_accel_sigma_mps2: f32,
-    /// Correlation time of that linear acceleration, s (how long a push lasts). Default 0.5.
+    /// Correlation time of that linear acceleration, s (how long a push lasts; a board turning
+    /// after its specific force has matched gravity this long is turning on the spot).
+    /// Default 0.5.
     pub moving_accel_memory_s: f32,
     /// Also try zero-velocity updates while the board turns: when the detector refuses only
     /// because of the rotation (its rate is over [`ZuptSettings::gyro_rad_s`]) and the
     /// specific force, rotated into ENU, has matched gravity plus the estimated bias at every
     /// sample since the last zero-velocity update, the board is turning on the spot. A turn
     /// that begins during a move gets none (the gate alone would let a glide be stopped
-    /// once the move has made the velocity uncertain). Without it a turn is integrated blind, and the tilt error that the gyro's
+    /// once the move has made the velocity uncertain), unless the specific force has matched
+    /// gravity within [`DeadReckoningSettings::moving_accel_mps2`] itself for
+    /// [`DeadReckoningSettings::moving_accel_memory_s`]: a hand that stops the board but keeps
+    /// rocking it. Without it a turn is integrated blind, and the tilt error that the gyro's
     /// scale and cross-axis errors and the body-fixed accelerometer bias make during the turn
     /// leak gravity into the velocity: metres after a 360° turn. Default on.
     pub zupt_while_turning: bool,
