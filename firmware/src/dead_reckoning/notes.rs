@@ -53,7 +53,7 @@ impl fmt::Display for Note {
                     f,
                     "{rate_hz:.1} Hz is too slow for a hand's rotation: the tilt, and the gravity \
                      it leaks, are off between stops (simulated hand-pushed trips at 10 Hz \
-                     stray about 1 m along the way, 0.15-0.2 m smoothed)"
+                     stray about 1 m along the way, 0.2 m smoothed)"
                 )?;
                 if !smoothed {
                     write!(f, "; --smooth repairs the path between stops")?;
