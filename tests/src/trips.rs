@@ -3,14 +3,13 @@
 //! estimator does on the lab's seven files is not fitted to them.
 //!
 //! A trip is a there-and-back (once or three times) of a random length and pace along body x,
-//! starting from a random tilt of up to 8° (a board on a bench; the lab's restored traces
-//! started 7.4–7.7° off level), with or without a pause at the far end, still or held by a hand
-//! that keeps rocking the board. Half the trips glide;
-//! the others are pushed in strokes that rock, yaw and shake the board as a hand does. Each
-//! trip is recorded five ways ([`Recording`]): through the FIFO at 225 Hz, polled at 10 Hz
-//! behind the 5.7 Hz low-pass, as the lab's 10 Hz recorder did (late reads, 10 ms stamps,
-//! gravity restored), at 225 Hz with the course recorder's start-up mean subtracted and
-//! gravity put back on z (its "gravity restored" traces), and at 225 Hz with the
+//! starting from a random tilt of up to 8° (a board on a bench; the lab's restored traces started
+//! 7.4–7.7° off level), with or without a pause at the far end, still or held by a hand that keeps
+//! rocking the board. Half the trips glide; the others are pushed in strokes that rock, yaw and
+//! shake the board as a hand does. Each trip is recorded five ways ([`Recording`]): through the
+//! FIFO at 225 Hz, polled at 10 Hz behind the 5.7 Hz low-pass, as the lab's 10 Hz recorder did
+//! (late reads, 10 ms stamps, gravity restored), at 225 Hz with the course recorder's start-up mean
+//! subtracted and gravity put back on z (its "gravity restored" traces), and at 225 Hz with the
 //! accelerometer calibrated.
 
 use std::ops::RangeInclusive;

@@ -1,10 +1,9 @@
-//! The issue's real-trace targets on recordings beyond the lab's: 30 hand-pushed trips drawn
-//! at random on host-sim (`reckon_tests::trips`: random length, pace, pause (still or held), start tilt, half
-//! of them pushed in rocking, shaking strokes), each recorded the ways the lab recorded and
-//! once with the accelerometer calibrated. The
-//! default estimator must beat the seed preset by geometry error on at least 80% of them and
-//! bring the median back-at-start error under 10% of the distance travelled. Print the table
-//! with
+//! The issue's real-trace targets on recordings beyond the lab's: 30 hand-pushed trips drawn at
+//! random on host-sim (`reckon_tests::trips`: random length, pace, pause (still or held), start
+//! tilt, half of them pushed in rocking, shaking strokes), each recorded the ways the lab recorded
+//! and once with the accelerometer calibrated. The default estimator must beat the seed preset by
+//! geometry error on at least 80% of them and bring the median back-at-start error under 10% of the
+//! distance travelled. Print the table with
 //!
 //! ```text
 //! cargo run --release -p reckon-tests --example dead_reckoning_trips
@@ -88,9 +87,9 @@ fn trips_with_a_calibrated_accelerometer() {
 
 /// The generator's trips are what the table says: each goes its stated distance and comes
 /// back (by the truth), half are pushed in strokes and only those shake, a quarter pause at
-/// the far end held by the hand (rocking at the lab's rates) and the other pauses are still, the poll reads every
-/// 0.1 s, the lab's recorder stamps to 10 ms in steps of 0.10 and 0.11 s, and the restored
-/// recordings read `+g` on z, on average, over their first second.
+/// the far end held by the hand (rocking at the lab's rates) and the other pauses are still,
+/// the poll reads every 0.1 s, the lab's recorder stamps to 10 ms in steps of 0.10 and
+/// 0.11 s, and the restored recordings read `+g` on z, on average, over their first second.
 #[test]
 fn the_trips_are_what_they_claim() {
     let (mut strokes, mut held) = (0, 0);
