@@ -268,6 +268,15 @@ fn table_names_every_axis_with_units() {
     );
     // 30 s is far too short to see the bias random walk.
     assert!(lines[2].contains("no_random_walk_region"), "{stdout}");
+    // Where the fit found no minimum (or no flat region), B is marked as a bound.
+    let mut bounds = 0;
+    for line in &lines[2..8] {
+        let cells: Vec<&str> = line.split("  ").filter(|c| !c.is_empty()).collect();
+        let flagged = line.contains("no_minimum") || line.contains("no_flat_region");
+        assert_eq!(cells[2].trim().starts_with("≤ "), flagged, "{line}");
+        bounds += usize::from(flagged);
+    }
+    assert!(bounds > 0, "30 s shows no minimum on some axis: {stdout}");
 }
 
 #[test]

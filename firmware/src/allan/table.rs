@@ -78,6 +78,15 @@ fn cells(sensor: Sensor, e: &NoiseJson) -> [String; 3] {
     }
 }
 
+/// Whether a fit's `quality` flags make its B only an upper bound: the curve was still
+/// falling at the last reliable τ (`no_minimum`), or the minimum is where the −1/2 and +1/2
+/// lines cross (`no_flat_region`).
+fn b_is_upper_bound(quality: &str) -> bool {
+    quality
+        .split(',')
+        .any(|q| q == "no_minimum" || q == "no_flat_region")
+}
+
 /// Renders the table of `report`: the noise parameters of an Allan deviation, or the curve
 /// of another statistic.
 #[must_use]
@@ -125,10 +134,15 @@ pub fn render(report: &Report) -> String {
             continue;
         };
         let [n, b, k] = cells(axis.sensor, e);
+        let bound = if b_is_upper_bound(&e.quality) {
+            "≤ "
+        } else {
+            ""
+        };
         rows.push([
             axis.name.clone(),
             n,
-            format!("{b} @ {} s", sig3(e.floor_tau_s)),
+            format!("{bound}{b} @ {} s", sig3(e.floor_tau_s)),
             k,
             e.quality.clone(),
         ]);
@@ -216,5 +230,14 @@ mod tests {
         assert_eq!(sig3(-0.05), "-0.0500");
         assert_eq!(sig3(0.0), "0");
         assert_eq!(sig3(2.5e6), "2.50e6");
+    }
+
+    #[test]
+    fn b_is_a_bound_without_a_minimum_or_a_flat_region() {
+        assert!(b_is_upper_bound("no_minimum,no_random_walk_region"));
+        assert!(b_is_upper_bound("no_flat_region"));
+        assert!(!b_is_upper_bound("ok"));
+        assert!(!b_is_upper_bound("no_random_walk_region"));
+        assert!(!b_is_upper_bound("no_white_noise_region"));
     }
 }
