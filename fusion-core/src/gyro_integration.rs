@@ -116,6 +116,78 @@ impl QuaternionIntegrator {
     }
 }
 
+/// The lab's gyro calibration: the mean rate over the first `window_s` of a run, while the
+/// board sits still, to be subtracted from every rate after (a part's turn-on bias is up to
+/// ±5 °/s, which integrated alone is degrees within a second).
+///
+/// Until the window has passed, [`StartBias::update`] returns the mean so far, so an
+/// integration can start at once; the deviations of the first rates from a running mean
+/// stay at the noise's level.
+///
+/// ```
+/// use fusion_core::gyro_integration::StartBias;
+/// use nalgebra::Vector3;
+///
+/// let mut bias = StartBias::new(1.0);
+/// for k in 0..300 {
+///     // 2 °/s of bias on z; the board turns about x after the first second.
+///     let turn = if k >= 100 { 0.5 } else { 0.0 };
+///     bias.update(k * 10_000_000, &Vector3::new(turn, 0.0, 0.035)); // 100 Hz
+/// }
+/// assert!((bias.bias_rad_s() - Vector3::new(0.0, 0.0, 0.035)).norm() < 1e-6);
+/// assert!(bias.done());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StartBias {
+    window_s: f32,
+    start_ns: Option<i64>,
+    sum: Vector3<f32>,
+    n: u32,
+    done: bool,
+}
+
+impl StartBias {
+    /// Averages the rates over the first `window_s` seconds.
+    #[must_use]
+    pub fn new(window_s: f32) -> Self {
+        Self {
+            window_s,
+            start_ns: None,
+            sum: Vector3::zeros(),
+            n: 0,
+            done: false,
+        }
+    }
+
+    /// Feeds the rate (rad/s) measured at `t_ns` and returns the bias to subtract from it.
+    pub fn update(&mut self, t_ns: i64, gyro_rad_s: &Vector3<f32>) -> Vector3<f32> {
+        let start = *self.start_ns.get_or_insert(t_ns);
+        if !self.done && ((t_ns - start) as f32) * 1e-9 < self.window_s {
+            self.sum += gyro_rad_s;
+            self.n += 1;
+        } else {
+            self.done = true;
+        }
+        self.bias_rad_s()
+    }
+
+    /// The mean rate so far (zero before the first sample), rad/s.
+    #[must_use]
+    pub fn bias_rad_s(&self) -> Vector3<f32> {
+        if self.n == 0 {
+            Vector3::zeros()
+        } else {
+            self.sum / self.n as f32
+        }
+    }
+
+    /// Whether the window has passed (the bias is fixed from here on).
+    #[must_use]
+    pub fn done(&self) -> bool {
+        self.done
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

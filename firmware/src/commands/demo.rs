@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use fusion_core::complementary::Complementary;
-use fusion_core::gyro_integration::QuaternionIntegrator;
+use fusion_core::gyro_integration::{QuaternionIntegrator, StartBias};
 use fusion_core::tilt::{tilt_from_level_rad, tilt_of_attitude_rad};
 use host_sim::trace::{Trace, TruthSample, read_truth, truth_path};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -194,16 +194,14 @@ fn tilt_steps(dir: &Path, seed: u64, out: &mut dyn Write) -> anyhow::Result<()> 
     )?;
 
     // The lab's gyro calibration: the mean rate over the first second, when the board is still.
-    let first_s = trace
-        .samples
-        .iter()
-        .take_while(|s| s.t_ns < trace.samples[0].t_ns + 1_000_000_000);
-    let (mut bias, mut n) = (Vector3::<f64>::zeros(), 0.0);
-    for s in first_s {
-        bias += Vector3::from(s.gyro_rad_s);
-        n += 1.0;
+    let mut start_bias = StartBias::new(crate::commands::tilt::GYRO_BIAS_WINDOW_S);
+    for s in &trace.samples {
+        start_bias.update(s.t_ns, &Vector3::from(s.gyro_rad_s.map(|v| v as f32)));
+        if start_bias.done() {
+            break;
+        }
     }
-    let bias = (bias / f64::max(n, 1.0)).map(|v| v as f32);
+    let bias = start_bias.bias_rad_s();
 
     let mut gyro_only = QuaternionIntegrator::new(q_from(&truth[0]));
     let mut complementary = Complementary::new(1.0);

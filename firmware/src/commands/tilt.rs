@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use fusion_core::calibration::AccelCalibration;
-use fusion_core::gyro_integration::QuaternionIntegrator;
+use fusion_core::gyro_integration::{QuaternionIntegrator, StartBias};
 use fusion_core::tilt::{tilt_from_level_rad, tilt_of_attitude_rad};
 use nalgebra::{UnitQuaternion, Vector3};
 use ratatui::crossterm::event::{self, Event, KeyCode, KeyModifiers};
@@ -35,7 +35,8 @@ Examples:
   reckon tilt --accel-cal six.accelcal.json   # the accelerometer's bias and scale removed
 
 The chart scrolls the angle from level (degrees) by the accelerometer alone (noisy, upset by
-motion), the gyro integrated from the start (smooth, drifts), and the AHRS fusion of both.")]
+motion), the gyro integrated from the start less its mean rate over the first second (keep
+the board still then; smooth, drifts), and the AHRS fusion of both.")]
 #[expect(
     clippy::doc_markdown,
     reason = "the doc comments are the --help text, where backticks would show"
@@ -66,18 +67,23 @@ pub struct TiltPoint {
     pub t_s: f64,
     /// From the accelerometer alone.
     pub accel_deg: f64,
-    /// From the gyro integrated from the start (levelled by the first accelerometer sample).
+    /// From the gyro integrated from the start (levelled by the first accelerometer sample),
+    /// less its mean rate over the first second, the lab's gyro calibration ([`StartBias`]).
     pub gyro_deg: f64,
     /// From the AHRS (levelled by the first still period, given the gyro bias every still
     /// sample measures), as `run`.
     pub fusion_deg: f64,
 }
 
+/// How long the gyro's start bias is averaged over, s (the lab's calibration second).
+pub const GYRO_BIAS_WINDOW_S: f32 = 1.0;
+
 /// The three tilt estimators.
 pub struct TiltTracker {
     accel_cal: Option<AccelCalibration>,
     fusion: Fusion,
     gyro: Option<QuaternionIntegrator>,
+    gyro_bias: StartBias,
     last_t_ns: Option<i64>,
 }
 
@@ -100,6 +106,7 @@ impl TiltTracker {
                 noise: fusion_core::noise::ImuNoise::DATASHEET,
             }),
             gyro: None,
+            gyro_bias: StartBias::new(GYRO_BIAS_WINDOW_S),
             last_t_ns: None,
         }
     }
@@ -121,7 +128,8 @@ impl TiltTracker {
                 .map_or_else(UnitQuaternion::identity, |rp| rp.to_quaternion());
             QuaternionIntegrator::new(start)
         });
-        let q_gyro = integrator.update(&gyro, dt_s);
+        let bias = self.gyro_bias.update(s.t_ns, &gyro);
+        let q_gyro = integrator.update(&(gyro - bias), dt_s);
         self.fusion.update(r);
         TiltPoint {
             t_s: s.t_s(),
@@ -300,6 +308,35 @@ mod tests {
         assert!((p.accel_deg - 30.0).abs() < 1e-3, "{p:?}");
         assert!((p.gyro_deg - 30.0).abs() < 1e-3, "{p:?}");
         assert!((p.fusion_deg - 30.0).abs() < 0.1, "{p:?}");
+    }
+
+    #[test]
+    fn the_gyro_tilt_removes_the_start_bias() {
+        // A part with 2.4 °/s of turn-on bias about x, still and level for 2 s, then turned
+        // by 30° about x in one second: the gyro's tilt follows the turn, not the bias.
+        let bias = 2.4_f64.to_radians();
+        let mut t = TiltTracker::new(None);
+        let mut p = TiltPoint::default();
+        let mut angle = 0.0_f64;
+        let dt = 0.004_444_444;
+        for i in 0..2250_i64 {
+            let t_s = i as f64 * dt;
+            let rate = if (2.0..3.0).contains(&t_s) {
+                30.0_f64.to_radians()
+            } else {
+                0.0
+            };
+            angle += rate * dt;
+            let accel = [0.0, 9.80665 * angle.sin(), 9.80665 * angle.cos()];
+            let r = Reading {
+                sample: ImuSample::new(i * 4_444_444, [rate + bias, 0.0, 0.0], accel),
+                index: i as u64,
+                ..Reading::default()
+            };
+            p = t.update(&r);
+        }
+        // 10 s in: the bias alone would have turned it by 24°.
+        assert!((p.gyro_deg - 30.0).abs() < 0.1, "{p:?}");
     }
 
     #[test]
