@@ -97,7 +97,9 @@
 //! Navigation starts once the detector has learned gravity and the gyro bias from a still
 //! period ([`crate::zupt::ZuptSettings::learn_after_s`]), which is how every recording begins;
 //! if the board is never still, it starts after [`DeadReckoningSettings::startup_timeout_s`],
-//! levelled on the latest sample. Until then the estimate stays at the origin.
+//! levelled on the latest sample. Until then the estimate stays at the origin. A gap in the
+//! data longer than [`DeadReckoningSettings::max_gap_s`] starts navigation again the same way,
+//! from the position reached: nothing is integrated across it.
 //!
 //! The device runs it in `f32`; the filters are the generic [`crate::kalman`] ones.
 //!
@@ -214,6 +216,11 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     relearned_seen: u32,
     /// Time (ns) and position (m, ENU) of the latest zero-velocity update.
     last_rest: Option<(i64, Vector3<f32>)>,
+    /// Where navigation starts (again), m ENU: the origin, or the position reached before a
+    /// gap in the data.
+    start_m: Vector3<f32>,
+    /// Gaps in the data navigation started again after.
+    gaps: u32,
     body_bias: BodyBias,
     /// The gyro's rotation since the tilt was last levelled (the integral of the rate), rad.
     turned_rad: Vector3<f32>,
@@ -304,6 +311,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             relevels: 0,
             relearned_seen: 0,
             last_rest: None,
+            start_m: Vector3::zeros(),
+            gaps: 0,
             body_bias: BodyBias::new(settings.body_bias_sigma_mps2).expect("finite settings"),
             turned_rad: Vector3::zeros(),
             levelled_bias_var: [0.0; 3],
@@ -352,6 +361,13 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     #[must_use]
     pub fn body_bias(&self) -> &BodyBias {
         &self.body_bias
+    }
+
+    /// How many gaps in the data ([`DeadReckoningSettings::max_gap_s`]) navigation started
+    /// again after.
+    #[must_use]
+    pub fn gaps(&self) -> u32 {
+        self.gaps
     }
 
     /// Samples dropped as exact duplicates so far.
@@ -450,6 +466,12 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
                 return Ok(self.estimate);
             }
         }
+        if let Some(last) = self.last
+            && self.navigating
+            && (t_ns - last.t_ns) as f32 * 1e-9 > self.settings.max_gap_s
+        {
+            self.restart_after_gap(t_ns);
+        }
         let first = *self.first_ns.get_or_insert(t_ns);
         let zupt = self.zupt.update(t_ns, gyro_rad_s, accel_mps2);
         let result = if self.navigating {
@@ -476,6 +498,22 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         Ok(self.estimate)
     }
 
+    /// Nothing is known of what happened during a gap: start again as at start-up (a fresh
+    /// detector, which must see the board still or time out), from the position reached.
+    fn restart_after_gap(&mut self, t_ns: i64) {
+        self.gaps += 1;
+        self.navigating = false;
+        self.first_ns = Some(t_ns);
+        self.zupt = Zupt::new(self.settings.zupt);
+        self.relearned_seen = 0;
+        self.start_m = Vector3::from(self.estimate.position_m);
+        self.estimate.velocity_mps = [0.0; 3];
+        self.quiet_since_rest = false;
+        self.matched_for_s = 0.0;
+        self.disagreement = None;
+        self.last_rest = None;
+    }
+
     fn start(&mut self, gyro_rad_s: [f32; 3], accel_mps2: [f32; 3]) {
         let bias = self.zupt.gyro_bias_rad_s();
         self.w_prev = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
@@ -493,8 +531,9 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps,
             self.settings.initial_bias_variance(),
         ));
-        for kf in &mut self.axes {
-            *kf = KalmanFilter::new(Vector3::zeros(), p0).expect("finite settings");
+        for (i, kf) in self.axes.iter_mut().enumerate() {
+            let x0 = Vector3::new(self.start_m[i], 0.0, 0.0);
+            *kf = KalmanFilter::new(x0, p0).expect("finite settings");
         }
         // Levelled just now, whether or not the board was still.
         self.mark_levelled();
@@ -1020,6 +1059,55 @@ mod tests {
                 .iter()
                 .all(|p| p.iter().all(|v| v.is_finite()))
         );
+    }
+
+    #[test]
+    fn nothing_is_integrated_across_a_gap() {
+        // The doc example's 0.4 m push, then an hour without samples, after which the board
+        // reads 0.01 m/s² off: integrated across the gap that alone would be 65 km.
+        let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
+        let dt_ns = 5_000_000;
+        let mut t_ns = 0;
+        for k in 0..1200_i64 {
+            t_ns = k * dt_ns;
+            let t = k as f32 * 0.005;
+            let ax = if (2.0..3.0).contains(&t) {
+                0.4
+            } else if (3.0..4.0).contains(&t) {
+                -0.4
+            } else {
+                0.0
+            };
+            dr.update(t_ns, [0.0; 3], [ax, 0.0, 9.80665]).unwrap();
+        }
+        let before = dr.estimate().position_m;
+        assert!((before[0] - 0.4).abs() < 0.01, "{before:?}");
+        t_ns += 3_600_000_000_000;
+        let after = dr.update(t_ns, [0.0; 3], [0.01, 0.0, 9.80665]).unwrap();
+        assert_eq!(after.status, Status::Startup);
+        assert_eq!(after.position_m, before);
+        assert_eq!(dr.gaps(), 1);
+        // Still again: navigation starts from where it was, and stays there.
+        for k in 1..600_i64 {
+            let e = dr
+                .update(
+                    t_ns + k * dt_ns,
+                    [0.0; 3],
+                    [0.01 * (k % 2) as f32, 0.0, 9.80665],
+                )
+                .unwrap();
+            assert!((e.position_m[0] - before[0]).abs() < 0.01, "{k}: {e:?}");
+        }
+        assert_eq!(dr.estimate().status, Status::Navigating);
+        // A 0.45 s step (the lab's 2.2 Hz capture) is a sample period, not a gap.
+        dr.update(
+            t_ns + 600 * dt_ns + 450_000_000,
+            [0.0; 3],
+            [0.0, 0.0, 9.80665],
+        )
+        .unwrap();
+        assert_eq!(dr.gaps(), 1);
+        assert_eq!(dr.estimate().status, Status::Navigating);
     }
 
     #[test]

@@ -35,6 +35,13 @@ pub struct DeadReckoningSettings {
     pub zupt_sigma_mps: f32,
     /// Start navigating after this long even if the board was never still, s. Default 3 s.
     pub startup_timeout_s: f32,
+    /// A step between two samples longer than this is a gap in the data (a recorder paused,
+    /// a laptop asleep, two captures joined), not a sample period, s: nothing is integrated
+    /// across it, and navigation starts again as at start-up, from the position reached
+    /// ([`DeadReckoning::gaps`](super::DeadReckoning::gaps)). Default 1 s: the slowest
+    /// recordings the lab made step by 0.45 s (a 2.2 Hz capture), and a board moving by
+    /// hand is not followed across a second without samples.
+    pub max_gap_s: f32,
     /// A specific force that, rotated into ENU with gravity and the estimated bias removed,
     /// exceeds this means the board accelerates whatever the detector's window says, m/s².
     /// Default 0.1 m/s² (5× the accelerometer's noise per sample; a 0.6° tilt error).
@@ -111,6 +118,7 @@ impl Default for DeadReckoningSettings {
             zupt: ZuptSettings::default(),
             zupt_sigma_mps: 0.01,
             startup_timeout_s: 3.0,
+            max_gap_s: 1.0,
             moving_accel_mps2: 0.1,
             zupt_gate: 16.27,
             coast_velocity_walk_mps: 0.02,
