@@ -20,8 +20,12 @@ fn f64s(v: [f32; 3]) -> [f64; 3] {
 /// integral of the speed (trapezoidal), except between two samples at rest (zero-velocity
 /// updates), where the board went nowhere. Summing the steps between positions would also
 /// count every correction the filter makes to the position, and integrating the speed
-/// through rests would add up its noise over a long still capture.
+/// through rests would add up its noise over a long still capture. A step longer than the
+/// estimator's `max_gap_s` is a gap in the data, which the estimator does not move across,
+/// and counts nothing either.
 pub fn distance_travelled(samples: impl IntoIterator<Item = (i64, [f64; 3], bool)>) -> f64 {
+    let max_gap_s =
+        f64::from(fusion_core::dead_reckoning::DeadReckoningSettings::default().max_gap_s);
     let mut total = 0.0;
     let mut prev: Option<(i64, f64, bool)> = None;
     for (t_ns, v, at_rest) in samples {
@@ -29,7 +33,10 @@ pub fn distance_travelled(samples: impl IntoIterator<Item = (i64, [f64; 3], bool
         if let Some((t0_ns, speed0, rest0)) = prev
             && !(rest0 && at_rest)
         {
-            total += 0.5 * (speed0 + speed) * (t_ns - t0_ns).max(0) as f64 * 1e-9;
+            let dt_s = (t_ns - t0_ns).max(0) as f64 * 1e-9;
+            if dt_s <= max_gap_s {
+                total += 0.5 * (speed0 + speed) * dt_s;
+            }
         }
         prev = Some((t_ns, speed, at_rest));
     }
@@ -293,6 +300,17 @@ mod tests {
         e.extend((100..201).map(|k| est_v(0.01 * f64::from(k), 0.0, 0.5)));
         let s = score(&e, None, None);
         assert!((s.path_length_m - 0.5).abs() < 5e-3, "{}", s.path_length_m);
+    }
+
+    #[test]
+    fn a_gap_in_the_data_travels_nowhere() {
+        // 0.5 m/s for a second, an hour without samples, 0.5 m/s for another second: 1 m.
+        let mut e: Vec<Estimate> = (0..=100)
+            .map(|k| est_v(0.01 * f64::from(k), 0.0, 0.5))
+            .collect();
+        e.extend((0..=100).map(|k| est_v(3601.0 + 0.01 * f64::from(k), 0.5, 0.5)));
+        let s = score(&e, None, None);
+        assert!((s.path_length_m - 1.0).abs() < 1e-6, "{}", s.path_length_m);
     }
 
     #[test]
