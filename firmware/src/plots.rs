@@ -110,6 +110,60 @@ fn pad(lo: f64, hi: f64) -> (f64, f64) {
     (lo - 0.05 * span, hi + 0.05 * span)
 }
 
+/// A tick label for `v` on an axis spanning `span`: two significant digits of the span (the
+/// ticks step by 1, 2 or 5 of its first digit's decade or the one below), and `0` for a
+/// value that rounds to zero (never `-0.0`).
+fn tick_label(v: f64, span: f64) -> String {
+    let digits = if span > 0.0 && span.is_finite() {
+        (1.0 - span.log10().floor()).clamp(0.0, 9.0) as usize
+    } else {
+        1
+    };
+    let text = format!("{v:.digits$}");
+    if text
+        .trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        "0".to_owned()
+    } else {
+        text
+    }
+}
+
+/// The corner of the plot area whose quarter holds the fewest points, for the legend.
+fn emptiest_corner(
+    points: impl Iterator<Item = (f64, f64)>,
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+) -> SeriesLabelPosition {
+    // Counts in the corner boxes, each 40% wide and 35% high: upper left, upper right,
+    // lower left, lower right.
+    let mut counts = [0usize; 4];
+    for (x, y) in points {
+        let fx = (x - x0) / (x1 - x0);
+        let fy = (y - y0) / (y1 - y0);
+        let upper = fy > 0.65;
+        let lower = fy < 0.35;
+        let left = fx < 0.4;
+        let right = fx > 0.6;
+        for (i, inside) in [upper && left, upper && right, lower && left, lower && right]
+            .into_iter()
+            .enumerate()
+        {
+            counts[i] += usize::from(inside);
+        }
+    }
+    let corners = [
+        SeriesLabelPosition::UpperLeft,
+        SeriesLabelPosition::UpperRight,
+        SeriesLabelPosition::LowerLeft,
+        SeriesLabelPosition::LowerRight,
+    ];
+    // Ties go to the first: upper left, as before.
+    let best = (0..4).min_by_key(|&i| counts[i]).unwrap_or(0);
+    corners[best].clone()
+}
+
 /// Draws `chart` into the PNG file `path` (1000 × 600 pixels).
 ///
 /// # Errors
@@ -140,9 +194,14 @@ pub fn draw(chart: &Chart<'_>, path: &Path) -> anyhow::Result<()> {
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| err(&e))?;
+    let (x_span, y_span) = (x1 - x0, y1 - y0);
+    let x_tick = |v: &f64| tick_label(*v, x_span);
+    let y_tick = |v: &f64| tick_label(*v, y_span);
     c.configure_mesh()
         .x_desc(chart.x_label)
         .y_desc(chart.y_label)
+        .x_label_formatter(&x_tick)
+        .y_label_formatter(&y_tick)
         .label_style((FONT_FAMILY, 15))
         .draw()
         .map_err(|e| err(&e))?;
@@ -165,7 +224,12 @@ pub fn draw(chart: &Chart<'_>, path: &Path) -> anyhow::Result<()> {
                 + PathElement::new([(restart, 0), (20, 0)], color.stroke_width(2))
         });
     }
+    let corner = emptiest_corner(
+        chart.series.iter().flat_map(|s| s.points.iter().copied()),
+        (x0, x1, y0, y1),
+    );
     c.configure_series_labels()
+        .position(corner)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .label_font((FONT_FAMILY, 15))
@@ -185,6 +249,41 @@ mod tests {
         assert!(
             plotters::style::register_font("reckon-test", FontStyle::Normal, EMBEDDED_FONT).is_ok()
         );
+    }
+
+    #[test]
+    fn tick_labels_have_no_negative_zero() {
+        assert_eq!(tick_label(-0.000_01, 2.0), "0");
+        assert_eq!(tick_label(-0.0, 2.0), "0");
+        assert_eq!(tick_label(0.4, 2.0), "0.4");
+        assert_eq!(tick_label(-0.5, 2.0), "-0.5");
+        assert_eq!(tick_label(0.05, 0.5), "0.05");
+        assert_eq!(tick_label(12.0, 150.0), "12");
+        // A span of 0.1 mm still shows its ticks apart.
+        assert_eq!(tick_label(2e-5, 1e-4), "0.00002");
+    }
+
+    #[test]
+    fn the_legend_goes_where_the_curves_are_not() {
+        let area = (0.0, 10.0, 0.0, 1.0);
+        // A line rising from lower left to upper right leaves the other two corners.
+        let rising = (0..=100).map(|i| (f64::from(i) * 0.1, f64::from(i) * 0.01));
+        assert!(matches!(
+            emptiest_corner(rising, area),
+            SeriesLabelPosition::UpperLeft
+        ));
+        // A curve along the top: a lower corner.
+        let top = (0..=100).map(|i| (f64::from(i) * 0.1, 0.9));
+        assert!(matches!(
+            emptiest_corner(top, area),
+            SeriesLabelPosition::LowerLeft
+        ));
+        // High on the left and low on the right: upper right is free.
+        let falling = (0..=100).map(|i| (f64::from(i) * 0.1, 1.0 - f64::from(i) * 0.01));
+        assert!(matches!(
+            emptiest_corner(falling, area),
+            SeriesLabelPosition::UpperRight
+        ));
     }
 
     #[test]
