@@ -525,7 +525,12 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             accel_mps2
         };
         self.body_bias.forget_anchor();
-        self.attitude.level(self.corrected(level_on));
+        if self.gaps == 0 {
+            self.attitude.level(self.corrected(level_on));
+        } else {
+            // After a gap: level the tilt, keep the heading (the best guess, as the position).
+            self.attitude.relevel(self.corrected(level_on));
+        }
         let p0 = Matrix3::from_diagonal(&Vector3::new(
             0.0,
             self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps,
@@ -1080,8 +1085,26 @@ mod tests {
             };
             dr.update(t_ns, [0.0; 3], [ax, 0.0, 9.80665]).unwrap();
         }
+        // Turned on the spot by 0.5 rad about z.
+        for k in 1..=200_i64 {
+            dr.update(t_ns + k * dt_ns, [0.0, 0.0, 0.5], [0.0, 0.0, 9.80665])
+                .unwrap();
+        }
+        t_ns += 200 * dt_ns;
+        for k in 1..=200_i64 {
+            dr.update(
+                t_ns + k * dt_ns,
+                [0.0; 3],
+                [0.0, 0.01 * (k % 2) as f32, 9.80665],
+            )
+            .unwrap();
+        }
+        t_ns += 200 * dt_ns;
+        let yaw = |e: &Estimate| 2.0 * libm::atan2f(e.q_nb[3], e.q_nb[0]);
         let before = dr.estimate().position_m;
+        let yaw_before = yaw(&dr.estimate());
         assert!((before[0] - 0.4).abs() < 0.01, "{before:?}");
+        assert!((yaw_before - 0.5).abs() < 0.01, "{yaw_before}");
         t_ns += 3_600_000_000_000;
         let after = dr.update(t_ns, [0.0; 3], [0.01, 0.0, 9.80665]).unwrap();
         assert_eq!(after.status, Status::Startup);
@@ -1099,6 +1122,8 @@ mod tests {
             assert!((e.position_m[0] - before[0]).abs() < 0.01, "{k}: {e:?}");
         }
         assert_eq!(dr.estimate().status, Status::Navigating);
+        // The heading carries on too.
+        assert!((yaw(&dr.estimate()) - yaw_before).abs() < 1e-3);
         // A 0.45 s step (the lab's 2.2 Hz capture) is a sample period, not a gap.
         dr.update(
             t_ns + 600 * dt_ns + 450_000_000,

@@ -37,8 +37,8 @@ pub struct DeadReckoningSettings {
     pub startup_timeout_s: f32,
     /// A step between two samples longer than this is a gap in the data (a recorder paused,
     /// a laptop asleep, two captures joined), not a sample period, s: nothing is integrated
-    /// across it, and navigation starts again as at start-up, from the position reached
-    /// ([`DeadReckoning::gaps`](super::DeadReckoning::gaps)). Default 1 s: the slowest
+    /// across it, and navigation starts again as at start-up, from the position and heading
+    /// reached ([`DeadReckoning::gaps`](super::DeadReckoning::gaps)). Default 1 s: the slowest
     /// recordings the lab made step by 0.45 s (a 2.2 Hz capture), and a board moving by
     /// hand is not followed across a second without samples.
     pub max_gap_s: f32,
