@@ -15,7 +15,8 @@ use crate::commands;
 #[derive(Debug, Parser)]
 #[command(name = "reckon", version, about, long_about = None, propagate_version = true)]
 pub struct Cli {
-    /// Settings file (TOML) for run, tilt and record; flags override it.
+    /// Settings file (TOML) for run, tilt and record; flags override it. Checked whatever the
+    /// command: a broken file is an error, not ignored.
     #[arg(long, global = true, env = "RECKON_CONFIG", value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// The subcommand.
@@ -80,12 +81,14 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
 /// # Errors
 /// Whatever the command reports.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    let config = || crate::config::Config::from_option(cli.config.as_deref());
+    // Read and checked before any command, even one that does not use it: a file named on
+    // the command line or in $RECKON_CONFIG that is broken must not go unnoticed.
+    let config = crate::config::Config::from_option(cli.config.as_deref())?;
     match cli.command {
         Command::Demo(args) => commands::demo::run(&args, &mut std::io::stdout().lock()),
-        Command::Run(args) => commands::run::run(&args, &config()?),
-        Command::Tilt(args) => commands::tilt::run(&args, &config()?),
-        Command::Record(args) => commands::record::run(&args, &config()?),
+        Command::Run(args) => commands::run::run(&args, &config),
+        Command::Tilt(args) => commands::tilt::run(&args, &config),
+        Command::Record(args) => commands::record::run(&args, &config),
         Command::Replay(args) => commands::replay::run(&args),
         Command::Allan(args) => commands::allan::run(&args),
         Command::Calibrate(args) => commands::calibrate::run(&args, &config),

@@ -1,6 +1,7 @@
 //! The TOML config file (`--config FILE` or `$RECKON_CONFIG`): settings for `run`, `tilt`
 //! and `record`, so a systemd unit can start `reckon run` without a long command line.
-//! Flags on the command line override it.
+//! Flags on the command line override it. A file named is read and checked (syntax, keys,
+//! types, ranges) whatever the command, so a broken one never goes unnoticed.
 //!
 //! ```toml
 //! [device]
@@ -20,10 +21,12 @@
 //! noise = "/etc/reckon/allan.json"      # dead reckoning tuned from reckon allan --json
 //! ```
 
+use std::ops::RangeInclusive;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use serde::Deserialize;
+use toml::Spanned;
 
 use crate::stream::Format;
 
@@ -94,8 +97,8 @@ impl Config {
     /// Reads and checks a config file.
     ///
     /// # Errors
-    /// The file cannot be read, is not TOML, or has an unknown key or a value of the wrong
-    /// type (the error names the file, line and column).
+    /// The file cannot be read, is not TOML, or has an unknown key, a value of the wrong
+    /// type or one out of range (the error names the file, line and column, and the key).
     pub fn load(path: &Path) -> anyhow::Result<Self> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read config file {}", path.display()))?;
@@ -107,13 +110,20 @@ impl Config {
     /// # Errors
     /// As [`Config::load`].
     pub fn parse(text: &str, path: &Path) -> anyhow::Result<Self> {
-        toml::from_str(text).map_err(|e| {
-            let at = e.span().map(|s| line_col(text, s.start));
-            match at {
-                Some((l, c)) => anyhow::anyhow!("{}:{l}:{c}: {}", path.display(), e.message()),
-                None => anyhow::anyhow!("{}: {}", path.display(), e.message()),
+        let at = |span: Option<std::ops::Range<usize>>, what: &str| match span {
+            Some(s) => {
+                let (l, c) = line_col(text, s.start);
+                anyhow::anyhow!("{}:{l}:{c}: {what}", path.display())
             }
-        })
+            None => anyhow::anyhow!("{}: {what}", path.display()),
+        };
+        let config: Self = toml::from_str(text).map_err(|e| at(e.span(), e.message()))?;
+        // The same text again, keeping where each number is, to check its range.
+        let numbers: Numbers = toml::from_str(text).map_err(|e| at(e.span(), e.message()))?;
+        numbers
+            .check(text)
+            .map_err(|(span, what)| at(Some(span), &what))?;
+        Ok(config)
     }
 
     /// The config named by `--config`/`$RECKON_CONFIG`, or the empty config.
@@ -122,6 +132,69 @@ impl Config {
     /// As [`Config::load`].
     pub fn from_option(path: Option<&Path>) -> anyhow::Result<Self> {
         path.map_or_else(|| Ok(Self::default()), Self::load)
+    }
+}
+
+/// Output data rates the ICM-20948 can be set to, Hz: 1125 Hz / (1 + divider), divider
+/// 0..=255 (`--odr` and `device.odr_hz`).
+pub const ODR_RANGE_HZ: RangeInclusive<f64> = 1125.0 / 256.0..=1125.0;
+
+/// The numbers of the config file with where they are, for the range checks that types
+/// cannot make (the flags make the same checks where they are used).
+#[derive(Deserialize, Default)]
+struct Numbers {
+    #[serde(default)]
+    device: DeviceNumbers,
+    #[serde(default)]
+    run: RunNumbers,
+}
+
+#[derive(Deserialize, Default)]
+struct DeviceNumbers {
+    address: Option<Spanned<u8>>,
+    odr_hz: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize, Default)]
+struct RunNumbers {
+    rate_hz: Option<Spanned<f64>>,
+    declination_deg: Option<Spanned<f64>>,
+}
+
+impl Numbers {
+    /// The first value out of range: where it is, and what is wrong, naming the key and
+    /// quoting the value as `text` has it.
+    fn check(&self, text: &str) -> Result<(), (std::ops::Range<usize>, String)> {
+        let bad = |span: std::ops::Range<usize>, key: &str, why: &str| {
+            let written = text.get(span.clone()).unwrap_or("?");
+            Err((span, format!("{key} = {written} {why}")))
+        };
+        if let Some(a) = &self.device.address
+            && *a.get_ref() >= 0x80
+        {
+            return bad(a.span(), "device.address", "is not a 7-bit I2C address (e.g. 0x68)");
+        }
+        if let Some(odr) = &self.device.odr_hz
+            && !(odr.get_ref().is_finite() && ODR_RANGE_HZ.contains(odr.get_ref()))
+        {
+            return bad(
+                odr.span(),
+                "device.odr_hz",
+                "Hz is out of range: the ICM-20948 samples at 1125 Hz / (1 + divider), \
+                 divider 0..=255, so 4.4..=1125 Hz",
+            );
+        }
+        if let Some(rate) = &self.run.rate_hz
+            && !(rate.get_ref().is_finite() && *rate.get_ref() > 0.0)
+        {
+            return bad(rate.span(), "run.rate_hz", "Hz: it must be a positive number");
+        }
+        if let Some(d) = &self.run.declination_deg
+            && !(d.get_ref().is_finite() && d.get_ref().abs() <= 180.0)
+        {
+            return bad(d.span(), "run.declination_deg", "is not within ±180°");
+        }
+        Ok(())
     }
 }
 
@@ -191,5 +264,40 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("r.toml:2:"), "{e}");
+    }
+
+    #[test]
+    fn out_of_range_values_name_the_file_line_and_key() {
+        let err = |text: &str| {
+            Config::parse(text, Path::new("k.toml"))
+                .unwrap_err()
+                .to_string()
+        };
+        let e = err("[device]\nodr_hz = 0.0\n");
+        assert!(
+            e.starts_with("k.toml:2:10: device.odr_hz = 0.0 Hz is out of range")
+                && e.contains("4.4..=1125 Hz")
+                && !e.contains("--odr"),
+            "{e}"
+        );
+        let e = err("[run]\nbaud = 9600\nrate_hz = nan\n");
+        assert!(
+            e.starts_with("k.toml:3:11: run.rate_hz = nan Hz: it must be a positive number"),
+            "{e}"
+        );
+        let e = err("[run]\ndeclination_deg = 1e40\n");
+        assert!(
+            e.starts_with("k.toml:2:19: run.declination_deg = 1e40 is not within ±180°"),
+            "{e}"
+        );
+        let e = err("[device]\naddress = 0x90\n");
+        assert!(
+            e.starts_with("k.toml:2:11: device.address = 0x90 is not a 7-bit"),
+            "{e}"
+        );
+        // At the ends of the ranges: accepted.
+        let ok = "[device]\nodr_hz = 1125\naddress = 0x69\n[run]\nrate_hz = 0.5\n\
+                  declination_deg = -180.0\n";
+        assert!(Config::parse(ok, Path::new("k.toml")).is_ok());
     }
 }

@@ -438,12 +438,9 @@ pub fn summary(file: &CalibrationFile, out: &Path) -> String {
 /// Runs `reckon calibrate`.
 ///
 /// # Errors
-/// As [`calibrate_mag`] or [`accel::run`] (`config` is read only for `accel --live`); the output exists (without `--force`) or
-/// cannot be written.
-pub fn run(
-    args: &CalibrateArgs,
-    config: &dyn Fn() -> anyhow::Result<crate::config::Config>,
-) -> anyhow::Result<()> {
+/// As [`calibrate_mag`] or [`accel::run`] (`config` is used only by `accel --live`); the
+/// output exists (without `--force`) or cannot be written.
+pub fn run(args: &CalibrateArgs, config: &crate::config::Config) -> anyhow::Result<()> {
     match &args.what {
         Calibrate::Mag(args) => run_mag(args),
         Calibrate::Accel(args) => accel::run(args, config),

@@ -218,7 +218,7 @@ impl DeviceSettings {
             Preset::Lab => Config::LAB_VENDOR,
         };
         if let Some(odr) = self.odr_hz {
-            if !(odr.is_finite() && (1125.0 / 256.0..=1125.0).contains(&odr)) {
+            if !(odr.is_finite() && crate::config::ODR_RANGE_HZ.contains(&odr)) {
                 return Err(OpenError(format!(
                     "--odr {odr} Hz is out of range: the ICM-20948 samples at 1125 Hz / (1 + divider), \
                      divider 0..=255, so 4.4..=1125 Hz"

@@ -804,10 +804,10 @@ pub fn write(file: &AccelCalibrationFile, out: &Path) -> anyhow::Result<()> {
 /// # Errors
 /// As [`calibrate_accel`] or [`live::run`]; the output exists (without `--force`) or cannot be
 /// written.
-pub fn run(args: &AccelArgs, config: &dyn Fn() -> anyhow::Result<Config>) -> anyhow::Result<()> {
+pub fn run(args: &AccelArgs, config: &Config) -> anyhow::Result<()> {
     let gravity_mps2 = args.gravity.unwrap_or(STANDARD_GRAVITY_MPS2);
     let Some(trace) = args.trace.as_deref().filter(|_| !args.live) else {
-        return live::run(args, &config()?, gravity_mps2);
+        return live::run(args, config, gravity_mps2);
     };
     if args.device.sim.is_some() || args.device.i2c.is_some() {
         bail!("--sim and --i2c read a device: add --live (or give only the trace)");
