@@ -11,7 +11,7 @@ use serde_json::{Value, json};
 use crate::estimate::Estimate;
 use crate::io::{PolledFd, StopFlag, TimedRead, open_serial, serial_error};
 use crate::provenance::{TracePaths, common_fields};
-use crate::stream::binary::{DecoderStats, FrameDecoder};
+use crate::stream::binary::{DecoderStats, FrameDecoder, KIND_ESTIMATE, VERSION};
 use crate::stream::text::JsonlDecoder;
 use crate::stream::{EstimateWriter, Format};
 
@@ -27,7 +27,9 @@ Examples:
 The summary at the end counts good frames, CRC errors, undecodable chunks (garbage) and
 gaps in the sequence numbers (frames lost on the way). A serial port that goes away (cable
 pulled, adapter reset) is waited for and read again when it comes back; bytes without a
-single frame earn a hint about the baud rate.")]
+single frame earn a hint about the baud rate (or, for well-formed frames of another version,
+say so). A stream that ends without one valid frame is an error (exit status 1); bad frames
+among good ones are only counted. The first 5 bad jsonl lines are named by their number.")]
 pub struct MonitorArgs {
     /// Serial port to read (e.g. /dev/ttyUSB0).
     #[arg(
@@ -43,21 +45,60 @@ pub struct MonitorArgs {
     /// Read the stream from standard input.
     #[arg(long)]
     pub stdin: bool,
-    /// Stream format sent by `reckon run --format`: binary or jsonl.
-    #[arg(long, value_enum, default_value_t = Format::Binary)]
-    pub format: Format,
+    /// Stream format sent by `reckon run --format`.
+    #[arg(long, value_enum, default_value_t = InputFormat::Binary)]
+    pub format: InputFormat,
     /// Also write every estimate received to NAME.csv (+ NAME.json summary).
     #[arg(long, value_name = "NAME")]
     pub record: Option<PathBuf>,
     /// Overwrite the --record files if they exist.
     #[arg(long)]
     pub force: bool,
-    /// Print every estimate received to stdout in this format (text, csv, jsonl).
+    /// Print every estimate received to stdout in this format.
     #[arg(long, value_enum, value_name = "FORMAT")]
-    pub print: Option<Format>,
+    pub print: Option<PrintFormat>,
     /// Stop after this long (e.g. 30s, 5m); default: until the stream ends or Ctrl-C.
     #[arg(long, value_parser = crate::cli::parse_duration)]
     pub duration: Option<Duration>,
+}
+
+/// The stream formats `monitor` decodes (of `reckon run --format`'s).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum InputFormat {
+    /// COBS-framed binary frames.
+    Binary,
+    /// One JSON object per line.
+    Jsonl,
+}
+
+impl From<InputFormat> for Format {
+    fn from(f: InputFormat) -> Self {
+        match f {
+            InputFormat::Binary => Self::Binary,
+            InputFormat::Jsonl => Self::Jsonl,
+        }
+    }
+}
+
+/// The formats `--print` writes to stdout: the line formats (binary frames are what came in).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PrintFormat {
+    /// `label:value` pairs, one line per estimate.
+    Text,
+    /// Comma-separated values with a header line.
+    Csv,
+    /// One JSON object per line.
+    Jsonl,
+}
+
+impl From<PrintFormat> for Format {
+    fn from(f: PrintFormat) -> Self {
+        match f {
+            PrintFormat::Text => Self::Text,
+            PrintFormat::Csv => Self::Csv,
+            PrintFormat::Jsonl => Self::Jsonl,
+        }
+    }
 }
 
 /// The decoder for one input format.
@@ -107,6 +148,14 @@ impl Decoder {
         match self {
             Self::Binary(d) => d.stats(),
             Self::Jsonl(d) => d.stats(),
+        }
+    }
+
+    /// Warnings since the last call (the first bad `jsonl` lines, with their numbers).
+    pub fn take_warnings(&mut self) -> Vec<String> {
+        match self {
+            Self::Binary(_) => Vec::new(),
+            Self::Jsonl(d) => d.take_warnings(),
         }
     }
 }
@@ -214,6 +263,9 @@ pub fn decode_from(
             decoder.finish(&mut out);
             ended = true;
         }
+        for w in decoder.take_warnings() {
+            eprintln!("reckon monitor: {w}");
+        }
         if let Some(f) = sinks.on_estimate.as_mut() {
             for e in &out {
                 f(e).context("writing an estimate")?;
@@ -246,14 +298,27 @@ pub fn decode_from(
 pub const HINT_AFTER_BYTES: u64 = 1024;
 
 /// The hint for a stream that delivers bytes but no frames: at a wrong baud rate a UART
-/// turns every byte into garbage, and a wrong `--format` decodes nothing either.
+/// turns every byte into garbage, and a wrong `--format` decodes nothing either. Frames that
+/// are well-formed (good CRC) but of another version or kind come from another reckon, and
+/// the hint says so instead.
 #[must_use]
 pub fn wrong_rate_hint(bytes: u64, s: &DecoderStats) -> Option<String> {
-    (bytes >= HINT_AFTER_BYTES && s.frames == 0 && s.errors() > 0).then(|| {
-        format!(
+    if !(bytes >= HINT_AFTER_BYTES && s.frames == 0 && s.errors() > 0) {
+        return None;
+    }
+    Some(match s.unsupported_seen {
+        Some((version, _)) if version != VERSION => format!(
+            "{bytes} bytes and not one frame this reckon reads: frame version {version}, this \
+             reckon reads version {VERSION} (run the same reckon version on both ends)"
+        ),
+        Some((_, kind)) => format!(
+            "{bytes} bytes and not one frame this reckon reads: frames of kind {kind}, this \
+             reckon reads kind {KIND_ESTIMATE} (estimates; run the same reckon version on both ends)"
+        ),
+        None => format!(
             "{bytes} bytes and not one valid frame: is the baud rate right (--baud must match \
              `reckon run --baud`, default 115200) and the format (--format binary|jsonl)?"
-        )
+        ),
     })
 }
 
@@ -371,7 +436,7 @@ pub fn status_line(e: Option<&Estimate>, s: &DecoderStats) -> String {
 /// # Errors
 /// The input cannot be opened or read, or the record files exist or cannot be written.
 pub fn run(args: &MonitorArgs) -> anyhow::Result<()> {
-    let mut decoder = Decoder::new(args.format)?;
+    let mut decoder = Decoder::new(args.format.into())?;
     let stop = StopFlag::from_signals()?;
     if let Some(port) = &args.serial {
         // Fail now, before any file is created, if the port is not there.
@@ -392,11 +457,9 @@ pub fn run(args: &MonitorArgs) -> anyhow::Result<()> {
         }
         None => None,
     };
-    let mut printer = match args.print {
-        Some(Format::Binary) => anyhow::bail!("--print takes text, csv or jsonl"),
-        Some(f) => Some(EstimateWriter::new(std::io::stdout().lock(), f)),
-        None => None,
-    };
+    let mut printer = args
+        .print
+        .map(|f| EstimateWriter::new(std::io::stdout().lock(), f.into()));
     let mut last_flush = Instant::now();
     let mut on_estimate = |e: &Estimate| -> std::io::Result<()> {
         if let Some((_, w)) = record.as_mut() {
@@ -473,5 +536,23 @@ pub fn run(args: &MonitorArgs) -> anyhow::Result<()> {
         );
     }
     eprintln!("reckon monitor ({source}): {summary}");
+    if summary.stats.frames == 0 {
+        anyhow::bail!("{}", no_frame_error(&source, &summary));
+    }
     Ok(())
+}
+
+/// The error of a session that ended without a single valid frame: nothing was monitored,
+/// which a script must not take for success (bad frames among good ones are only counted).
+/// A hint, when there is one, was printed as it was found.
+#[must_use]
+pub fn no_frame_error(source: &str, summary: &Summary) -> String {
+    match (summary.bytes, &summary.hint) {
+        (0, _) => format!("{source}: the stream ended without a single byte"),
+        (n, Some(_)) => format!("{source}: not one valid frame in {n} bytes (see the hint above)"),
+        (n, None) => format!(
+            "{source}: not one valid frame in {n} bytes; is it the stream of `reckon run \
+             --format binary` (or jsonl, with --format jsonl)?"
+        ),
+    }
 }

@@ -184,6 +184,9 @@ pub struct DecoderStats {
     /// Byte offset in the stream (from the first byte fed, 0-based) where the newest bad
     /// chunk, overrun or corrupted frame began.
     pub last_error_at_byte: Option<u64>,
+    /// Version and kind of the newest unsupported frame: well-formed (good CRC), so the
+    /// sender speaks another version of the format, not garbage at a wrong baud rate.
+    pub unsupported_seen: Option<(u8, u8)>,
 }
 
 impl DecoderStats {
@@ -309,6 +312,7 @@ impl FrameDecoder {
         if frame.payload.version != VERSION || frame.payload.kind != KIND_ESTIMATE {
             self.stats.unsupported += 1;
             self.stats.last_error_at_byte = Some(start);
+            self.stats.unsupported_seen = Some((frame.payload.version, frame.payload.kind));
             return;
         }
         self.stats.record_frame(frame.payload.seq);
@@ -436,8 +440,17 @@ mod tests {
         let n = postcard::to_slice_cobs(&frame, &mut wire).unwrap().len();
         let mut d = FrameDecoder::new();
         let mut out = Vec::new();
-        d.feed(&wire[..n], &mut out);
+        for _ in 0..20 {
+            d.feed(&wire[..n], &mut out);
+        }
         assert!(out.is_empty());
-        assert_eq!(d.stats().unsupported, 1);
+        let s = d.stats();
+        assert_eq!((s.unsupported, s.unsupported_seen), (20, Some((2, 1))));
+        // Well-formed frames of another version: say so, not "the baud rate".
+        let hint = crate::commands::monitor::wrong_rate_hint(20 * n as u64, &s).unwrap();
+        assert!(
+            hint.contains("frame version 2, this reckon reads version 1") && !hint.contains("baud"),
+            "{hint}"
+        );
     }
 }

@@ -93,12 +93,23 @@ pub fn parse_jsonl(line: &str) -> Result<Estimate, serde_json::Error> {
 }
 
 /// Decodes a `jsonl` byte stream line by line; lines that are not estimates are counted as
-/// bad frames and skipped.
+/// bad frames and skipped, the first [`WARN_LINES`] of them with a warning naming the line.
+/// A UTF-8 byte-order mark before the first line is skipped.
 #[derive(Debug, Default)]
 pub struct JsonlDecoder {
     line: Vec<u8>,
     stats: DecoderStats,
+    /// Lines ended so far.
+    lines: u64,
+    /// Bad lines warned about so far.
+    warned: u64,
+    /// Warnings not yet taken.
+    warnings: Vec<String>,
 }
+
+/// Bad lines that get a warning each; later ones are only counted (a stream of garbage
+/// must not flood the terminal).
+pub const WARN_LINES: u64 = 5;
 
 impl JsonlDecoder {
     /// A decoder at the start of a line.
@@ -111,6 +122,23 @@ impl JsonlDecoder {
     #[must_use]
     pub fn stats(&self) -> DecoderStats {
         self.stats
+    }
+
+    /// Warnings since the last call: `line N: ...` for each of the first [`WARN_LINES`] bad
+    /// lines.
+    pub fn take_warnings(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.warnings)
+    }
+
+    fn warn(&mut self, what: String) {
+        if self.warned < WARN_LINES {
+            self.warnings.push(format!("line {}: {what}", self.lines));
+        }
+        self.warned += 1;
+        if self.warned == WARN_LINES {
+            self.warnings
+                .push(format!("{WARN_LINES} bad lines; further ones are only counted"));
+        }
     }
 
     /// The input ended: a partial last line is parsed if it is a whole object.
@@ -132,25 +160,43 @@ impl JsonlDecoder {
                 }
                 continue;
             }
-            let overran = self.line.len() > MAX_LINE;
-            let text = String::from_utf8_lossy(&self.line);
-            let text = text.trim();
-            if !overran && !text.is_empty() {
-                match parse_jsonl(text) {
-                    Ok(e) => {
-                        self.stats.record_frame(e.seq);
-                        out.push(e);
+            self.lines += 1;
+            let mut line = std::mem::take(&mut self.line);
+            if self.lines == 1 && line.starts_with(BOM) {
+                line.drain(..BOM.len());
+            }
+            if line.len() > MAX_LINE {
+                self.warn(format!("longer than {MAX_LINE} bytes, skipped"));
+            } else {
+                let text = String::from_utf8_lossy(&line);
+                let text = text.trim();
+                if !text.is_empty() {
+                    match parse_jsonl(text) {
+                        Ok(e) => {
+                            self.stats.record_frame(e.seq);
+                            out.push(e);
+                        }
+                        Err(e) => {
+                            self.stats.bad_frames += 1;
+                            // serde_json's own position is always line 1 of this one line.
+                            let why = e.to_string();
+                            let why = why.rsplit_once(" at line ").map_or(&why[..], |(w, _)| w);
+                            self.warn(format!("column {}: not an estimate: {why}", e.column()));
+                        }
                     }
-                    Err(_) => self.stats.bad_frames += 1,
                 }
             }
-            self.line.clear();
+            line.clear();
+            self.line = line;
         }
     }
 }
 
 /// Longest `jsonl` line accepted, bytes.
 const MAX_LINE: usize = 4096;
+
+/// The UTF-8 byte-order mark some editors put at the start of a text file.
+const BOM: &[u8] = "\u{feff}".as_bytes();
 
 /// A moving, tilted estimate with every field non-trivial, for sizing lines.
 #[must_use]
@@ -242,5 +288,34 @@ mod tests {
             (d.stats().frames, d.stats().bad_frames, d.stats().gaps),
             (2, 1, 0)
         );
+    }
+
+    #[test]
+    fn jsonl_bad_lines_are_warned_with_their_numbers_then_counted_and_a_bom_is_skipped() {
+        let mut line = Vec::new();
+        write_jsonl(&mut line, &typical_estimate());
+        let line = String::from_utf8(line).unwrap();
+        const BOM_CHAR: char = '\u{feff}';
+        // A BOM, then line 2 good, then seven bad lines (3 to 9), a good one, and a too long one.
+        let text = format!(
+            "{BOM_CHAR}{line}{line}{}{line}{}\n",
+            "{\"seq\": \"x\"}\n".repeat(7),
+            "x".repeat(MAX_LINE + 1)
+        );
+        let mut d = JsonlDecoder::new();
+        let mut got = Vec::new();
+        d.feed(text.as_bytes(), &mut got);
+        d.finish(&mut got);
+        assert_eq!(got.len(), 3, "the first record is not lost to the BOM");
+        let w = d.take_warnings();
+        assert_eq!(w.len(), 6, "{w:?}");
+        assert!(
+            w[0] == "line 3: column 11: not an estimate: invalid type: string \"x\", expected u32",
+            "{w:?}"
+        );
+        assert!(w[4].starts_with("line 7: "), "{w:?}");
+        assert_eq!(w[5], "5 bad lines; further ones are only counted");
+        assert!(d.take_warnings().is_empty());
+        assert_eq!((d.stats().bad_frames, d.stats().overruns), (7, 1));
     }
 }
