@@ -36,6 +36,17 @@ const MIN_THICKNESS: f32 = 0.1;
 /// What the calibration file says it is (its `kind`).
 const FILE_KIND: &str = "reckon magnetometer calibration";
 
+/// The AK09916's measurement range per axis, µT (datasheet: ±4912 µT): a hard iron beyond it
+/// would hold every reading at the rail, so no real part has one, and a field that strong
+/// cannot be measured.
+pub const AK09916_RANGE_UT: f32 = 4912.0;
+
+/// Singular values a soft-iron correction may have: how much it stretches or shrinks the
+/// field along its principal directions. A real board's are within about 10 % of 1 (steel
+/// near the sensor distorts by tens of percent at most); a factor of 5 either way is no
+/// distortion of the Earth's field but a damaged file or a unit mistake.
+pub const SOFT_IRON_SINGULAR_VALUES: std::ops::RangeInclusive<f32> = 0.2..=5.0;
+
 /// Arguments of `reckon calibrate`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct CalibrateArgs {
@@ -112,8 +123,10 @@ impl From<&MagCalibration> for StoredCalibration {
 }
 
 impl StoredCalibration {
-    /// The correction, if it is one: finite numbers, a positive field and an invertible,
-    /// orientation-keeping soft-iron matrix (a mirror or a collapse is a damaged file).
+    /// The correction, if it is one: finite numbers, a hard iron and a field within the
+    /// AK09916's range ([`AK09916_RANGE_UT`]), and an orientation-keeping soft-iron matrix
+    /// that stretches no direction beyond [`SOFT_IRON_SINGULAR_VALUES`] (a mirror, a collapse
+    /// or a thousandfold gain is a damaged file).
     ///
     /// # Errors
     /// Says which value is wrong.
@@ -125,9 +138,19 @@ impl StoredCalibration {
         if !finite {
             return Err("hard_iron_ut and soft_iron must be finite numbers".into());
         }
-        if !(self.field_ut.is_finite() && self.field_ut > 0.0) {
+        for (h, axis) in self.hard_iron_ut.iter().zip(["x", "y", "z"]) {
+            if h.abs() > AK09916_RANGE_UT {
+                return Err(format!(
+                    "hard_iron_ut {axis} = {h} µT is beyond the AK09916's ±{AK09916_RANGE_UT} µT \
+                     range (a real part's is tens of µT)"
+                ));
+            }
+        }
+        if !(self.field_ut.is_finite() && self.field_ut > 0.0 && self.field_ut <= AK09916_RANGE_UT)
+        {
             return Err(format!(
-                "field_ut must be a positive number of µT, not {}",
+                "field_ut must be a positive number of µT up to the AK09916's \
+                 {AK09916_RANGE_UT}, not {}",
                 self.field_ut
             ));
         }
@@ -135,6 +158,16 @@ impl StoredCalibration {
         if !det.is_finite() || det <= 1e-3 {
             return Err(format!(
                 "soft_iron is not a correction (determinant {det}; expected near 1)"
+            ));
+        }
+        let sv = soft_iron.singular_values();
+        let (lo, hi) = (sv.min(), sv.max());
+        if !(SOFT_IRON_SINGULAR_VALUES.contains(&lo) && SOFT_IRON_SINGULAR_VALUES.contains(&hi)) {
+            return Err(format!(
+                "soft_iron scales the field by {lo:.3} to {hi:.3} (its singular values), \
+                 beyond {}–{} (a real board's are within about 10 % of 1)",
+                SOFT_IRON_SINGULAR_VALUES.start(),
+                SOFT_IRON_SINGULAR_VALUES.end()
             ));
         }
         Ok(MagCalibration {
@@ -508,6 +541,35 @@ mod tests {
         let mut mirror = good;
         mirror.soft_iron[2][2] = -1.0;
         assert!(mirror.to_calibration().unwrap_err().contains("determinant"));
+        // Values no real part has: a hard iron beyond the sensor's range, a huge gain (even
+        // one with a determinant near 1), a field beyond the range.
+        let mut far = good;
+        far.hard_iron_ut[0] = 1e5;
+        let e = far.to_calibration().unwrap_err();
+        assert!(e.starts_with("hard_iron_ut x = 100000 µT is beyond"), "{e}");
+        far.hard_iron_ut[0] = -4912.0;
+        assert!(far.to_calibration().is_ok(), "the end of the range");
+        let mut gain = good;
+        gain.soft_iron = [[1000.0, 0.0, 0.0], [0.0, 1000.0, 0.0], [0.0, 0.0, 1000.0]];
+        let e = gain.to_calibration().unwrap_err();
+        assert!(e.starts_with("soft_iron scales the field by 1000.000 to 1000.000"), "{e}");
+        gain.soft_iron = [[10.0, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 1.0]];
+        assert!(gain.to_calibration().unwrap_err().contains("0.100 to 10.000"));
+        let mut strong = good;
+        strong.field_ut = 5000.0;
+        assert!(strong.to_calibration().unwrap_err().contains("field_ut"));
+        // Loaded, the error names the file and the field.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("far.magcal.json");
+        let text = "{\"hard_iron_ut\": [0, 0, 1e5], \"field_ut\": 48, \
+                    \"soft_iron\": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}";
+        std::fs::write(&path, text).unwrap();
+        let e = load_calibration(&path).unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!("{}: not a usable", path.display()))
+                && e.contains("hard_iron_ut z = 100000 µT"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -51,6 +51,11 @@ pub const SCALE_RANGE: Range<f64> = 0.9..1.1;
 /// Largest plausible bias per axis, as a fraction of g (twice the datasheet's ±50 mg).
 pub const MAX_BIAS_G: f64 = 0.1;
 
+/// Largest distance of a calibration file's `gravity_mps2` from standard gravity, as a
+/// fraction: the Earth's surface gravity is within 0.3 % of it everywhere, so beyond 10 % the
+/// file is damaged or not of this planet (a sign error, a unit in g).
+pub const MAX_GRAVITY_ERROR: f64 = 0.1;
+
 /// Standard gravity, m/s²: `--gravity`'s default.
 pub const STANDARD_GRAVITY_MPS2: f64 = 9.806_65;
 
@@ -137,6 +142,10 @@ pub struct StoredAccelCalibration {
     pub bias_mps2: [f32; 3],
     /// Scale factor per axis, dimensionless (1 = ideal).
     pub scale: [f32; 3],
+    /// The gravity the scale factors are relative to, m/s², when the file has it (read to
+    /// check it; [`AccelCalibrationFile`] writes it).
+    #[serde(default, skip_serializing)]
+    pub gravity_mps2: Option<f64>,
 }
 
 impl StoredAccelCalibration {
@@ -147,11 +156,13 @@ impl StoredAccelCalibration {
             kind: Some(FILE_KIND.into()),
             bias_mps2: cal.bias_mps2.into(),
             scale: cal.scale.into(),
+            gravity_mps2: None,
         }
     }
 
     /// The correction, if it is one: the right kind, and finite, plausible numbers
-    /// ([`SCALE_RANGE`], [`MAX_BIAS_G`]).
+    /// ([`SCALE_RANGE`], [`MAX_BIAS_G`], and a gravity, if given, within
+    /// [`MAX_GRAVITY_ERROR`] of standard gravity).
     ///
     /// # Errors
     /// Says which value is wrong.
@@ -160,6 +171,15 @@ impl StoredAccelCalibration {
             && kind != FILE_KIND
         {
             return Err(format!("it is a {kind:?}, not a {FILE_KIND:?}"));
+        }
+        if let Some(g) = self.gravity_mps2
+            && !(g.is_finite()
+                && (g - STANDARD_GRAVITY_MPS2).abs() <= MAX_GRAVITY_ERROR * STANDARD_GRAVITY_MPS2)
+        {
+            return Err(format!(
+                "gravity_mps2 {g} is not the Earth's (within {:.0} % of {STANDARD_GRAVITY_MPS2})",
+                100.0 * MAX_GRAVITY_ERROR
+            ));
         }
         check_plausible(&self.bias_mps2.map(f64::from), &self.scale.map(f64::from))?;
         Ok(AccelCalibration {
@@ -889,6 +909,27 @@ mod tests {
         let mut k = good.clone();
         k.kind = Some("reckon magnetometer calibration".into());
         assert!(k.to_calibration().unwrap_err().contains("magnetometer"));
+        let mut g = good.clone();
+        for bad in [-9.8, 1.0, 10.9, f64::NAN] {
+            g.gravity_mps2 = Some(bad);
+            assert!(
+                g.to_calibration().unwrap_err().starts_with("gravity_mps2"),
+                "{bad}"
+            );
+        }
+        g.gravity_mps2 = Some(9.78);
+        assert!(g.to_calibration().is_ok());
+        // Loaded, the error names the file and the field.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("gneg.accelcal.json");
+        let text = "{\"bias_mps2\": [0, 0, 0], \"scale\": [1, 1, 1], \"gravity_mps2\": -9.8}";
+        std::fs::write(&path, text).unwrap();
+        let e = load_accel_calibration(&path).unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!("{}: not a usable", path.display()))
+                && e.contains("gravity_mps2 -9.8 is not the Earth's"),
+            "{e}"
+        );
         let mut none = good;
         none.kind = None;
         assert!(none.to_calibration().is_ok(), "hand-written, no kind");
