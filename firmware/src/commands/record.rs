@@ -401,22 +401,7 @@ pub fn run(args: &RecordArgs, config: &Config) -> anyhow::Result<()> {
             Value::String(paths.truth.display().to_string()),
         );
     }
-    let progress = match args.duration {
-        Some(d) => ProgressBar::new(d.as_millis() as u64).with_style(
-            ProgressStyle::with_template(
-                "{spinner} recording {prefix} [{bar:30}] {percent:>3}% ({elapsed}, {eta} left) {msg}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-        ),
-        None => ProgressBar::new_spinner().with_style(
-            ProgressStyle::with_template(
-                "{spinner} recording {prefix} ({elapsed}) {msg}  Ctrl-C stops",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
-        ),
-    }
-    .with_prefix(paths.csv.display().to_string());
+    let progress = progress_bar(args.duration, &paths.csv.display().to_string());
     let summary = record(
         source.as_mut(),
         &paths,
@@ -462,6 +447,45 @@ pub fn run(args: &RecordArgs, config: &Config) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The progress line of a recording of `duration` (or until Ctrl-C), its position the sensor
+/// time in ms. The time shown and the time left are sensor time, from the position: the
+/// recording ends at `duration` of it, so what is left is known exactly (indicatif's `{eta}`
+/// guesses from the rate so far, and at the start it has none).
+#[must_use]
+pub fn progress_bar(duration: Option<Duration>, prefix: &str) -> ProgressBar {
+    let ms = |d: u64| indicatif::HumanDuration(Duration::from_millis(d));
+    let keys = |style: ProgressStyle| {
+        style
+            .with_key(
+                "sensor",
+                move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let _ = write!(w, "{:#}", ms(s.pos()));
+                },
+            )
+            .with_key(
+                "left",
+                move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let left = s.len().unwrap_or(0).saturating_sub(s.pos());
+                    let _ = write!(w, "{:#}", ms(left));
+                },
+            )
+    };
+    match duration {
+        Some(d) => ProgressBar::new(d.as_millis() as u64).with_style(
+            ProgressStyle::with_template(
+                "{spinner} recording {prefix} [{bar:30}] {percent:>3}% ({sensor}, {left} left) {msg}",
+            )
+            .map_or_else(|_| ProgressStyle::default_bar(), keys)
+            .progress_chars("=> "),
+        ),
+        None => ProgressBar::new_spinner().with_style(
+            ProgressStyle::with_template("{spinner} recording {prefix} ({sensor}) {msg}  Ctrl-C stops")
+                .map_or_else(|_| ProgressStyle::default_spinner(), keys),
+        ),
+    }
+    .with_prefix(prefix.to_owned())
+}
+
 /// `--allan`: `reckon allan NAME.csv --out NAME_allan` on the finished trace.
 ///
 /// # Errors
@@ -488,4 +512,71 @@ fn analyse(csv: &Path) -> anyhow::Result<()> {
 #[must_use]
 pub fn allan_dir(csv: &Path) -> PathBuf {
     beside(csv, "_allan")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::{Arc, Mutex};
+
+    /// A terminal that keeps what is written to it.
+    #[derive(Debug, Clone, Default)]
+    struct Screen(Arc<Mutex<String>>);
+
+    impl indicatif::TermLike for Screen {
+        fn width(&self) -> u16 {
+            200
+        }
+        fn move_cursor_up(&self, _: usize) -> io::Result<()> {
+            Ok(())
+        }
+        fn move_cursor_down(&self, _: usize) -> io::Result<()> {
+            Ok(())
+        }
+        fn move_cursor_right(&self, _: usize) -> io::Result<()> {
+            Ok(())
+        }
+        fn move_cursor_left(&self, _: usize) -> io::Result<()> {
+            Ok(())
+        }
+        fn write_line(&self, s: &str) -> io::Result<()> {
+            self.write_str(s)
+        }
+        fn write_str(&self, s: &str) -> io::Result<()> {
+            self.0.lock().unwrap().push_str(s);
+            Ok(())
+        }
+        fn clear_line(&self) -> io::Result<()> {
+            Ok(())
+        }
+        fn flush(&self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// What is drawn after the position is set.
+    fn shown(bar: &ProgressBar, screen: &Screen, pos_ms: u64) -> String {
+        screen.0.lock().unwrap().clear();
+        bar.set_position(pos_ms);
+        bar.tick();
+        screen.0.lock().unwrap().clone()
+    }
+
+    #[test]
+    fn the_time_left_is_the_sensor_time_left_from_the_start() {
+        let screen = Screen::default();
+        let bar = progress_bar(Some(Duration::from_secs(4)), "p.csv");
+        bar.set_draw_target(indicatif::ProgressDrawTarget::term_like(Box::new(
+            screen.clone(),
+        )));
+        let start = shown(&bar, &screen, 0);
+        assert!(start.contains("(0s, 4s left)"), "{start}");
+        let end = shown(&bar, &screen, 4000);
+        assert!(end.contains("100% (4s, 0s left)"), "{end}");
+        let spinner = progress_bar(None, "p.csv");
+        spinner.set_draw_target(indicatif::ProgressDrawTarget::term_like(Box::new(
+            screen.clone(),
+        )));
+        assert!(shown(&spinner, &screen, 2000).contains("p.csv (2s)"));
+    }
 }
