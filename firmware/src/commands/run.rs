@@ -167,6 +167,19 @@ pub fn max_rate_hz(format: Format, baud: u32) -> f64 {
     f64::from(baud) / 10.0 / format.typical_bytes_per_estimate() as f64
 }
 
+/// The warning for a serial line too slow for the rate asked, if it is.
+#[must_use]
+pub fn rate_warning(format: Format, baud: u32, rate_hz: f64) -> Option<String> {
+    let max = max_rate_hz(format, baud);
+    (rate_hz > max).then(|| {
+        format!(
+            "{} at {baud} baud carries at most {max:.0} estimates/s; asked for {rate_hz} \
+             (estimates will queue up)",
+            format.name()
+        )
+    })
+}
+
 /// What `run` did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunSummary {
@@ -259,27 +272,20 @@ pub fn run(args: &RunArgs, config: &Config) -> anyhow::Result<()> {
         std::fs::metadata(&s.out).is_ok_and(|m| m.file_type().is_char_device())
     };
     let serial = s.out != "-" && watched;
-    if serial {
-        let max = max_rate_hz(s.format, s.baud);
-        if s.rate_hz > max {
-            eprintln!(
-                "reckon: warning: {:?} at {} baud carries at most {max:.0} estimates/s; \
-                 asked for {} (estimates will queue up)",
-                s.format, s.baud, s.rate_hz
-            );
-        }
+    if serial && let Some(w) = rate_warning(s.format, s.baud, s.rate_hz) {
+        eprintln!("reckon: warning: {w}");
     }
     let stop = StopFlag::from_signals()?;
     let mut source = args.device.open(config, watched, args.duration)?;
     let info = source.info().clone();
     let writer = open_output(&s.out, s.baud, args.force)?;
     tracing::info!(
-        "{}: {:.3} Hz (nominal {:.3} Hz, TIMEBASE_CORRECTION_PLL {}), {:?} estimates at {} Hz to {}",
+        "{}: {:.3} Hz (nominal {:.3} Hz, TIMEBASE_CORRECTION_PLL {}), {} estimates at {} Hz to {}",
         info.description,
         info.odr_hz,
         info.nominal_odr_hz,
         info.timebase_correction,
-        s.format,
+        s.format.name(),
         s.rate_hz,
         s.out
     );
@@ -318,6 +324,13 @@ mod tests {
 
     fn args(flags: &[&str]) -> RunArgs {
         Wrap::parse_from(std::iter::once("run").chain(flags.iter().copied())).run
+    }
+
+    #[test]
+    fn a_serial_line_too_slow_for_the_rate_is_warned_about_by_the_format_s_flag_name() {
+        let w = rate_warning(Format::Jsonl, 115_200, 100.0).unwrap();
+        assert!(w.starts_with("jsonl at 115200 baud carries at most "), "{w}");
+        assert_eq!(rate_warning(Format::Binary, 115_200, 100.0), None);
     }
 
     #[test]

@@ -105,7 +105,7 @@ impl GapCause {
 /// What a source reports about itself (for sidecars and summaries).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SourceInfo {
-    /// `/dev/i2c-1 0x68` or `simulated ICM-20948 (scenario walk, seed 1)`.
+    /// `/dev/i2c-1 at address 0x68` or `the simulator (scenario walk, seed 1) at address 0x68`.
     pub description: String,
     /// True for the simulator.
     pub simulated: bool,
@@ -356,7 +356,7 @@ where
             clock,
             config,
             info: SourceInfo {
-                description: format!("{bus} 0x{address:02x}"),
+                description: format!("{bus} at address 0x{address:02x}"),
                 simulated,
                 nominal_odr_hz: 0.0,
                 odr_hz: 0.0,

@@ -24,6 +24,17 @@ pub enum Format {
 }
 
 impl Format {
+    /// The name as `--format` takes it (`jsonl`), for messages.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Text => "text",
+            Self::Csv => "csv",
+            Self::Jsonl => "jsonl",
+            Self::Binary => "binary",
+        }
+    }
+
     /// Bytes one estimate takes on the wire (the longest line for text formats, measured on
     /// typical values; exact for binary).
     #[must_use]
@@ -109,6 +120,14 @@ impl<W: Write> EstimateWriter<W> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn names_are_the_flag_values() {
+        use clap::ValueEnum as _;
+        for f in Format::value_variants() {
+            assert_eq!(f.to_possible_value().unwrap().get_name(), f.name());
+        }
+    }
 
     #[test]
     fn binary_carries_100_hz_at_115200_baud() {
