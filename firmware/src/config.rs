@@ -172,7 +172,11 @@ impl Numbers {
         if let Some(a) = &self.device.address
             && *a.get_ref() >= 0x80
         {
-            return bad(a.span(), "device.address", "is not a 7-bit I2C address (e.g. 0x68)");
+            return bad(
+                a.span(),
+                "device.address",
+                "is not a 7-bit I2C address (e.g. 0x68)",
+            );
         }
         if let Some(odr) = &self.device.odr_hz
             && !(odr.get_ref().is_finite() && ODR_RANGE_HZ.contains(odr.get_ref()))
@@ -187,7 +191,11 @@ impl Numbers {
         if let Some(rate) = &self.run.rate_hz
             && !(rate.get_ref().is_finite() && *rate.get_ref() > 0.0)
         {
-            return bad(rate.span(), "run.rate_hz", "Hz: it must be a positive number");
+            return bad(
+                rate.span(),
+                "run.rate_hz",
+                "Hz: it must be a positive number",
+            );
         }
         if let Some(d) = &self.run.declination_deg
             && !(d.get_ref().is_finite() && d.get_ref().abs() <= 180.0)

@@ -43,7 +43,10 @@ fn a_broken_config_file_is_an_error_for_every_command() {
     assert!(!o.status.success());
     let e = stderr(&o);
     assert!(
-        e.contains(&format!("{}:3:1: unknown field `fromat`", unknown.display())),
+        e.contains(&format!(
+            "{}:3:1: unknown field `fromat`",
+            unknown.display()
+        )),
         "{e}"
     );
     // A good file, or none, changes nothing for such a command.
@@ -96,5 +99,9 @@ fn a_value_out_of_range_in_the_file_names_the_file_and_key_not_a_flag() {
         ],
         None,
     );
-    assert!(stderr(&o).contains("--odr 0 Hz is out of range"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--odr 0 Hz is out of range"),
+        "{}",
+        stderr(&o)
+    );
 }

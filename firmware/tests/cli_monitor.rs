@@ -117,7 +117,11 @@ fn jsonl_bad_lines_are_named_and_a_bom_loses_nothing() {
     assert!(o.status.success(), "{}", stderr(&o));
     let e = stderr(&o);
     let rows = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(rows.lines().count(), 5, "header and all 4 estimates: {rows}");
+    assert_eq!(
+        rows.lines().count(),
+        5,
+        "header and all 4 estimates: {rows}"
+    );
     assert!(rows.lines().nth(1).unwrap().starts_with("0,"), "{rows}");
     assert!(
         e.contains("reckon monitor: line 4: column 2: not an estimate: expected ident"),

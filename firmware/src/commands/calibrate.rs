@@ -552,9 +552,16 @@ mod tests {
         let mut gain = good;
         gain.soft_iron = [[1000.0, 0.0, 0.0], [0.0, 1000.0, 0.0], [0.0, 0.0, 1000.0]];
         let e = gain.to_calibration().unwrap_err();
-        assert!(e.starts_with("soft_iron scales the field by 1000.000 to 1000.000"), "{e}");
+        assert!(
+            e.starts_with("soft_iron scales the field by 1000.000 to 1000.000"),
+            "{e}"
+        );
         gain.soft_iron = [[10.0, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 1.0]];
-        assert!(gain.to_calibration().unwrap_err().contains("0.100 to 10.000"));
+        assert!(
+            gain.to_calibration()
+                .unwrap_err()
+                .contains("0.100 to 10.000")
+        );
         let mut strong = good;
         strong.field_ut = 5000.0;
         assert!(strong.to_calibration().unwrap_err().contains("field_ut"));

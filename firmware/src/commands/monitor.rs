@@ -509,20 +509,7 @@ pub fn run(args: &MonitorArgs) -> anyhow::Result<()> {
             "stream_format".into(),
             json!(format!("{:?}", args.format).to_lowercase()),
         );
-        extra.insert(
-            "stream".into(),
-            json!({
-                "frames": summary.stats.frames,
-                "crc_errors": summary.stats.crc_errors,
-                "undecodable_chunks": summary.stats.bad_frames,
-                "overruns": summary.stats.overruns,
-                "unsupported": summary.stats.unsupported,
-                "gaps": summary.stats.gaps,
-                "missing_frames": summary.stats.missing,
-                "bytes": summary.bytes,
-                "reconnects": summary.reconnects,
-            }),
-        );
+        extra.insert("stream".into(), stream_json(&summary));
         Sidecar {
             name: Some(paths.name()),
             extra,
@@ -540,6 +527,21 @@ pub fn run(args: &MonitorArgs) -> anyhow::Result<()> {
         anyhow::bail!("{}", no_frame_error(&source, &summary));
     }
     Ok(())
+}
+
+/// The counters of a session, for the `--record` sidecar.
+fn stream_json(summary: &Summary) -> Value {
+    json!({
+        "frames": summary.stats.frames,
+        "crc_errors": summary.stats.crc_errors,
+        "undecodable_chunks": summary.stats.bad_frames,
+        "overruns": summary.stats.overruns,
+        "unsupported": summary.stats.unsupported,
+        "gaps": summary.stats.gaps,
+        "missing_frames": summary.stats.missing,
+        "bytes": summary.bytes,
+        "reconnects": summary.reconnects,
+    })
 }
 
 /// The error of a session that ended without a single valid frame: nothing was monitored,

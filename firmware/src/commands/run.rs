@@ -329,7 +329,10 @@ mod tests {
     #[test]
     fn a_serial_line_too_slow_for_the_rate_is_warned_about_by_the_format_s_flag_name() {
         let w = rate_warning(Format::Jsonl, 115_200, 100.0).unwrap();
-        assert!(w.starts_with("jsonl at 115200 baud carries at most "), "{w}");
+        assert!(
+            w.starts_with("jsonl at 115200 baud carries at most "),
+            "{w}"
+        );
         assert_eq!(rate_warning(Format::Binary, 115_200, 100.0), None);
     }
 

@@ -130,14 +130,15 @@ impl JsonlDecoder {
         std::mem::take(&mut self.warnings)
     }
 
-    fn warn(&mut self, what: String) {
+    fn warn(&mut self, what: &str) {
         if self.warned < WARN_LINES {
             self.warnings.push(format!("line {}: {what}", self.lines));
         }
         self.warned += 1;
         if self.warned == WARN_LINES {
-            self.warnings
-                .push(format!("{WARN_LINES} bad lines; further ones are only counted"));
+            self.warnings.push(format!(
+                "{WARN_LINES} bad lines; further ones are only counted"
+            ));
         }
     }
 
@@ -166,7 +167,7 @@ impl JsonlDecoder {
                 line.drain(..BOM.len());
             }
             if line.len() > MAX_LINE {
-                self.warn(format!("longer than {MAX_LINE} bytes, skipped"));
+                self.warn(&format!("longer than {MAX_LINE} bytes, skipped"));
             } else {
                 let text = String::from_utf8_lossy(&line);
                 let text = text.trim();
@@ -181,7 +182,7 @@ impl JsonlDecoder {
                             // serde_json's own position is always line 1 of this one line.
                             let why = e.to_string();
                             let why = why.rsplit_once(" at line ").map_or(&why[..], |(w, _)| w);
-                            self.warn(format!("column {}: not an estimate: {why}", e.column()));
+                            self.warn(&format!("column {}: not an estimate: {why}", e.column()));
                         }
                     }
                 }
@@ -295,10 +296,10 @@ mod tests {
         let mut line = Vec::new();
         write_jsonl(&mut line, &typical_estimate());
         let line = String::from_utf8(line).unwrap();
-        const BOM_CHAR: char = '\u{feff}';
+        let bom = '\u{feff}';
         // A BOM, then line 2 good, then seven bad lines (3 to 9), a good one, and a too long one.
         let text = format!(
-            "{BOM_CHAR}{line}{line}{}{line}{}\n",
+            "{bom}{line}{line}{}{line}{}\n",
             "{\"seq\": \"x\"}\n".repeat(7),
             "x".repeat(MAX_LINE + 1)
         );
