@@ -105,7 +105,7 @@ impl GapCause {
 /// What a source reports about itself (for sidecars and summaries).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SourceInfo {
-    /// `/dev/i2c-1 0x68` or `simulated ICM-20948 (scenario walk, seed 1)`.
+    /// `/dev/i2c-1 at address 0x68` or `the simulator (scenario walk, seed 1) at address 0x68`.
     pub description: String,
     /// True for the simulator.
     pub simulated: bool,
@@ -218,7 +218,7 @@ impl DeviceSettings {
             Preset::Lab => Config::LAB_VENDOR,
         };
         if let Some(odr) = self.odr_hz {
-            if !(odr.is_finite() && (1125.0 / 256.0..=1125.0).contains(&odr)) {
+            if !(odr.is_finite() && crate::config::ODR_RANGE_HZ.contains(&odr)) {
                 return Err(OpenError(format!(
                     "--odr {odr} Hz is out of range: the ICM-20948 samples at 1125 Hz / (1 + divider), \
                      divider 0..=255, so 4.4..=1125 Hz"
@@ -356,7 +356,7 @@ where
             clock,
             config,
             info: SourceInfo {
-                description: format!("{bus} 0x{address:02x}"),
+                description: format!("{bus} at address 0x{address:02x}"),
                 simulated,
                 nominal_odr_hz: 0.0,
                 odr_hz: 0.0,
