@@ -100,7 +100,8 @@ pub struct StatedTruthErrors {
     pub path: Option<String>,
     /// For a recording that returns to its start: the final distance from it, m (the error).
     pub return_error_m: Option<f64>,
-    /// For a stated leg length: estimated largest displacement minus it, m.
+    /// For a stated distance: estimated largest displacement minus the one the path implies
+    /// ([`stated_peak_m`]), m.
     pub displacement_error_m: Option<f64>,
     /// For a stated path length: estimated path length minus it, m.
     pub path_length_error_m: Option<f64>,
@@ -153,6 +154,8 @@ pub fn score(
 }
 
 /// Pairs each estimate with the truth row of the same timestamp (both in time order).
+/// [`crate::dead_reckoning::run`] has refused a truth file with a row at another time, so
+/// for a replay every estimate has its row.
 pub fn matched<'a>(
     estimates: &'a [Estimate],
     truth: &'a [TruthSample],
@@ -209,11 +212,26 @@ fn truth_errors(estimates: &[Estimate], truth: &[TruthSample]) -> Option<TruthEr
     })
 }
 
+/// The farthest a path of the stated shape gets from its start, m, from the sidecar's
+/// `distance_m` (the leg or side): the leg itself for there-and-back, repeated and one-way
+/// trips (and any other shape); the diagonal, √2 × the side, for a square; half of it for
+/// the simulator's figure eight, which starts at the crossing and states its full length.
+/// `None` without a stated distance.
+#[must_use]
+pub fn stated_peak_m(g: &GroundTruth) -> Option<f64> {
+    let d = g.distance_m?;
+    Some(match g.path.as_deref() {
+        Some("square") => std::f64::consts::SQRT_2 * d,
+        Some("figure_eight") => 0.5 * d,
+        _ => d,
+    })
+}
+
 fn stated_errors(s: &Score, g: &GroundTruth) -> StatedTruthErrors {
     StatedTruthErrors {
         path: g.path.clone(),
         return_error_m: (g.returns_to_start == Some(true)).then_some(s.final_distance_m),
-        displacement_error_m: g.distance_m.map(|d| s.max_displacement_m - d),
+        displacement_error_m: stated_peak_m(g).map(|d| s.max_displacement_m - d),
         path_length_error_m: g.distance_travelled_m.map(|d| s.path_length_m - d),
         tilt_error_deg: g.tilt_deg.map(|d| s.final_tilt_deg - d),
         confidence: g.confidence.clone(),
@@ -308,5 +326,24 @@ mod tests {
         assert!((st.return_error_m.unwrap() - 0.3).abs() < 1e-6);
         assert!((st.displacement_error_m.unwrap() + 0.0288).abs() < 1e-6);
         assert_eq!(st.tilt_error_deg, None);
+    }
+
+    /// A square's farthest point from its start is the opposite corner, not the side.
+    #[test]
+    fn a_square_is_scored_against_its_diagonal() {
+        let side_m = 1.8288_f32;
+        let e = [
+            est(0.0, 0.0),
+            est(1.0, side_m * std::f32::consts::SQRT_2 + 0.1),
+            est(2.0, 0.0),
+        ];
+        let g = GroundTruth {
+            path: Some("square".into()),
+            distance_m: Some(f64::from(side_m)),
+            ..GroundTruth::default()
+        };
+        let st = score(&e, None, Some(&g)).stated_truth.unwrap();
+        let err = st.displacement_error_m.unwrap();
+        assert!((err - 0.1).abs() < 1e-5, "{err}");
     }
 }
