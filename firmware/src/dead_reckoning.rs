@@ -36,7 +36,7 @@ use fusion_core::dead_reckoning::{
 use fusion_core::kalman::KalmanError;
 use fusion_core::seed::{Seed, SeedDims, SeedSettings};
 use fusion_core::smoother::StepRecord;
-use host_sim::trace::{Trace, TruthSample};
+use host_sim::trace::{Trace, TruthSample, truth_path};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Which estimator to run.
@@ -223,10 +223,24 @@ pub enum RunError {
     Smoother(KalmanError),
     /// The truth file does not have one row per trace row.
     TruthLength {
+        /// The truth file (`NAME.truth.csv` beside the trace).
+        path: String,
         /// Rows in the trace.
         trace: usize,
         /// Rows in the truth.
         truth: usize,
+    },
+    /// A truth row's time since the first row is not its trace row's: the two files are not
+    /// of one recording, and scoring the rows that happen to match would hide it.
+    TruthTimestamp {
+        /// The truth file.
+        path: String,
+        /// 1-based line of the row in the truth CSV (the header is line 1).
+        line: usize,
+        /// The truth row's time since its first row, ns.
+        truth_ns: i64,
+        /// The trace row's, ns.
+        trace_ns: i64,
     },
 }
 
@@ -235,9 +249,19 @@ impl fmt::Display for RunError {
         match self {
             Self::Sample { path, line, error } => write!(f, "{path}:{line}: {error}"),
             Self::Smoother(e) => write!(f, "smoothing failed: {e}"),
-            Self::TruthLength { trace, truth } => write!(
+            Self::TruthLength { path, trace, truth } => write!(
                 f,
-                "the truth file has {truth} rows but the trace has {trace}"
+                "{path}: the truth file has {truth} rows but the trace has {trace}"
+            ),
+            Self::TruthTimestamp {
+                path,
+                line,
+                truth_ns,
+                trace_ns,
+            } => write!(
+                f,
+                "{path}:{line}: the truth row is at {truth_ns} ns from the first row but the \
+                 trace row at {trace_ns} ns"
             ),
         }
     }
@@ -250,19 +274,14 @@ impl std::error::Error for RunError {}
 ///
 /// # Errors
 /// A row the estimator refuses (the error names the file and line), a smoother failure, or a
-/// truth file of another length.
+/// truth file of another length or with a row at another time than its trace row.
 pub fn run(
     trace: &Trace,
     truth: Option<&[TruthSample]>,
     options: &Options,
 ) -> Result<Run, RunError> {
-    if let Some(t) = truth
-        && t.len() != trace.samples.len()
-    {
-        return Err(RunError::TruthLength {
-            trace: trace.samples.len(),
-            truth: t.len(),
-        });
+    if let Some(t) = truth {
+        check_truth(trace, t)?;
     }
     let outcome = match options.estimator {
         Estimator::Seed(s) => run_seed(trace, s)?,
@@ -300,6 +319,37 @@ pub fn run(
         points,
         metrics,
     })
+}
+
+/// `truth` has one row per trace row, each at its row's time (both from their first row).
+fn check_truth(trace: &Trace, truth: &[TruthSample]) -> Result<(), RunError> {
+    let path = if trace.path.as_os_str().is_empty() {
+        "the truth file".to_owned()
+    } else {
+        truth_path(&trace.path).display().to_string()
+    };
+    if truth.len() != trace.samples.len() {
+        return Err(RunError::TruthLength {
+            path,
+            trace: trace.samples.len(),
+            truth: truth.len(),
+        });
+    }
+    let (Some(t0), Some(s0)) = (truth.first(), trace.samples.first()) else {
+        return Ok(());
+    };
+    for (row, (t, s)) in truth.iter().zip(&trace.samples).enumerate() {
+        let (truth_ns, trace_ns) = (t.t_ns - t0.t_ns, s.t_ns - s0.t_ns);
+        if truth_ns != trace_ns {
+            return Err(RunError::TruthTimestamp {
+                path,
+                line: row + 2,
+                truth_ns,
+                trace_ns,
+            });
+        }
+    }
+    Ok(())
 }
 
 fn sample_error(trace: &Trace, row: usize, error: EstimatorError) -> RunError {
@@ -611,12 +661,36 @@ mod tests {
 
     #[test]
     fn truth_of_another_length_is_an_error() {
-        let trace = still_trace(10);
+        let mut trace = still_trace(10);
+        trace.path = "runs/tab.csv".into();
         let truth = vec![TruthSample::default(); 9];
         let e = run(&trace, Some(&truth), &Options::default()).unwrap_err();
         assert_eq!(
             e.to_string(),
-            "the truth file has 9 rows but the trace has 10"
+            "runs/tab.truth.csv: the truth file has 9 rows but the trace has 10"
+        );
+    }
+
+    /// A truth row off its trace row's time is named, not left out of the score.
+    #[test]
+    fn truth_at_another_time_is_an_error() {
+        let mut trace = still_trace(10);
+        trace.path = "runs/tab.csv".into();
+        let mut truth: Vec<TruthSample> = trace
+            .samples
+            .iter()
+            .map(|s| TruthSample {
+                t_ns: s.t_ns + 1_000,
+                ..TruthSample::default()
+            })
+            .collect();
+        run(&trace, Some(&truth), &Options::default()).unwrap();
+        truth[4].t_ns += 7;
+        let e = run(&trace, Some(&truth), &Options::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "runs/tab.truth.csv:6: the truth row is at 20000007 ns from the first row but the \
+             trace row at 20000000 ns"
         );
     }
 
