@@ -132,6 +132,10 @@ pub struct NoiseJson {
     pub human: BTreeMap<String, f64>,
 }
 
+/// How far (as a factor either way) an Allan JSON's noise may be from the datasheet's before
+/// [`AllanJson::imu_noise`] refuses it (see there).
+pub const NOISE_RANGE: f64 = 1000.0;
+
 const DEG: f64 = 180.0 / std::f64::consts::PI;
 const G: f64 = host_sim::trace::G_MPS2;
 
@@ -234,11 +238,12 @@ impl AllanJson {
     /// [`Self::imu_noise`]): what `--noise FILE` tunes the filters with.
     ///
     /// # Errors
-    /// The file cannot be read, is not an Allan JSON, or lacks an IMU axis (naming the file).
+    /// The file cannot be read, is not an Allan JSON, lacks an IMU axis or has a value out of
+    /// range (naming the file and the entry).
     pub fn read_imu_noise(path: &Path) -> anyhow::Result<ImuNoise> {
         Self::read(path)?
             .imu_noise()
-            .with_context(|| format!("{}: no IMU noise parameters", path.display()))
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
     }
 
     /// The noise parameters the filters and the simulator take, from the six IMU axes.
@@ -246,25 +251,121 @@ impl AllanJson {
     /// strongest random walk the curve allows) is used, so the filter never assumes a
     /// perfectly stable bias.
     ///
+    /// Every value must be finite and at most [`NOISE_RANGE`] times the datasheet's
+    /// ([`ImuNoise::DATASHEET`]); the white noise, which sets `R`, must also be at least the
+    /// datasheet's divided by it. A still capture of a MEMS part is far inside that; outside
+    /// it the file is not of an IMU at rest (or not in SI units), and a filter tuned from it
+    /// either trusts the sensor completely (zero noise) or overflows `f32` (`R` is the
+    /// density squared), failing later as if the trace were bad.
+    ///
     /// # Errors
-    /// An IMU axis is missing (e.g. the JSON of a one-column file).
+    /// An IMU axis is missing (e.g. the JSON of a one-column file), or a value is out of that
+    /// range (naming the entry, `noise.gyro_x.white_noise`).
     pub fn imu_noise(&self) -> anyhow::Result<ImuNoise> {
-        let triad = |sensor: &str| -> anyhow::Result<SensorNoise> {
+        let triad = |sensor: &str, datasheet: &SensorNoise| -> anyhow::Result<SensorNoise> {
             let mut out = SensorNoise::ZERO;
             for (i, axis) in ["x", "y", "z"].iter().enumerate() {
                 let name = format!("{sensor}_{axis}");
                 let Some(e) = self.noise.get(&name) else {
                     bail!("the Allan JSON has no `{name}` noise entry");
                 };
-                out.noise_density[i] = e.white_noise as f32;
-                out.bias_instability[i] = e.bias_instability as f32;
-                out.random_walk[i] = e.random_walk_or_bound() as f32;
+                let check =
+                    |field: &str, v: f64, datasheet: f32, min: f64| -> anyhow::Result<f32> {
+                        let max = f64::from(datasheet) * NOISE_RANGE;
+                        if v.is_finite() && v >= min && v <= max {
+                            Ok(v as f32)
+                        } else {
+                            bail!("`noise.{name}.{field}` is {v}, outside {min:.3e} to {max:.3e}")
+                        }
+                    };
+                let min_white = f64::from(datasheet.noise_density[i]) / NOISE_RANGE;
+                out.noise_density[i] = check(
+                    "white_noise",
+                    e.white_noise,
+                    datasheet.noise_density[i],
+                    min_white,
+                )?;
+                out.bias_instability[i] = check(
+                    "bias_instability",
+                    e.bias_instability,
+                    datasheet.bias_instability[i],
+                    0.0,
+                )?;
+                let rw_field = if e.random_walk.is_some() {
+                    "random_walk"
+                } else {
+                    "random_walk_bound"
+                };
+                out.random_walk[i] = check(
+                    rw_field,
+                    e.random_walk_or_bound(),
+                    datasheet.random_walk[i],
+                    0.0,
+                )?;
             }
             Ok(out)
         };
         Ok(ImuNoise {
-            gyro: triad("gyro")?,
-            accel: triad("accel")?,
+            gyro: triad("gyro", &ImuNoise::DATASHEET.gyro)?,
+            accel: triad("accel", &ImuNoise::DATASHEET.accel)?,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An Allan JSON whose six IMU axes have the datasheet's noise.
+    fn datasheet_json() -> AllanJson {
+        let n = ImuNoise::DATASHEET;
+        let mut noise = BTreeMap::new();
+        for (sensor, s) in [("gyro", n.gyro), ("accel", n.accel)] {
+            for (i, axis) in ["x", "y", "z"].iter().enumerate() {
+                let entry = serde_json::json!({
+                    "white_noise": s.noise_density[i],
+                    "bias_instability": s.bias_instability[i],
+                    "random_walk": null,
+                    "random_walk_bound": s.random_walk[i],
+                    "units": {"white_noise": "", "bias_instability": "", "random_walk": ""},
+                    "quality": "no_random_walk_region",
+                });
+                noise.insert(
+                    format!("{sensor}_{axis}"),
+                    serde_json::from_value(entry).unwrap(),
+                );
+            }
+        }
+        AllanJson {
+            series: Vec::new(),
+            noise,
+        }
+    }
+
+    /// Zero, negative, absurd or non-finite noise is refused, naming the entry.
+    #[test]
+    fn noise_out_of_range_is_refused() {
+        assert!(datasheet_json().imu_noise().is_ok());
+        for (field, v) in [
+            ("white_noise", 0.0),
+            ("white_noise", -1.0),
+            ("white_noise", 1e300),
+            ("white_noise", f64::NAN),
+            ("bias_instability", -1e-3),
+            ("random_walk_bound", f64::INFINITY),
+        ] {
+            let mut j = datasheet_json();
+            let e = j.noise.get_mut("accel_y").unwrap();
+            match field {
+                "white_noise" => e.white_noise = v,
+                "bias_instability" => e.bias_instability = v,
+                _ => e.random_walk_bound = v,
+            }
+            let msg = j.imu_noise().unwrap_err().to_string();
+            assert!(
+                msg.starts_with(&format!("`noise.accel_y.{field}` is {v}, outside ")),
+                "{msg}"
+            );
+        }
     }
 }
