@@ -275,7 +275,10 @@ impl AllanJson {
                         if v.is_finite() && v >= min && v <= max {
                             Ok(v as f32)
                         } else {
-                            bail!("`noise.{name}.{field}` is {v}, outside {min:.3e} to {max:.3e}")
+                            bail!(
+                                "`noise.{name}.{field}` is {v:e}, expected {min:.3e} to {max:.3e} \
+                             (within a factor {NOISE_RANGE} of the datasheet's)"
+                            )
                         }
                     };
                 let min_white = f64::from(datasheet.noise_density[i]) / NOISE_RANGE;
@@ -363,7 +366,7 @@ mod tests {
             }
             let msg = j.imu_noise().unwrap_err().to_string();
             assert!(
-                msg.starts_with(&format!("`noise.accel_y.{field}` is {v}, outside ")),
+                msg.starts_with(&format!("`noise.accel_y.{field}` is {v:e}, expected ")),
                 "{msg}"
             );
         }
