@@ -129,6 +129,18 @@ impl Options {
     }
 }
 
+/// The dimensions a recording runs in unless told: the lab's `_1d` scenarios
+/// (`there_and_back_1d`, the sidecar's `scenario`) moved along the board's x axis only and
+/// run in 1-D, everything else in 3-D. (No recording names a 2-D scenario.)
+#[must_use]
+pub fn scenario_dims(scenario: Option<&str>) -> Dims {
+    if scenario.is_some_and(|s| s.ends_with("_1d")) {
+        Dims::One
+    } else {
+        Dims::Three
+    }
+}
+
 /// The estimate at one row of the trace.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Point {

@@ -27,7 +27,7 @@ pub struct Lab {
     pub stated_m: f64,
     /// The whole path's length, when the sidecar knows it, m.
     pub travelled_m: Option<f64>,
-    /// The sidecar's `_1d` scenarios run in 1-D, the others in 3-D.
+    /// As `reckon replay` runs it without `--dims` ([`reckon::dead_reckoning::scenario_dims`]).
     pub dims: Dims,
 }
 
@@ -69,11 +69,7 @@ pub fn labs(dir: &Path) -> Result<Vec<Lab>> {
             rate_hz: side.rate_hz.unwrap_or(0.0),
             stated_m,
             travelled_m: gt.distance_travelled_m,
-            dims: if scenario.ends_with("_1d") {
-                Dims::One
-            } else {
-                Dims::Three
-            },
+            dims: reckon::dead_reckoning::scenario_dims(Some(&scenario)),
             trace,
         });
     }

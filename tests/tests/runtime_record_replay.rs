@@ -271,6 +271,137 @@ fn runtime_replay_tuned_from_an_allan_json() {
     ])
     .unwrap_err();
     assert!(format!("{e:#}").contains("seed preset"), "{e:#}");
+
+    // Noise no still IMU has is refused, naming the file and the entry, before the filter
+    // fails on it as if the trace were bad.
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&allan_json).unwrap()).unwrap();
+    for v in [0.0, -1.0, 1e300_f64] {
+        let mut bad = good.clone();
+        bad["noise"]["accel_x"]["white_noise"] = v.into();
+        let path = p("bad_noise.json");
+        std::fs::write(&path, bad.to_string()).unwrap();
+        let e = reckon(&["replay", &trip, "--noise", &path, "--no-plots"]).unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(
+            msg.contains(&format!(
+                "bad_noise.json: `noise.accel_x.white_noise` is {v:e}"
+            )),
+            "{msg}"
+        );
+    }
+}
+
+/// `reckon sim there-and-back` into `dir` as `name`; returns the trace's path.
+fn sim_trip(dir: &Path, name: &str) -> String {
+    let out = dir.to_str().unwrap();
+    reckon(&[
+        "sim",
+        "there-and-back",
+        "--seed",
+        "5",
+        "--out",
+        out,
+        "--name",
+        name,
+    ])
+    .unwrap();
+    dir.join(format!("{name}.csv")).to_str().unwrap().to_owned()
+}
+
+#[test]
+fn runtime_replay_runs_a_1d_scenario_in_1d_unless_told() {
+    let dir = tempfile::tempdir().unwrap();
+    let trip = sim_trip(dir.path(), "lab");
+    let side = dir.path().join("lab.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&side).unwrap()).unwrap();
+    v["scenario"] = "there_and_back_1d".into();
+    std::fs::write(&side, v.to_string()).unwrap();
+    let estimates = |name: &str, flags: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "replay",
+            &trip,
+            "--no-plots",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(flags);
+        reckon(&args).unwrap();
+        std::fs::read_to_string(out.join("estimates.csv")).unwrap()
+    };
+    let unflagged = estimates("none", &[]);
+    assert!(unflagged == estimates("one", &["--dims", "1"]));
+    assert!(unflagged != estimates("three", &["--dims", "3"]));
+}
+
+#[test]
+fn runtime_replay_refuses_smoothing_the_seed_preset() {
+    let dir = tempfile::tempdir().unwrap();
+    let trip = sim_trip(dir.path(), "trip");
+    let e = reckon(&["replay", &trip, "--model", "seed", "--smooth", "--no-plots"]).unwrap_err();
+    assert_eq!(
+        format!("{e:#}"),
+        "--smooth smooths the default estimator; the seed preset has no smoother"
+    );
+    assert!(!dir.path().join("trip-replay").exists());
+}
+
+#[test]
+fn runtime_replay_never_overwrites_its_input_and_replaces_an_old_replay() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let trip = sim_trip(d, "trip");
+    let rows = std::fs::read_to_string(&trip).unwrap().lines().count();
+
+    // A trace called estimates.csv replayed into its own folder.
+    std::fs::create_dir(d.join("x")).unwrap();
+    let input = d.join("x/estimates.csv");
+    std::fs::copy(&trip, &input).unwrap();
+    let before = std::fs::read(&input).unwrap();
+    let x = d.join("x");
+    let e = reckon(&[
+        "replay",
+        input.to_str().unwrap(),
+        "--out",
+        x.to_str().unwrap(),
+    ])
+    .unwrap_err();
+    let msg = format!("{e:#}");
+    assert!(
+        msg.ends_with("x/estimates.csv: replay writes its estimates.csv there, over this input; choose another --out"),
+        "{msg}"
+    );
+    assert_eq!(std::fs::read(&input).unwrap(), before);
+    assert!(!x.join("position.png").exists());
+
+    // A trace with truth, then one without into the same folder: the old error plot goes.
+    let out = d.join("r");
+    let out_s = out.to_str().unwrap();
+    reckon(&["replay", &trip, "--out", out_s]).unwrap();
+    assert!(out.join("error_vs_distance.png").exists());
+    std::fs::create_dir(d.join("bare")).unwrap();
+    let bare = d.join("bare/other.csv");
+    std::fs::copy(&trip, &bare).unwrap();
+    reckon(&["replay", bare.to_str().unwrap(), "--out", out_s]).unwrap();
+    assert!(!out.join("error_vs_distance.png").exists());
+    assert!(out.join("position.png").exists());
+    let estimates = std::fs::read_to_string(out.join("estimates.csv")).unwrap();
+    assert_eq!(estimates.lines().count(), rows);
+    // Again without plots: none of the old ones is left.
+    reckon(&[
+        "replay",
+        bare.to_str().unwrap(),
+        "--out",
+        out_s,
+        "--no-plots",
+    ])
+    .unwrap();
+    for f in ["position.png", "trajectory.png"] {
+        assert!(!out.join(f).exists(), "{f}");
+    }
+    assert!(out.join("estimates.csv").exists());
 }
 
 #[test]

@@ -7,7 +7,7 @@ use anyhow::Context;
 use fusion_core::calibration::AccelCalibration;
 use fusion_core::dead_reckoning::Dims;
 use fusion_core::seed::SeedDims;
-use host_sim::trace::{Trace, TruthSample, read_truth, truth_path};
+use host_sim::trace::{GroundTruth, Trace, TruthSample, read_truth, sidecar_path, truth_path};
 use nalgebra::Vector3;
 
 use crate::allan::AllanJson;
@@ -48,14 +48,16 @@ Examples:
 
 With NAME.truth.csv beside the trace (reckon record --sim writes one), the errors against it
 are scored and error_vs_distance.png is drawn; ground truth stated in NAME.json (real
-recordings) is compared as well.")]
+recordings) is compared as well. Replaying into the folder of an earlier replay replaces its
+files.")]
 pub struct ReplayArgs {
     /// The trace (canonical CSV; its sidecar NAME.json and truth NAME.truth.csv are read if
     /// present).
     pub trace: PathBuf,
-    /// Dead-reckoning dimensions: 1 (along body x), 2 (the plane, with yaw) or 3.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(1..=3))]
-    pub dims: u8,
+    /// Dead-reckoning dimensions: 1 (along body x), 2 (the plane, with yaw) or 3 [default:
+    /// 1 for a sidecar scenario ending in `_1d`, else 3].
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=3))]
+    pub dims: Option<u8>,
     /// Estimator.
     #[arg(long, value_enum, default_value_t = Model::Default)]
     pub model: Model,
@@ -101,13 +103,39 @@ pub fn options(dims: u8, model: Model, smooth: bool) -> Options {
     }
 }
 
-/// The estimator options for these arguments: [`options`], with the default estimator told
-/// that the accelerometer is calibrated (`--accel-cal`) and tuned from `--noise`.
+/// The dimensions to run `trace` in: `--dims`, else what its sidecar's scenario implies
+/// ([`dead_reckoning::scenario_dims`], as the README's lab table runs it), with the reason
+/// when the sidecar decided something other than 3-D.
+fn dims_for(args: &ReplayArgs, trace: &Trace) -> (u8, Option<String>) {
+    if let Some(d) = args.dims {
+        return (d, None);
+    }
+    let scenario = trace.sidecar.as_ref().and_then(|s| s.scenario.as_deref());
+    match dead_reckoning::scenario_dims(scenario) {
+        Dims::Three => (3, None),
+        d => {
+            let n = if d == Dims::One { 1 } else { 2 };
+            let why = format!(
+                "{n}-D: the sidecar's scenario {} (--dims to change)",
+                scenario.unwrap_or_default()
+            );
+            (n, Some(why))
+        }
+    }
+}
+
+/// The estimator options for these arguments in `dims`: [`options`], with the default
+/// estimator told that the accelerometer is calibrated (`--accel-cal`) and tuned from
+/// `--noise`.
 ///
 /// # Errors
-/// `--noise` with the seed preset, or an Allan JSON that cannot be read.
-fn estimator_options(args: &ReplayArgs) -> anyhow::Result<Options> {
-    let mut opts = options(args.dims, args.model, args.smooth);
+/// `--smooth` or `--noise` with the seed preset, or an Allan JSON that cannot be read or
+/// holds noise out of range.
+fn estimator_options(args: &ReplayArgs, dims: u8) -> anyhow::Result<Options> {
+    if args.smooth && args.model == Model::Seed {
+        anyhow::bail!("--smooth smooths the default estimator; the seed preset has no smoother");
+    }
+    let mut opts = options(dims, args.model, args.smooth);
     if args.accel_cal.is_some()
         && let Estimator::Default(s) = &mut opts.estimator
     {
@@ -136,6 +164,8 @@ pub struct Replay {
     pub score: Score,
     /// The truth, when the trace had a truth file.
     pub truth: Option<Vec<TruthSample>>,
+    /// The ground truth the sidecar states, if any.
+    pub stated: Option<GroundTruth>,
     /// The dead-reckoning runner's own metrics (error as a percentage of the distance
     /// travelled, duplicates dropped).
     pub metrics: dead_reckoning::Metrics,
@@ -187,24 +217,43 @@ pub fn replay(
         e.samples = i as u32 + 1;
         estimates.push(e);
     }
-    let stated = trace.sidecar.as_ref().and_then(|s| s.ground_truth.as_ref());
-    let score = score::score(&estimates, truth.as_deref(), stated);
+    let stated = trace.sidecar.as_ref().and_then(|s| s.ground_truth.clone());
+    let score = score::score(&estimates, truth.as_deref(), stated.as_ref());
     Ok(Replay {
         notes: notes(trace, &run, options),
         label: run.label,
         estimates,
         score,
         truth,
+        stated,
         metrics: run.metrics,
     })
 }
 
-/// Writes estimates.csv and the plots into `dir`; returns the files written.
+/// Every file [`write_outputs`] may write into its folder.
+pub const OUTPUT_FILES: [&str; 4] = [
+    "estimates.csv",
+    "position.png",
+    "trajectory.png",
+    "error_vs_distance.png",
+];
+
+/// Writes estimates.csv and the plots into `dir`, removing those of [`OUTPUT_FILES`] this
+/// replay does not write (an earlier replay's plots would otherwise pass for this one's);
+/// returns the files written.
 ///
 /// # Errors
-/// A file cannot be written.
+/// A file cannot be written or an old one removed.
 pub fn write_outputs(r: &Replay, dir: &Path, plots_too: bool) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    for name in &OUTPUT_FILES[1..] {
+        let path = dir.join(name);
+        let written = plots_too && (*name != "error_vs_distance.png" || r.truth.is_some());
+        if !written && path.exists() {
+            std::fs::remove_file(&path)
+                .with_context(|| format!("cannot remove the old {}", path.display()))?;
+        }
+    }
     let csv = dir.join("estimates.csv");
     let file =
         std::fs::File::create(&csv).with_context(|| format!("cannot create {}", csv.display()))?;
@@ -421,61 +470,140 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     } else {
         None
     };
-    let r = replay(&trace, truth, &estimator_options(args)?)?;
+    let (dims, why) = dims_for(args, &trace);
+    let options = estimator_options(args, dims)?;
     let dir = args.out.clone().unwrap_or_else(|| {
         let mut d = args.trace.with_extension("").into_os_string();
         d.push("-replay");
         PathBuf::from(d)
     });
+    let mut inputs = vec![args.trace.clone(), sidecar_path(&args.trace), tp];
+    inputs.extend(args.noise.iter().chain(&args.accel_cal).cloned());
+    let previous = check_outputs(&dir, &inputs)?;
+    if let Some(why) = why {
+        eprintln!("reckon: {why}");
+    }
+    let r = replay(&trace, truth, &options)?;
     let written = write_outputs(&r, &dir, !args.no_plots)?;
     if args.json {
         let mut out = std::io::stdout().lock();
         serde_json::to_writer(&mut out, &json(&r))?;
         writeln!(out)?;
     } else {
-        let s = &r.score;
-        println!(
-            "{}: {} ({} samples, {:.2} s): ends {:.3} m from the start, peak {:.3} m, path {:.3} m; \
-             final roll {:.2}°, pitch {:.2}°, yaw {:.2}°",
-            args.trace.display(),
-            r.label,
-            s.samples,
-            s.duration_s,
-            s.final_distance_m,
-            s.max_displacement_m,
-            s.path_length_m,
-            s.final_roll_deg,
-            s.final_pitch_deg,
-            s.final_yaw_deg
-        );
-        if let Some(t) = &s.truth {
-            println!(
-                "  against the truth: final error {:.3} m, RMS {:.3} m, max {:.3} m",
-                t.final_error_m, t.rms_error_m, t.max_error_m
-            );
+        for line in summary(&r, &args.trace) {
+            println!("{line}");
         }
-        let m = &r.metrics;
-        if m.gyro_bias_relearned + m.relevels > 0 {
-            println!(
-                "  the gyro's zero-rate output moved while still {}×; the tilt was levelled again {}×",
-                m.gyro_bias_relearned, m.relevels
-            );
-        }
-        if let Some([x, y, z]) = m.body_accel_bias_mps2
-            && x.hypot(y).hypot(z) >= BODY_BIAS_REPORT_MPS2
-        {
-            println!(
-                "  accelerometer bias learned from the turns (body frame): {x:+.3} {y:+.3} {z:+.3} m/s²"
-            );
-        }
-        for note in &r.notes {
-            println!("  note: {note}");
-        }
+    }
+    if previous {
+        eprintln!("reckon: replaced the previous replay in {}", dir.display());
     }
     for w in &written {
         eprintln!("reckon: wrote {}", w.display());
     }
     Ok(())
+}
+
+/// Refuses an output folder where a file replay writes ([`OUTPUT_FILES`]) is one of
+/// `inputs` (a trace named `estimates.csv` replayed into its own folder would be replaced
+/// by its estimates); returns whether an earlier replay's files are there.
+///
+/// # Errors
+/// An output file is an input.
+fn check_outputs(dir: &Path, inputs: &[PathBuf]) -> anyhow::Result<bool> {
+    let inputs: Vec<PathBuf> = inputs
+        .iter()
+        .filter_map(|p| std::fs::canonicalize(p).ok())
+        .collect();
+    let mut previous = false;
+    for name in OUTPUT_FILES {
+        let Ok(out) = std::fs::canonicalize(dir.join(name)) else {
+            continue;
+        };
+        if inputs.contains(&out) {
+            anyhow::bail!(
+                "{}: replay writes its {name} there, over this input; choose another --out",
+                out.display()
+            );
+        }
+        previous = true;
+    }
+    Ok(previous)
+}
+
+/// The text summary: what ran and where it ended, then each comparison with the truth the
+/// trace has (its truth file, the sidecar's stated truth), the learned biases and the notes.
+#[must_use]
+pub fn summary(r: &Replay, trace: &Path) -> Vec<String> {
+    let s = &r.score;
+    let mut lines = vec![format!(
+        "{}: {} ({} samples, {:.2} s): ends {:.3} m from the start, peak {:.3} m, path {:.3} m; \
+         final roll {:.2}°, pitch {:.2}°, yaw {:.2}°, tilt {:.2}° from level",
+        trace.display(),
+        r.label,
+        s.samples,
+        s.duration_s,
+        s.final_distance_m,
+        s.max_displacement_m,
+        s.path_length_m,
+        s.final_roll_deg,
+        s.final_pitch_deg,
+        s.final_yaw_deg,
+        s.final_tilt_deg
+    )];
+    if let Some(t) = &s.truth {
+        lines.push(format!(
+            "  against the truth: final error {:.3} m, RMS {:.3} m, max {:.3} m",
+            t.final_error_m, t.rms_error_m, t.max_error_m
+        ));
+    }
+    if let Some(g) = &r.stated {
+        let how = g.confidence.as_deref().unwrap_or("unknown");
+        let mut stated = |what: String| lines.push(format!("  stated truth ({how}): {what}"));
+        if g.returns_to_start == Some(true) {
+            stated(format!(
+                "returns to its start; the estimate ends {:.3} m from it",
+                s.final_distance_m
+            ));
+        }
+        if let (Some(peak), Some(d)) = (score::stated_peak_m(g), g.distance_m) {
+            let path = g.path.as_deref().unwrap_or("distance");
+            stated(format!(
+                "farthest {peak:.3} m ({path} of {d:.3} m); estimated peak {:.3} m ({:+.3} m)",
+                s.max_displacement_m,
+                s.max_displacement_m - peak
+            ));
+        }
+        if let Some(d) = g.distance_travelled_m {
+            stated(format!(
+                "path {d:.3} m; estimated {:.3} m ({:+.3} m)",
+                s.path_length_m,
+                s.path_length_m - d
+            ));
+        }
+        if let Some(tilt) = g.tilt_deg {
+            stated(format!(
+                "tilt {tilt:.2}°; estimated {:.2}° ({:+.2}°)",
+                s.final_tilt_deg,
+                s.final_tilt_deg - tilt
+            ));
+        }
+    }
+    let m = &r.metrics;
+    if m.gyro_bias_relearned + m.relevels > 0 {
+        lines.push(format!(
+            "  the gyro's zero-rate output moved while still {}×; the tilt was levelled again {}×",
+            m.gyro_bias_relearned, m.relevels
+        ));
+    }
+    if let Some([x, y, z]) = m.body_accel_bias_mps2
+        && x.hypot(y).hypot(z) >= BODY_BIAS_REPORT_MPS2
+    {
+        lines.push(format!(
+            "  accelerometer bias learned from the turns (body frame): {x:+.3} {y:+.3} {z:+.3} m/s²"
+        ));
+    }
+    lines.extend(r.notes.iter().map(|n| format!("  note: {n}")));
+    lines
 }
 
 #[cfg(test)]
@@ -494,7 +622,7 @@ mod tests {
         let all = ["replay", "walk.csv"]
             .into_iter()
             .chain(flags.iter().copied());
-        match estimator_options(&Wrap::parse_from(all).replay)
+        match estimator_options(&Wrap::parse_from(all).replay, 3)
             .unwrap()
             .estimator
         {
@@ -514,5 +642,85 @@ mod tests {
             CALIBRATED_BODY_BIAS_SIGMA_MPS2
         );
         assert!(CALIBRATED_BODY_BIAS_SIGMA_MPS2 < datasheet);
+    }
+
+    /// Two seconds of a board at rest, level, with this sidecar.
+    fn still(sidecar: host_sim::trace::Sidecar) -> Trace {
+        let samples = (0..400)
+            .map(|k| host_sim::trace::ImuSample::new(k * 5_000_000, [0.0; 3], [0.0, 0.0, 9.80665]))
+            .collect();
+        Trace {
+            samples,
+            sidecar: Some(sidecar),
+            ..Trace::default()
+        }
+    }
+
+    /// Without `--dims`, a `_1d` scenario runs in 1-D and says why; `--dims` wins.
+    #[test]
+    fn dims_follow_the_sidecar_scenario_unless_given() {
+        let args = |flags: &[&str]| {
+            let all = ["replay", "walk.csv"]
+                .into_iter()
+                .chain(flags.iter().copied());
+            Wrap::parse_from(all).replay
+        };
+        let lab = still(host_sim::trace::Sidecar {
+            scenario: Some("there_and_back_1d".into()),
+            ..Default::default()
+        });
+        assert_eq!(
+            dims_for(&args(&[]), &lab),
+            (
+                1,
+                Some("1-D: the sidecar's scenario there_and_back_1d (--dims to change)".into())
+            )
+        );
+        assert_eq!(dims_for(&args(&["--dims", "3"]), &lab), (3, None));
+        let sim = still(host_sim::trace::Sidecar {
+            scenario: Some("square".into()),
+            ..Default::default()
+        });
+        assert_eq!(dims_for(&args(&[]), &sim), (3, None));
+    }
+
+    /// The text summary compares with each stated truth (and only those), and gives the tilt.
+    #[test]
+    fn the_summary_compares_with_the_stated_truth() {
+        let square = GroundTruth {
+            path: Some("square".into()),
+            distance_m: Some(1.0),
+            returns_to_start: Some(true),
+            distance_travelled_m: Some(4.0),
+            tilt_deg: Some(18.0),
+            confidence: Some("documented".into()),
+            ..GroundTruth::default()
+        };
+        let trace = still(host_sim::trace::Sidecar {
+            ground_truth: Some(square),
+            ..Default::default()
+        });
+        let r = replay(&trace, None, &options(3, Model::Default, false)).unwrap();
+        let lines = summary(&r, Path::new("sq.csv"));
+        assert!(
+            lines[0].ends_with(", tilt 0.00° from level"),
+            "{}",
+            lines[0]
+        );
+        let stated: Vec<&str> = lines
+            .iter()
+            .filter_map(|l| l.strip_prefix("  stated truth (documented): "))
+            .collect();
+        assert_eq!(stated.len(), 4, "{lines:#?}");
+        assert!(stated[0].starts_with("returns to its start; the estimate ends 0.0"));
+        assert!(stated[1].starts_with("farthest 1.414 m (square of 1.000 m); estimated peak 0.0"));
+        assert!(stated[1].ends_with("(-1.414 m)"), "{}", stated[1]);
+        assert!(stated[2].starts_with("path 4.000 m; estimated 0.000 m (-4.000 m)"));
+        assert_eq!(stated[3], "tilt 18.00°; estimated 0.00° (-18.00°)");
+
+        let bare = still(host_sim::trace::Sidecar::default());
+        let r = replay(&bare, None, &options(3, Model::Default, false)).unwrap();
+        let lines = summary(&r, Path::new("still.csv"));
+        assert!(!lines.iter().any(|l| l.contains("stated")), "{lines:#?}");
     }
 }
