@@ -284,16 +284,26 @@ impl std::error::Error for RunError {}
 /// Runs `options` over `trace` and scores it (against `truth` when given: one row per trace
 /// row, as `<name>.truth.csv` holds).
 ///
+/// Truth rows are paired with trace rows by position, not time: a trace stamped when the host
+/// read the chip keeps the truth of the sample it read ([`check_truth_times`] is for a truth
+/// file that must share the trace's clock).
+///
 /// # Errors
 /// A row the estimator refuses (the error names the file and line), a smoother failure, or a
-/// truth file of another length or with a row at another time than its trace row.
+/// truth file of another length.
 pub fn run(
     trace: &Trace,
     truth: Option<&[TruthSample]>,
     options: &Options,
 ) -> Result<Run, RunError> {
-    if let Some(t) = truth {
-        check_truth(trace, t)?;
+    if let Some(t) = truth
+        && t.len() != trace.samples.len()
+    {
+        return Err(RunError::TruthLength {
+            path: truth_name(trace),
+            trace: trace.samples.len(),
+            truth: t.len(),
+        });
     }
     let outcome = match options.estimator {
         Estimator::Seed(s) => run_seed(trace, s)?,
@@ -333,20 +343,22 @@ pub fn run(
     })
 }
 
-/// `truth` has one row per trace row, each at its row's time (both from their first row).
-fn check_truth(trace: &Trace, truth: &[TruthSample]) -> Result<(), RunError> {
-    let path = if trace.path.as_os_str().is_empty() {
+/// The truth file beside `trace` (`NAME.truth.csv`), for errors.
+fn truth_name(trace: &Trace) -> String {
+    if trace.path.as_os_str().is_empty() {
         "the truth file".to_owned()
     } else {
         truth_path(&trace.path).display().to_string()
-    };
-    if truth.len() != trace.samples.len() {
-        return Err(RunError::TruthLength {
-            path,
-            trace: trace.samples.len(),
-            truth: truth.len(),
-        });
     }
+}
+
+/// Checks that each truth row is at its trace row's time (both from their first row), as in
+/// the `NAME.truth.csv` that `reckon record --sim` writes: `reckon replay` scores rows of the
+/// same time, and a row at another time would silently drop out of its score.
+///
+/// # Errors
+/// The first truth row at another time, naming the truth file and its line.
+pub fn check_truth_times(trace: &Trace, truth: &[TruthSample]) -> Result<(), RunError> {
     let (Some(t0), Some(s0)) = (truth.first(), trace.samples.first()) else {
         return Ok(());
     };
@@ -354,7 +366,7 @@ fn check_truth(trace: &Trace, truth: &[TruthSample]) -> Result<(), RunError> {
         let (truth_ns, trace_ns) = (t.t_ns - t0.t_ns, s.t_ns - s0.t_ns);
         if truth_ns != trace_ns {
             return Err(RunError::TruthTimestamp {
-                path,
+                path: truth_name(trace),
                 line: row + 2,
                 truth_ns,
                 trace_ns,
@@ -696,9 +708,9 @@ mod tests {
                 ..TruthSample::default()
             })
             .collect();
-        run(&trace, Some(&truth), &Options::default()).unwrap();
+        check_truth_times(&trace, &truth).unwrap();
         truth[4].t_ns += 7;
-        let e = run(&trace, Some(&truth), &Options::default()).unwrap_err();
+        let e = check_truth_times(&trace, &truth).unwrap_err();
         assert_eq!(
             e.to_string(),
             "runs/tab.truth.csv:6: the truth row is at 20000007 ns from the first row but the \

@@ -154,8 +154,8 @@ pub fn score(
 }
 
 /// Pairs each estimate with the truth row of the same timestamp (both in time order).
-/// [`crate::dead_reckoning::run`] has refused a truth file with a row at another time, so
-/// for a replay every estimate has its row.
+/// `reckon replay` has refused a truth file with a row at another time
+/// ([`crate::dead_reckoning::check_truth_times`]), so there every estimate has its row.
 pub fn matched<'a>(
     estimates: &'a [Estimate],
     truth: &'a [TruthSample],

@@ -446,3 +446,22 @@ fn runtime_replay_counts_a_gyro_offset_that_moved() {
         "{back_m} m, {clean_m} m without the jump"
     );
 }
+
+#[test]
+fn runtime_replay_refuses_a_truth_row_at_another_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let trip = sim_trip(dir.path(), "trip");
+    let truth = dir.path().join("trip.truth.csv");
+    let text = std::fs::read_to_string(&truth).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
+    let (stamp, rest) = lines[99].split_once(',').unwrap();
+    lines[99] = format!("{},{rest}", stamp.parse::<i64>().unwrap() + 7);
+    std::fs::write(&truth, lines.join("\n") + "\n").unwrap();
+    let e = reckon(&["replay", &trip, "--no-plots"]).unwrap_err();
+    let msg = format!("{e:#}");
+    assert!(
+        msg.contains("trip.truth.csv:100: the truth row is at "),
+        "{msg}"
+    );
+    assert!(!dir.path().join("trip-replay").exists());
+}

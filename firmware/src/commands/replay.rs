@@ -176,12 +176,16 @@ pub struct Replay {
 /// Runs the estimator over `trace` (with `truth` when given).
 ///
 /// # Errors
-/// The estimator refuses a row (naming file and line), or the truth does not match.
+/// The estimator refuses a row (naming file and line), or the truth does not match the trace
+/// (another length, a row at another time).
 pub fn replay(
     trace: &Trace,
     truth: Option<Vec<TruthSample>>,
     options: &Options,
 ) -> anyhow::Result<Replay> {
+    if let Some(t) = &truth {
+        dead_reckoning::check_truth_times(trace, t).map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
     let run = dead_reckoning::run(trace, truth.as_deref(), options)
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut fusion = Fusion::new(FusionSettings {
