@@ -252,7 +252,7 @@ pub fn write_outputs(r: &Replay, dir: &Path, plots_too: bool) -> anyhow::Result<
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     for name in &OUTPUT_FILES[1..] {
         let path = dir.join(name);
-        let written = plots_too && (*name != "error_vs_distance.png" || r.truth.is_some());
+        let written = plots_too && (*name != "error_vs_distance.png" || draws_error_plot(r));
         if !written && path.exists() {
             std::fs::remove_file(&path)
                 .with_context(|| format!("cannot remove the old {}", path.display()))?;
@@ -281,12 +281,25 @@ pub fn write_outputs(r: &Replay, dir: &Path, plots_too: bool) -> anyhow::Result<
         plots::draw(&chart, &path)?;
         written.push(path);
     }
-    if let Some(t) = &truth {
+    if let Some(t) = truth.as_ref().filter(|_| draws_error_plot(r)) {
         let path = dir.join("error_vs_distance.png");
         plots::draw(&error_chart(r, t), &path)?;
         written.push(path);
     }
     Ok(written)
+}
+
+/// Below this true path length, m, an error against the distance travelled has no x-axis
+/// (`tilt-steps` turns on the spot: 0.05 mm).
+const MIN_TRAVELLED_FOR_PLOT_M: f64 = 0.01;
+
+/// Whether `error_vs_distance.png` is drawn: there is ground truth, and it goes somewhere.
+fn draws_error_plot(r: &Replay) -> bool {
+    r.truth.is_some()
+        && r.score
+            .truth
+            .as_ref()
+            .is_some_and(|t| t.true_path_length_m >= MIN_TRAVELLED_FOR_PLOT_M)
 }
 
 /// Ground truth relative to its first row (where the estimates start).
@@ -315,7 +328,13 @@ fn position_chart(r: &Replay, truth: Option<&Truth<'_>>) -> Chart<'static> {
     let mut series = Vec::new();
     for axis in 0..3 {
         series.push(Series {
-            label: ["x (east) estimate", "y (north) estimate", "z (up) estimate"][axis],
+            // Replay uses no magnetometer: the heading is relative, x the horizontal
+            // direction of body x at the start (not east).
+            label: [
+                "x estimate (body x at the start)",
+                "y estimate (left of x)",
+                "z (up) estimate",
+            ][axis],
             points: r
                 .estimates
                 .iter()
@@ -374,8 +393,8 @@ fn trajectory_chart(r: &Replay, truth: Option<&Truth<'_>>) -> Chart<'static> {
     }
     Chart {
         title: format!("trajectory in the plane ({})", r.label),
-        x_label: "x (east) [m]",
-        y_label: "y (north) [m]",
+        x_label: "x, body x at the start (horizontal) [m]",
+        y_label: "y, left of x [m]",
         series,
         equal_axes: true,
     }

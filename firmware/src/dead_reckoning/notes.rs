@@ -20,6 +20,11 @@ pub const LOW_RATE_HZ: f64 = 40.0;
 /// a still gyro reads under 0.01), rad/s.
 const HAND_RATE_RAD_S: f64 = 0.1;
 
+/// The default estimator's `max_gap_s`, s.
+fn max_gap_s() -> f64 {
+    f64::from(fusion_core::dead_reckoning::DeadReckoningSettings::default().max_gap_s)
+}
+
 /// One condition of a recording that limits dead reckoning.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Note {
@@ -36,6 +41,15 @@ pub enum Note {
     NoStopAfterMoving,
     /// No zero-velocity update at all (default estimator only).
     NeverStill,
+    /// Steps between rows longer than the estimator's `max_gap_s`: gaps in the data.
+    Gaps {
+        /// How many.
+        count: usize,
+        /// The longest, s.
+        longest_s: f64,
+        /// The line of the row after the first (the header is line 1).
+        first_line: usize,
+    },
     /// Exact duplicate rows were dropped.
     Duplicates {
         /// How many.
@@ -77,6 +91,18 @@ impl fmt::Display for Note {
                 "the board was never still long enough for a zero-velocity update: the tilt \
                  was never levelled and nothing stops the drift. Start and end with 2-3 s of \
                  stillness"
+            ),
+            Self::Gaps {
+                count,
+                longest_s,
+                first_line,
+            } => write!(
+                f,
+                "{count} gap(s) in the data longer than {max_gap_s} s (the first before line \
+                 {first_line}, the longest {longest_s:.1} s): the default estimator integrates \
+                 nothing across one and starts navigating again from where it was once the \
+                 board is still; the seed preset integrates straight through",
+                max_gap_s = max_gap_s()
             ),
             Self::Duplicates { dropped, rows } => write!(
                 f,
@@ -141,6 +167,20 @@ pub fn notes(trace: &Trace, run: &Run, options: &Options) -> Vec<Note> {
                 }
             }
         }
+    }
+    let gaps: Vec<(usize, f64)> = trace
+        .samples
+        .windows(2)
+        .enumerate()
+        .map(|(k, w)| (k + 1, (w[1].t_ns - w[0].t_ns) as f64 * 1e-9))
+        .filter(|&(_, dt_s)| dt_s > max_gap_s())
+        .collect();
+    if let Some(&(row, _)) = gaps.first() {
+        notes.push(Note::Gaps {
+            count: gaps.len(),
+            longest_s: gaps.iter().map(|&(_, dt_s)| dt_s).fold(0.0, f64::max),
+            first_line: row + 2,
+        });
     }
     if m.duplicates_dropped > 0 {
         notes.push(Note::Duplicates {
@@ -246,6 +286,31 @@ mod tests {
         assert_eq!(
             notes_of(cut, None, &Options::seed(fusion_core::seed::SeedDims::Two)),
             []
+        );
+        // An hour's pause a second in, while still: named, with the line after it.
+        let mut paused = trip();
+        let t0 = paused[0].t_ns;
+        let k = paused
+            .iter()
+            .position(|s| s.t_ns - t0 >= 1_000_000_000)
+            .unwrap();
+        for s in &mut paused[k..] {
+            s.t_ns += 3_600_000_000_000;
+        }
+        let n = notes_of(paused, None, &Options::default());
+        let [
+            Note::Gaps {
+                count: 1,
+                longest_s,
+                first_line,
+            },
+        ] = n[..]
+        else {
+            panic!("{n:?}");
+        };
+        assert!(
+            (longest_s - 3600.0).abs() < 0.1 && first_line == k + 2,
+            "{n:?}"
         );
         let doubled: Vec<_> = trip().into_iter().flat_map(|s| [s, s]).collect();
         let rows = doubled.len();
