@@ -58,6 +58,15 @@ pub const MAG_COLUMNS: [&str; 3] = ["m_RS_S_x [uT]", "m_RS_S_y [uT]", "m_RS_S_z 
 /// Optional die-temperature column, °C.
 pub const TEMP_COLUMN: &str = "temp_S [degC]";
 
+/// The largest accelerometer value a trace may hold, m/s²: twice the ICM-20948's largest
+/// full scale (±16 g). No configuration of the chip outputs more, and the margin leaves room
+/// for a calibration's scale and offset; anything beyond is corrupt data, not motion.
+pub const ACCEL_LIMIT_MPS2: f64 = 2.0 * 16.0 * G_MPS2;
+/// The largest angular rate a trace may hold, rad/s: twice the largest full scale (±2000 °/s).
+pub const GYRO_LIMIT_RAD_S: f64 = 2.0 * 2000.0 * std::f64::consts::PI / 180.0;
+/// The largest magnetic field a trace may hold, µT: twice the AK09916's range (±4912 µT).
+pub const MAG_LIMIT_UT: f64 = 2.0 * 4912.0;
+
 /// Which optional columns a trace carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Columns {
@@ -187,6 +196,16 @@ pub enum TraceErrorKind {
         /// Column name.
         column: &'static str,
     },
+    /// A value beyond what any configuration of the chip can output ([`ACCEL_LIMIT_MPS2`],
+    /// [`GYRO_LIMIT_RAD_S`], [`MAG_LIMIT_UT`]).
+    OutOfRange {
+        /// Column name.
+        column: &'static str,
+        /// The value found.
+        value: f64,
+        /// The largest magnitude allowed, in the column's unit.
+        limit: f64,
+    },
     /// A timestamp is earlier than the row before it.
     TimeBackwards {
         /// Previous timestamp, ns.
@@ -216,6 +235,15 @@ impl fmt::Display for TraceErrorKind {
                 write!(f, "column `{column}`: {value:?} is not a number")
             }
             Self::NotFinite { column } => write!(f, "column `{column}`: value is not finite"),
+            Self::OutOfRange {
+                column,
+                value,
+                limit,
+            } => write!(
+                f,
+                "column `{column}`: {value} is beyond ±{limit:.1}, twice the largest full scale \
+                 of the ICM-20948 (±16 g, ±2000 °/s, ±4912 µT): not a sensor reading"
+            ),
             Self::TimeBackwards { previous_ns, t_ns } => write!(
                 f,
                 "time goes backwards: {t_ns} ns after {previous_ns} ns on the previous row"
@@ -413,6 +441,19 @@ impl<R: Read> TraceReader<R> {
             if !v.is_finite() {
                 return Err(err(TraceErrorKind::NotFinite { column }));
             }
+            let limit = match i {
+                1..4 => GYRO_LIMIT_RAD_S,
+                4..7 => ACCEL_LIMIT_MPS2,
+                7..10 if self.columns.mag => MAG_LIMIT_UT,
+                _ => f64::INFINITY,
+            };
+            if v.abs() > limit {
+                return Err(err(TraceErrorKind::OutOfRange {
+                    column,
+                    value: v,
+                    limit,
+                }));
+            }
             values[i] = v;
         }
         if let Some(previous_ns) = self.previous_ns
@@ -592,6 +633,25 @@ pub const TRUTH_COLUMNS: [&str; 17] = [
     "f_z [m s^-2]",
 ];
 
+/// Reads a text file (JSON, a segment file, a recorder's output) without the UTF-8 byte
+/// order mark some Windows editors put first, which no parser here expects.
+///
+/// # Errors
+/// The file cannot be read or is not UTF-8.
+pub fn read_text(path: impl AsRef<Path>) -> io::Result<String> {
+    let mut text = std::fs::read_to_string(path)?;
+    if text.starts_with('\u{feff}') {
+        text.drain(..'\u{feff}'.len_utf8());
+    }
+    Ok(text)
+}
+
+/// `bytes` without a leading UTF-8 byte order mark (see [`read_text`]).
+#[must_use]
+pub fn strip_bom(bytes: &[u8]) -> &[u8] {
+    bytes.strip_prefix("\u{feff}".as_bytes()).unwrap_or(bytes)
+}
+
 /// The truth file that belongs to a trace: `a/b.csv` → `a/b.truth.csv`.
 #[must_use]
 pub fn truth_path(trace_csv: &Path) -> PathBuf {
@@ -699,6 +759,7 @@ pub fn read_truth(path: impl AsRef<Path>) -> Result<Vec<TruthSample>, TraceError
         }
     }
     let mut out = Vec::new();
+    let mut previous_ns = None;
     for record in records {
         let record = record.map_err(|e| csv_error(path, &e))?;
         let line = record.position().map(csv::Position::line);
@@ -715,16 +776,26 @@ pub fn read_truth(path: impl AsRef<Path>) -> Result<Vec<TruthSample>, TraceError
                 value: record[0].into(),
             })
         })?;
-        let mut v = [0.0; 16];
+        let mut v = [0.0_f64; 16];
         for (i, slot) in v.iter_mut().enumerate() {
             let text = &record[i + 1];
+            let column = TRUTH_COLUMNS[i + 1];
             *slot = text.parse().map_err(|_| {
                 err(TraceErrorKind::NotANumber {
-                    column: TRUTH_COLUMNS[i + 1],
+                    column,
                     value: text.into(),
                 })
             })?;
+            if !slot.is_finite() {
+                return Err(err(TraceErrorKind::NotFinite { column }));
+            }
         }
+        if let Some(previous_ns) = previous_ns
+            && t_ns < previous_ns
+        {
+            return Err(err(TraceErrorKind::TimeBackwards { previous_ns, t_ns }));
+        }
+        previous_ns = Some(t_ns);
         out.push(TruthSample {
             t_ns,
             position_m: [v[0], v[1], v[2]],
@@ -737,106 +808,249 @@ pub fn read_truth(path: impl AsRef<Path>) -> Result<Vec<TruthSample>, TraceError
     Ok(out)
 }
 
-/// Accepts a number, or anything else (a note such as `"unknown"`) as `None`.
-fn lenient_f64<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-    Ok(Value::deserialize(d)?.as_f64())
+/// A sidecar value as the file states it: the typed value, or anything else (words such as
+/// `"unknown (half a table length)"`, `null`), kept as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+enum Stated<T> {
+    Value(T),
+    Words(Value),
 }
 
-/// Accepts a boolean, or anything else (a note such as `"unknown"`) as `None`.
-fn lenient_bool<'de, D: Deserializer<'de>>(d: D) -> Result<Option<bool>, D::Error> {
-    Ok(Value::deserialize(d)?.as_bool())
+/// Deserializes a present field (even `null`) as `Some`, so that words round-trip.
+fn stated<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+) -> Result<Option<Stated<T>>, D::Error> {
+    Stated::deserialize(d).map(Some)
+}
+
+/// Splits a stated value into the typed field; words go to `extra` under `key`.
+fn split<T>(stated: Option<Stated<T>>, key: &str, extra: &mut Map<String, Value>) -> Option<T> {
+    match stated? {
+        Stated::Value(v) => Some(v),
+        Stated::Words(w) => {
+            extra.insert(key.to_owned(), w);
+            None
+        }
+    }
+}
+
+/// The inverse of [`split`]: a typed value wins over words kept in `extra`.
+fn join<T>(value: Option<T>, key: &str, extra: &mut Map<String, Value>) -> Option<Stated<T>> {
+    let words = extra.remove(key);
+    value.map(Stated::Value).or(words.map(Stated::Words))
+}
+
+/// [`GroundTruth`] as the file has it.
+#[derive(Serialize, Deserialize)]
+struct RawGroundTruth {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    path: Option<String>,
+    #[serde(
+        default,
+        deserialize_with = "stated",
+        skip_serializing_if = "Option::is_none"
+    )]
+    distance_m: Option<Stated<f64>>,
+    #[serde(
+        default,
+        deserialize_with = "stated",
+        skip_serializing_if = "Option::is_none"
+    )]
+    returns_to_start: Option<Stated<bool>>,
+    #[serde(
+        default,
+        deserialize_with = "stated",
+        skip_serializing_if = "Option::is_none"
+    )]
+    distance_travelled_m: Option<Stated<f64>>,
+    #[serde(
+        default,
+        deserialize_with = "stated",
+        skip_serializing_if = "Option::is_none"
+    )]
+    tilt_deg: Option<Stated<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    confidence: Option<String>,
+    #[serde(flatten)]
+    extra: Map<String, Value>,
 }
 
 /// What is known of where the board went during a trace.
 ///
-/// Real recordings state their ground truth in words as often as in numbers; fields that
-/// are not numbers (e.g. `"unknown"`) read as `None`, and everything else is kept in `extra`.
+/// Real recordings state their ground truth in words as often as in numbers. A typed field
+/// stated in words (e.g. `"distance_m": "unknown (half a table length)"`) reads as `None`
+/// and its words stay in `extra` under the field's own name, so they are written back
+/// unchanged and a reader can tell "not stated" from "stated in words". Everything else is
+/// kept in `extra` too.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "RawGroundTruth", into = "RawGroundTruth")]
 pub struct GroundTruth {
     /// Path shape: `there_and_back`, `repeated_there_and_back`, `one_way`, `square`,
     /// `tilt`, `stationary`, ...
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub path: Option<String>,
     /// The leg or side length, m.
-    #[serde(
-        default,
-        deserialize_with = "lenient_f64",
-        skip_serializing_if = "Option::is_none"
-    )]
     pub distance_m: Option<f64>,
     /// Whether the board ends where it started.
-    #[serde(
-        default,
-        deserialize_with = "lenient_bool",
-        skip_serializing_if = "Option::is_none"
-    )]
     pub returns_to_start: Option<bool>,
     /// Total path length, m.
-    #[serde(
-        default,
-        deserialize_with = "lenient_f64",
-        skip_serializing_if = "Option::is_none"
-    )]
     pub distance_travelled_m: Option<f64>,
     /// Final tilt, degrees, for tilt recordings.
-    #[serde(
-        default,
-        deserialize_with = "lenient_f64",
-        skip_serializing_if = "Option::is_none"
-    )]
     pub tilt_deg: Option<f64>,
     /// How sure the source is (`documented`, `file_name`, `simulated`, ...).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub confidence: Option<String>,
-    /// Everything else the sidecar says about the truth.
-    #[serde(flatten)]
+    /// Everything else the sidecar says about the truth, and typed fields stated in words.
     pub extra: Map<String, Value>,
+}
+
+impl From<RawGroundTruth> for GroundTruth {
+    fn from(r: RawGroundTruth) -> Self {
+        let mut extra = r.extra;
+        Self {
+            path: r.path,
+            distance_m: split(r.distance_m, "distance_m", &mut extra),
+            returns_to_start: split(r.returns_to_start, "returns_to_start", &mut extra),
+            distance_travelled_m: split(r.distance_travelled_m, "distance_travelled_m", &mut extra),
+            tilt_deg: split(r.tilt_deg, "tilt_deg", &mut extra),
+            confidence: r.confidence,
+            extra,
+        }
+    }
+}
+
+impl From<GroundTruth> for RawGroundTruth {
+    fn from(g: GroundTruth) -> Self {
+        let mut extra = g.extra;
+        Self {
+            path: g.path,
+            distance_m: join(g.distance_m, "distance_m", &mut extra),
+            returns_to_start: join(g.returns_to_start, "returns_to_start", &mut extra),
+            distance_travelled_m: join(g.distance_travelled_m, "distance_travelled_m", &mut extra),
+            tilt_deg: join(g.tilt_deg, "tilt_deg", &mut extra),
+            confidence: g.confidence,
+            extra,
+        }
+    }
+}
+
+/// [`Sidecar`] as the file has it.
+#[derive(Serialize, Deserialize)]
+struct RawSidecar {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    name: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    scenario: Option<String>,
+    #[serde(
+        default,
+        deserialize_with = "stated",
+        skip_serializing_if = "Option::is_none"
+    )]
+    rate_hz: Option<Stated<f64>>,
+    #[serde(
+        default,
+        deserialize_with = "stated",
+        skip_serializing_if = "Option::is_none"
+    )]
+    gravity_restored: Option<Stated<bool>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    ground_truth: Option<GroundTruth>,
+    #[serde(flatten)]
+    extra: Map<String, Value>,
 }
 
 /// The JSON sidecar `<name>.json` beside a trace.
 ///
 /// Only the fields the tools act on are typed; every other field (provenance, statistics,
-/// notes) is kept in `extra` and written back unchanged.
+/// notes) is kept in `extra` and written back unchanged. A typed field stated in words reads
+/// as `None` and keeps its words in `extra`, as in [`GroundTruth`].
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "RawSidecar", into = "RawSidecar")]
 pub struct Sidecar {
     /// Trace name (the CSV's stem).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     /// Scenario, e.g. `there_and_back_1d` or the simulator's scenario name.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario: Option<String>,
     /// Sample rate of the rows, Hz.
-    #[serde(
-        default,
-        deserialize_with = "lenient_f64",
-        skip_serializing_if = "Option::is_none"
-    )]
     pub rate_hz: Option<f64>,
     /// The course's recorder subtracted its start-up mean and nominal gravity was added back
     /// on z: the accelerometer bias and start-up tilt are gone from this trace.
-    #[serde(
-        default,
-        deserialize_with = "lenient_bool",
-        skip_serializing_if = "Option::is_none"
-    )]
     pub gravity_restored: Option<bool>,
     /// Where the board went.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ground_truth: Option<GroundTruth>,
-    /// Everything else.
-    #[serde(flatten)]
+    /// Everything else, and typed fields stated in words.
     pub extra: Map<String, Value>,
 }
 
+impl From<RawSidecar> for Sidecar {
+    fn from(r: RawSidecar) -> Self {
+        let mut extra = r.extra;
+        Self {
+            name: r.name,
+            scenario: r.scenario,
+            rate_hz: split(r.rate_hz, "rate_hz", &mut extra),
+            gravity_restored: split(r.gravity_restored, "gravity_restored", &mut extra),
+            ground_truth: r.ground_truth,
+            extra,
+        }
+    }
+}
+
+impl From<Sidecar> for RawSidecar {
+    fn from(s: Sidecar) -> Self {
+        let mut extra = s.extra;
+        Self {
+            name: s.name,
+            scenario: s.scenario,
+            rate_hz: join(s.rate_hz, "rate_hz", &mut extra),
+            gravity_restored: join(s.gravity_restored, "gravity_restored", &mut extra),
+            ground_truth: s.ground_truth,
+            extra,
+        }
+    }
+}
+
+/// A warning for words where a yes/no is expected, other than the `unknown ...` real
+/// sidecars use for a truth nobody recorded.
+fn word_boolean(label: &str, typed: Option<bool>, words: Option<&Value>) -> Option<String> {
+    let words = words.filter(|_| typed.is_none())?;
+    let unknown = words.as_str().is_some_and(|w| w.starts_with("unknown"));
+    (!unknown).then(|| format!("`{label}` is {words}, not true or false; read as unknown"))
+}
+
 impl Sidecar {
+    /// What a command should warn about: a yes/no field (`gravity_restored`,
+    /// `ground_truth.returns_to_start`) stated in words other than `unknown ...`, which the
+    /// tools read as unknown. One line per field, naming it.
+    #[must_use]
+    pub fn warnings(&self) -> Vec<String> {
+        let gt = self.ground_truth.as_ref();
+        [
+            word_boolean(
+                "gravity_restored",
+                self.gravity_restored,
+                self.extra.get("gravity_restored"),
+            ),
+            gt.and_then(|g| {
+                word_boolean(
+                    "ground_truth.returns_to_start",
+                    g.returns_to_start,
+                    g.extra.get("returns_to_start"),
+                )
+            }),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
+    }
+
     /// Reads a sidecar file.
     ///
     /// # Errors
     /// The file cannot be read or is not a JSON object of the right shape.
     pub fn read(path: impl AsRef<Path>) -> Result<Self, TraceError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| TraceError::new(path, None, TraceErrorKind::Io(e)))?;
+        let text =
+            read_text(path).map_err(|e| TraceError::new(path, None, TraceErrorKind::Io(e)))?;
         serde_json::from_str(&text).map_err(|e| {
             let line = Some(e.line() as u64);
             TraceError::new(path, line, TraceErrorKind::Sidecar(e))
@@ -1037,7 +1251,7 @@ mod tests {
             ImuSample {
                 t_ns: 9_999_999_999,
                 gyro_rad_s: [f64::MIN_POSITIVE, 1.0 / 3.0, -2.0 / 7.0],
-                accel_mps2: [1e300, -1e-300, 0.1 + 0.2],
+                accel_mps2: [-156.906_4, -1e-300, 0.1 + 0.2],
                 mag_ut: Some([0.0; 3]),
                 temp_c: Some(-40.0),
             },
@@ -1102,6 +1316,140 @@ mod tests {
         std::fs::write(&p, "{\n\"rate_hz\": 1,\n oops").unwrap();
         let e = Sidecar::read(&p).unwrap_err();
         assert_eq!(e.line, Some(3), "{e}");
+    }
+
+    #[test]
+    fn sidecar_words_round_trip_unchanged() {
+        // A lab sidecar's shape: numbers and yes/no answers stated in words.
+        let text = r#"{
+  "name": "pstrutz__oct23_halftable_oneway_medium_staight",
+  "rate_hz": 99.30486593842856,
+  "gravity_restored": true,
+  "ground_truth": {
+    "path": "one_way",
+    "distance_m": "unknown (half a table length; table size undocumented)",
+    "returns_to_start": false,
+    "distance_travelled_m": "unknown",
+    "tilt_deg": null,
+    "confidence": "file_name",
+    "source": "file name 'halftable_oneway_medium_staight'"
+  },
+  "notes": [
+    "data: after the move x keeps a +0.01 g offset"
+  ],
+  "scenario_source": "file name"
+}
+"#;
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.json");
+        std::fs::write(&p, text).unwrap();
+        let s = Sidecar::read(&p).unwrap();
+        let gt = s.ground_truth.as_ref().unwrap();
+        assert_eq!(gt.distance_m, None);
+        assert_eq!(
+            gt.extra["distance_m"],
+            "unknown (half a table length; table size undocumented)"
+        );
+        assert!(!gt.extra.contains_key("path"));
+        assert_eq!(gt.returns_to_start, Some(false));
+        assert!(s.warnings().is_empty(), "{:?}", s.warnings());
+
+        let back = dir.path().join("y.json");
+        s.write_atomic(&back).unwrap();
+        assert_eq!(std::fs::read_to_string(&back).unwrap(), text);
+
+        // A typed value set later replaces the words instead of writing the key twice.
+        let mut s = s;
+        s.ground_truth.as_mut().unwrap().distance_m = Some(0.6);
+        let v = serde_json::to_value(&s).unwrap();
+        assert_eq!(v["ground_truth"]["distance_m"], 0.6);
+    }
+
+    #[test]
+    fn words_for_a_yes_no_field_are_kept_and_warned_about() {
+        let json = r#"{"gravity_restored": "yes",
+            "ground_truth": {"returns_to_start": "maybe", "distance_m": "unknown"}}"#;
+        let s: Sidecar = serde_json::from_str(json).unwrap();
+        assert_eq!(s.gravity_restored, None);
+        assert_eq!(
+            s.warnings(),
+            [
+                "`gravity_restored` is \"yes\", not true or false; read as unknown",
+                "`ground_truth.returns_to_start` is \"maybe\", not true or false; read as unknown",
+            ]
+        );
+        let v = serde_json::to_value(&s).unwrap();
+        assert_eq!(v, serde_json::from_str::<Value>(json).unwrap());
+        let unknown: Sidecar = serde_json::from_str(r#"{"gravity_restored": "unknown"}"#).unwrap();
+        assert!(unknown.warnings().is_empty());
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_ignored() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.json");
+        std::fs::write(&p, "\u{feff}{\"rate_hz\": 100}").unwrap();
+        assert_eq!(Sidecar::read(&p).unwrap().rate_hz, Some(100.0));
+        assert_eq!(read_text(&p).unwrap(), "{\"rate_hz\": 100}");
+    }
+
+    #[test]
+    fn truth_rejects_nan_and_time_going_backwards() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.truth.csv");
+        let row = |t: i64, p_y: &str| format!("{t},0,{p_y},0,0,0,0,1,0,0,0,0,0,0,0,0,9.8\n");
+        let header = TRUTH_COLUMNS.join(",") + "\n";
+        std::fs::write(&path, header.clone() + &row(0, "0") + &row(1, "NaN")).unwrap();
+        let e = read_truth(&path).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "{}:3: column `p_y [m]`: value is not finite",
+                path.display()
+            )
+        );
+        std::fs::write(&path, header + &row(10, "0") + &row(9, "0")).unwrap();
+        let e = read_truth(&path).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "{}:3: time goes backwards: 9 ns after 10 ns on the previous row",
+                path.display()
+            )
+        );
+    }
+
+    #[test]
+    fn rejects_values_no_chip_can_output() {
+        let e = read(&format!("{HEADER}\n0,0,0,0,0,0,9.8\n1,0,0,0,1e20,0,9.8\n")).unwrap_err();
+        assert_eq!(e.line, Some(3));
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with(
+                "t.csv:3: column `a_RS_S_x [m s^-2]`: 100000000000000000000 is beyond ±313.8"
+            ),
+            "{msg}"
+        );
+        let e = read(&format!("{HEADER}\n0,0,0,1e308,0,0,9.8\n")).unwrap_err();
+        assert!(
+            e.to_string().contains("column `w_RS_S_z [rad s^-1]`"),
+            "{e}"
+        );
+        assert!(e.to_string().contains("±69.8"), "{e}");
+        let mag = format!(
+            "{HEADER},m_RS_S_x [uT],m_RS_S_y [uT],m_RS_S_z [uT]\n0,0,0,0,0,0,9.8,0,0,-9825\n"
+        );
+        assert!(
+            read(&mag)
+                .unwrap_err()
+                .to_string()
+                .contains("m_RS_S_z [uT]")
+        );
+        // Saturated readings at the largest full scales are fine.
+        let edge = format!(
+            "{HEADER},m_RS_S_x [uT],m_RS_S_y [uT],m_RS_S_z [uT]\n0,34.9,0,-34.9,156.9,-156.9,9.8,4912,0,-4912\n"
+        );
+        assert_eq!(read(&edge).unwrap().len(), 1);
     }
 
     #[test]
