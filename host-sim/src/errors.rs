@@ -280,7 +280,7 @@ impl SensorErrors {
             path: path.to_path_buf(),
             msg,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+        let text = crate::trace::read_text(path).map_err(|e| err(e.to_string()))?;
         let v: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| err(format!("line {}: {e}", e.line())))?;
         let mut s = Self::datasheet();

@@ -120,6 +120,11 @@ impl std::str::FromStr for Speed {
     }
 }
 
+/// The longest simulation, s (24 h): eight times the longest the project runs (a 3-hour
+/// Allan capture). A simulation holds every sample in memory before writing, so a longer
+/// one (`hold 1e308`) would grow until the machine runs out of memory; it is refused first.
+pub const MAX_DURATION_S: f64 = 24.0 * 3600.0;
+
 /// Options common to the scenarios; each scenario uses the ones that apply to it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Options {
@@ -273,6 +278,13 @@ pub fn build(name: &str, opts: &Options) -> Result<Scenario, ScenarioError> {
     {
         return Err(ScenarioError(format!("--duration {d} must be >= 0 s")));
     }
+    if let Some(d) = opts.duration_s
+        && d > MAX_DURATION_S
+    {
+        return Err(ScenarioError(format!(
+            "--duration {d:e} s is longer than a simulation may last ({MAX_DURATION_S} s = 24 h)"
+        )));
+    }
     let hold = opts.hold_s.unwrap_or(2.0);
     let (v, vr) = opts.speed.translation();
     let (w, wr) = opts.speed.rotation();
@@ -404,7 +416,7 @@ fn six_position(mut b: TrajectoryBuilder, opts: &Options) -> Result<Trajectory, 
 }
 
 fn from_file(path: &Path, opts: &Options) -> Result<Scenario, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
+    let text = crate::trace::read_text(path).map_err(|e| {
         let names: Vec<&str> = list()
             .iter()
             .map(|i| i.name)
@@ -488,6 +500,13 @@ pub fn parse_segments(text: &str) -> Result<TrajectoryBuilder, (usize, String)> 
                     "unknown segment {other:?}: expected start, hold, move or rotate"
                 )));
             }
+        }
+        if b.duration_s() > MAX_DURATION_S {
+            return Err(err(format!(
+                "the segments last {:e} s up to here, longer than a simulation may last \
+                 ({MAX_DURATION_S} s = 24 h)",
+                b.duration_s()
+            )));
         }
         any = true;
     }
@@ -813,8 +832,32 @@ mod tests {
             e.0.ends_with("walk.txt:2: hold duration (s): \"x\" is not a number"),
             "{e}"
         );
+        std::fs::write(&p, "\u{feff}hold 1\n").unwrap();
+        assert!(build(p.to_str().unwrap(), &Options::default()).is_ok());
         let e = build("no-such-scenario", &Options::default()).unwrap_err();
         assert!(e.0.contains("not a named scenario"), "{e}");
+    }
+
+    #[test]
+    fn a_simulation_may_last_up_to_a_day() {
+        let e = parse_segments("hold 3600\n# a day and more\nhold 1e308\n").unwrap_err();
+        assert_eq!(e.0, 3);
+        assert!(
+            e.1.contains("longer than a simulation may last (86400 s = 24 h)"),
+            "{}",
+            e.1
+        );
+        let e = parse_segments("move 1 0 0 in 1e7\n").unwrap_err();
+        assert_eq!(e.0, 1, "{}", e.1);
+        assert!(parse_segments("hold 86400\n").is_ok());
+        let opts = |d| Options {
+            duration_s: Some(d),
+            ..Options::default()
+        };
+        let e = build("stationary", &opts(1e308)).unwrap_err();
+        assert!(e.0.starts_with("--duration 1e308 s is longer than"), "{e}");
+        let e = build("there-and-back", &opts(86_401.0)).unwrap_err();
+        assert!(e.0.contains("24 h"), "{e}");
     }
 
     #[test]

@@ -70,6 +70,46 @@ fn sim_command_writes_trace_truth_and_sidecar() {
     // Never overwrites.
     let e = simulate(&args("there-and-back", dir.path())).unwrap_err();
     assert!(e.to_string().contains("never overwrites"), "{e}");
+    assert!(e.to_string().contains("another --name"), "{e}");
+}
+
+#[test]
+fn sim_command_refuses_names_that_are_not_file_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    for name in ["", "../../x", "a/b", ".."] {
+        let mut a = args("stationary", &out);
+        a.duration = Some(1.0);
+        a.name = Some(name.into());
+        let e = simulate(&a).unwrap_err();
+        assert!(
+            e.to_string().contains("is not a trace name"),
+            "{name:?}: {e}"
+        );
+    }
+    // Nothing written anywhere.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn sim_command_refuses_a_simulation_longer_than_a_day() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = args("stationary", dir.path());
+    a.duration = Some(1e308);
+    let e = simulate(&a).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("--duration 1e308 s is longer than a simulation may last"),
+        "{e}"
+    );
+    let seg = dir.path().join("huge.txt");
+    std::fs::write(&seg, "hold 1\nhold 1e308\n").unwrap();
+    let e = simulate(&args(seg.to_str().unwrap(), dir.path())).unwrap_err();
+    assert!(
+        e.to_string().contains("huge.txt:2: the segments last"),
+        "{e}"
+    );
+    assert!(!dir.path().join("huge.csv").exists());
 }
 
 #[test]

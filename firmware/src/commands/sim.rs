@@ -216,6 +216,17 @@ fn capture(mut hat: SenseHat, config: &Config, end_s: f64) -> anyhow::Result<Cap
     })
 }
 
+/// A trace name is a file name inside `--out`: not empty, no path separator, not `..`.
+fn check_name(name: &str) -> anyhow::Result<()> {
+    if name.is_empty() || name.contains(['/', '\\']) || name.contains("..") {
+        bail!(
+            "--name {name:?} is not a trace name: give a plain file name such as `walk` \
+             (the folder goes in --out)"
+        );
+    }
+    Ok(())
+}
+
 /// Simulates and writes the trace; returns what was written.
 ///
 /// # Errors
@@ -241,11 +252,16 @@ pub fn simulate(args: &SimArgs) -> anyhow::Result<SimSummary> {
         temp: !args.no_temp,
     };
     let trace_name = args.name.clone().unwrap_or_else(|| scenario.name.clone());
+    check_name(&trace_name)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let csv = args.out.join(format!("{trace_name}.csv"));
     if csv.exists() {
-        bail!("{} exists; reckon never overwrites a trace", csv.display());
+        bail!(
+            "{} exists; reckon never overwrites a trace: choose another --name, or another \
+             --out folder",
+            csv.display()
+        );
     }
 
     let hat = SenseHat::new(scenario.trajectory.clone(), &errors, args.seed);
