@@ -17,7 +17,7 @@ use std::fmt;
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
-use host_sim::trace::{G_MPS2, ImuSample};
+use host_sim::trace::{ACCEL_LIMIT_MPS2, G_MPS2, GYRO_LIMIT_RAD_S, ImuSample};
 
 /// The input formats `reckon convert` reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -287,6 +287,7 @@ pub fn convert(
         if opts.restore_gravity {
             accel[2] += G_MPS2;
         }
+        check_range(&accel, &row.gyro_rad_s).map_err(|e| err(Some(row.line), e))?;
         samples.push(ImuSample::new(t_ns, row.gyro_rad_s, accel));
     }
     warnings.extend(gravity_warning(&samples, opts));
@@ -296,6 +297,57 @@ pub fn convert(
         original_units: units,
         warnings,
     })
+}
+
+/// Refuses a value the trace reader would refuse: beyond twice the chip's largest full scale
+/// (or not finite after the unit conversion, e.g. `1e308` g).
+fn check_range(accel_mps2: &[f64; 3], gyro_rad_s: &[f64; 3]) -> Result<(), String> {
+    let axes = ["x", "y", "z"];
+    for (what, values, limit, unit, per) in [
+        ("accel", accel_mps2, ACCEL_LIMIT_MPS2, "g", G_MPS2),
+        (
+            "gyro",
+            gyro_rad_s,
+            GYRO_LIMIT_RAD_S,
+            "deg/s",
+            1f64.to_radians(),
+        ),
+    ] {
+        for (v, axis) in values.iter().zip(axes) {
+            if !(v.abs() <= limit) {
+                let value = if v.is_finite() {
+                    format!("{} {unit}", v / per)
+                } else {
+                    "the value (too large to convert)".to_owned()
+                };
+                return Err(format!(
+                    "{what} {axis}: {value} is beyond ±{} {unit}, twice the ICM-20948's \
+                     largest full scale: not a sensor reading",
+                    (limit / per).round()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A raw count: an int16, as the chip's registers hold.
+fn count(v: f64, what: &str) -> Result<f64, String> {
+    if (f64::from(i16::MIN)..=f64::from(i16::MAX)).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{what}: {v} is not a raw count (an int16, -32768..=32767)"
+        ))
+    }
+}
+
+/// `X = .. , Y = .. , Z = ..` raw counts, each an int16.
+fn counts3(v: [f64; 3], label: &str) -> Result<[f64; 3], String> {
+    for (c, axis) in v.iter().zip(["X", "Y", "Z"]) {
+        count(*c, &format!("{label} {axis}"))?;
+    }
+    Ok(v)
 }
 
 fn unit_name(u: AccelUnit) -> &'static str {
@@ -544,7 +596,10 @@ fn vendor_demo_rows(
                 }
                 let counts = label == "Acceleration";
                 *counts_seen |= counts;
-                let v = xyz_assignments(rest, label).map_err(|e| (n, e))?;
+                let mut v = xyz_assignments(rest, label).map_err(|e| (n, e))?;
+                if counts {
+                    v = counts3(v, label).map_err(|e| (n, e))?;
+                }
                 let mps2 = if counts {
                     v.map(|c| c / scales.accel_lsb_per_g * G_MPS2)
                 } else {
@@ -561,7 +616,9 @@ fn vendor_demo_rows(
                 };
                 let v = xyz_assignments(rest, label).map_err(|e| (n, e))?;
                 let dps = if label == "Gyroscope" {
-                    v.map(|c| c / scales.gyro_lsb_per_dps)
+                    counts3(v, label)
+                        .map_err(|e| (n, e))?
+                        .map(|c| c / scales.gyro_lsb_per_dps)
                 } else {
                     v
                 };
@@ -661,7 +718,10 @@ fn raw_csv_rows(lines: &[String], scales: Scales, has_time: &mut bool) -> Parsed
         let t_s = t_col.map(value).transpose()?;
         let mut v = [0.0; 6];
         for (slot, &c) in v.iter_mut().zip(&cols) {
-            *slot = value(c)?;
+            let what = format!("column `{}`", names[c]);
+            *slot = number(fields[c], &what)
+                .and_then(|v| count(v, &what))
+                .map_err(|e| (n, e))?;
         }
         rows.push(RawRow {
             line: n,
@@ -679,6 +739,65 @@ mod tests {
 
     fn run(text: &str, format: LegacyFormat, opts: &Options) -> Result<Converted, ConvertError> {
         convert(text.as_bytes(), Path::new("in.txt"), format, opts)
+    }
+
+    #[test]
+    fn rejects_values_no_chip_can_output() {
+        let e = run(
+            "time: 0\na: (0, 0, 1)\ng: (0, 0, 0)\ntime: 1\na: (1e308, 0, 1)\ng: (0, 0, 0)\n",
+            LegacyFormat::LegacyText,
+            &Options::default(),
+        )
+        .err()
+        .unwrap();
+        assert_eq!(e.line, Some(4));
+        assert!(
+            e.message.starts_with("accel x: the value (too large to convert) is beyond ±32 g"),
+            "{e}"
+        );
+        let e = run(
+            "a: (0, 0, 1)\ng: (0, 0, 4001)\n",
+            LegacyFormat::LegacyText,
+            &Options {
+                rate_hz: Some(10.0),
+                ..Options::default()
+            },
+        )
+        .err()
+        .unwrap();
+        let msg = e.to_string();
+        assert!(msg.starts_with("in.txt:1: gyro z: 40"), "{msg}");
+        assert!(msg.contains("beyond ±4000 deg/s"), "{msg}");
+
+        let e = run(
+            ",t,ax,ay,az,gx,gy,gz\n0,0.0,1,2,16384,4,5,6\n1,0.01,99999999999999999999,2,3,4,5,6\n",
+            LegacyFormat::RawCsv,
+            &Options::default(),
+        )
+        .err()
+        .unwrap();
+        assert_eq!(
+            e.to_string(),
+            "in.txt:3: column `ax`: 100000000000000000000 is not a raw count (an int16, -32768..=32767)"
+        );
+        let e = run(
+            "Acceleration: X = 1 , Y = 2 , Z = 16384\nGyroscope: X = 1 , Y = -32769 , Z = 0\n",
+            LegacyFormat::VendorDemo,
+            &Options {
+                rate_hz: Some(10.0),
+                ..Options::default()
+            },
+        )
+        .err()
+        .unwrap();
+        assert!(
+            e.to_string()
+                .starts_with("in.txt:2: Gyroscope Y: -32769 is not a raw count"),
+            "{e}"
+        );
+        // Full-scale counts are fine.
+        let ok = ",t,ax,ay,az,gx,gy,gz\n0,0.0,-32768,32767,16384,-32768,32767,0\n";
+        assert!(run(ok, LegacyFormat::RawCsv, &Options::default()).is_ok());
     }
 
     #[test]

@@ -166,3 +166,38 @@ fn runtime_convert_malformed_inputs_name_file_and_line() {
     let e = convert("hello world\n", "z.txt", &[]).unwrap_err();
     assert!(format!("{e:#}").contains("pass --from"), "{e:#}");
 }
+
+#[test]
+fn runtime_convert_never_overwrites_its_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("6foot2.csv");
+    let text = ",t,ax,ay,az,gx,gy,gz\n0,0.0,1,2,16384,4,5,6\n1,0.01,1,2,16384,4,5,6\n";
+    std::fs::write(&input, text).unwrap();
+    let out = dir.path().join("6foot2");
+    for extra in [&[][..], &["--force"][..]] {
+        let mut args = vec!["convert", input.to_str().unwrap(), out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let e = reckon(&args).unwrap_err();
+        assert!(
+            format!("{e:#}").contains("6foot2.csv is the input itself"),
+            "{e:#}"
+        );
+        assert_eq!(std::fs::read_to_string(&input).unwrap(), text);
+    }
+    assert!(!dir.path().join("6foot2.json").exists());
+}
+
+#[test]
+fn runtime_convert_reads_files_that_start_with_a_byte_order_mark() {
+    let legacy =
+        "\u{feff}time: 0\na: (0, 0, 1)\ng: (0, 0, 0)\ntime: 0.01\na: (0, 0, 1)\ng: (0, 0, 0)\n";
+    assert_eq!(convert(legacy, "l.txt", &[]).unwrap().samples.len(), 2);
+    let vendor = "\u{feff}Accel: X = 0 , Y = 0 , Z = 1\nGyro: X = 0 , Y = 0 , Z = 0\n";
+    assert_eq!(
+        convert(vendor, "v.txt", &["--rate", "10"])
+            .unwrap()
+            .samples
+            .len(),
+        1
+    );
+}

@@ -4,7 +4,7 @@ use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
+use anyhow::{Context, bail};
 use host_sim::trace::{Columns, G_MPS2, Sidecar, TraceWriter};
 use serde_json::{Value, json};
 
@@ -17,7 +17,7 @@ use crate::provenance::{TracePaths, common_fields};
 Examples:
   reckon convert oct23/6ft_medium_round_straight_c 6ft --restore-gravity
   reckon convert p2_raw_test3.txt p2 --from vendor-demo --rate 10
-  reckon convert 6foot2.csv 6foot2 --accel-fs 2 --gyro-fs 1000
+  reckon convert 6foot2.csv 6foot2_trace --accel-fs 2 --gyro-fs 1000
 
 Writes OUT.csv (canonical trace) and OUT.json (sidecar: source, units, conversion,
 timestamps). One canonical row per input sample, in input order.")]
@@ -62,9 +62,11 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
     File::open(&args.input)
         .and_then(|f| BufReader::new(f).read_to_end(&mut text))
         .with_context(|| format!("cannot read {}", args.input.display()))?;
+    let bytes = text.len();
+    let body = host_sim::trace::strip_bom(&text);
     let format = match args.from {
         Some(f) => f,
-        None => detect(&text, &args.input)?,
+        None => detect(body, &args.input)?,
     };
     let opts = Options {
         rate_hz: args.rate,
@@ -73,14 +75,15 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
         accel_unit: args.accel_unit,
         restore_gravity: args.restore_gravity,
     };
-    let converted = legacy::convert(text.as_slice(), &args.input, format, &opts)?;
+    let converted = legacy::convert(body, &args.input, format, &opts)?;
     for w in &converted.warnings {
         eprintln!("reckon: warning: {}: {w}", args.input.display());
     }
     let paths = TracePaths::new(&args.output);
+    refuse_input_as_output(&args.input, &paths)?;
     paths.claim(args.force)?;
     write_trace(&paths, &converted)?;
-    let sidecar = sidecar(args, format, &converted, &paths, text.len());
+    let sidecar = sidecar(args, format, &converted, &paths, bytes);
     sidecar.write_atomic(&paths.sidecar)?;
     eprintln!(
         "reckon: {} samples ({format}) -> {} + {}",
@@ -89,6 +92,23 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
         paths.sidecar.display(),
         format = format.name(),
     );
+    Ok(())
+}
+
+/// Refuses an OUT whose CSV, sidecar or truth file is the input itself (`6foot2.csv 6foot2`),
+/// even with `--force`: converting would destroy the only copy of the recording.
+fn refuse_input_as_output(input: &Path, paths: &TracePaths) -> anyhow::Result<()> {
+    let input = std::fs::canonicalize(input)
+        .with_context(|| format!("cannot resolve {}", input.display()))?;
+    for p in [&paths.csv, &paths.sidecar, &paths.truth] {
+        if std::fs::canonicalize(p).is_ok_and(|p| p == input) {
+            bail!(
+                "{} is the input itself; give OUT another name (convert never overwrites its \
+                 input, even with --force)",
+                p.display()
+            );
+        }
+    }
     Ok(())
 }
 
