@@ -224,7 +224,7 @@ impl AllanJson {
     /// # Errors
     /// The file cannot be read or is not an Allan JSON (the error names the line).
     pub fn read(path: &Path) -> anyhow::Result<Self> {
-        let text = std::fs::read_to_string(path)
+        let text = host_sim::trace::read_text(path)
             .with_context(|| format!("{}: cannot read", path.display()))?;
         serde_json::from_str(&text)
             .map_err(|e| anyhow::anyhow!("{}:{}: not an Allan JSON: {e}", path.display(), e.line()))

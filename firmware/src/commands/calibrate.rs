@@ -247,7 +247,7 @@ pub(crate) fn read_calibration<S: serde::de::DeserializeOwned, C>(
     check: impl FnOnce(&S) -> Result<C, String>,
 ) -> anyhow::Result<C> {
     let what = a_what.split_once(' ').map_or(a_what, |(_, w)| w);
-    let text = std::fs::read_to_string(path)
+    let text = host_sim::trace::read_text(path)
         .with_context(|| format!("cannot read the {what} calibration {}", path.display()))?;
     let stored: S = serde_json::from_str(&text).map_err(|e| {
         anyhow::anyhow!(

@@ -111,8 +111,8 @@ pub struct RecordSummary {
 /// # Errors
 /// The file cannot be read or is not a JSON object of ground-truth fields.
 pub fn read_truth_json(path: &Path) -> anyhow::Result<GroundTruth> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = host_sim::trace::read_text(path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
     serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}:{}: {e}", path.display(), e.line()))
 }
 

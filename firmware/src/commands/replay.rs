@@ -408,6 +408,14 @@ pub fn correct_accel(trace: &mut Trace, cal: &AccelCalibration) {
 /// The trace cannot be read (naming file and line), the estimator fails, or writing fails.
 pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     let mut trace = Trace::load(&args.trace)?;
+    for w in trace
+        .sidecar
+        .iter()
+        .flat_map(host_sim::trace::Sidecar::warnings)
+    {
+        let side = host_sim::trace::sidecar_path(&args.trace);
+        eprintln!("reckon: warning: {}: {w}", side.display());
+    }
     if trace.samples.is_empty() {
         anyhow::bail!("{}: no samples", args.trace.display());
     }

@@ -225,11 +225,22 @@ impl DeviceSettings {
                 )));
             }
             let divider = (1125.0 / odr - 1.0).round().clamp(0.0, 255.0) as u8;
+            if let Some(note) = odr_note(odr, divider) {
+                eprintln!("reckon: note: {note}");
+            }
             c.gyro_divider = divider;
             c.accel_divider = u16::from(divider);
         }
         Ok(c)
     }
+}
+
+/// What `--odr` gives when it is not one of the chip's rates 1125 Hz / (1 + divider).
+fn odr_note(odr_hz: f64, divider: u8) -> Option<String> {
+    let actual = 1125.0 / (1.0 + f64::from(divider));
+    ((actual - odr_hz).abs() > 1e-9 * odr_hz).then(|| {
+        format!("--odr {odr_hz} Hz runs at {actual:.1} Hz, the nearest rate the ICM-20948 has (1125 Hz / {})", 1 + u16::from(divider))
+    })
 }
 
 /// Retries of a failed bus operation, and the wait before each, µs: 0.5, 1, 2, 4 and 8 ms
@@ -687,6 +698,11 @@ mod tests {
         assert_eq!(s(225.0).driver_config().unwrap().gyro_divider, 4);
         assert_eq!(s(1125.0).driver_config().unwrap().gyro_divider, 0);
         assert_eq!(s(100.0).driver_config().unwrap().accel_divider, 10);
+        assert_eq!(
+            odr_note(100.0, 10).unwrap(),
+            "--odr 100 Hz runs at 102.3 Hz, the nearest rate the ICM-20948 has (1125 Hz / 11)"
+        );
+        assert_eq!(odr_note(225.0, 4), None);
         assert!(s(2000.0).driver_config().is_err());
         assert!(
             s(1.0)
