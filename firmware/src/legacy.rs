@@ -314,7 +314,7 @@ fn check_range(accel_mps2: &[f64; 3], gyro_rad_s: &[f64; 3]) -> Result<(), Strin
         ),
     ] {
         for (v, axis) in values.iter().zip(axes) {
-            if !(v.abs() <= limit) {
+            if v.is_nan() || v.abs() > limit {
                 let value = if v.is_finite() {
                     format!("{} {unit}", v / per)
                 } else {
@@ -752,7 +752,8 @@ mod tests {
         .unwrap();
         assert_eq!(e.line, Some(4));
         assert!(
-            e.message.starts_with("accel x: the value (too large to convert) is beyond ±32 g"),
+            e.message
+                .starts_with("accel x: the value (too large to convert) is beyond ±32 g"),
             "{e}"
         );
         let e = run(

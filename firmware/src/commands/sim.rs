@@ -15,7 +15,7 @@
 //! ```
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use host_sim::config::ChipConfig;
@@ -216,12 +216,22 @@ fn capture(mut hat: SenseHat, config: &Config, end_s: f64) -> anyhow::Result<Cap
     })
 }
 
-/// A trace name is a file name inside `--out`: not empty, no path separator, not `..`.
-fn check_name(name: &str) -> anyhow::Result<()> {
+/// Checks that `name` is a plain file name (not empty, no path separator, not `..`) and that
+/// no trace of that name exists in `out` (created if missing).
+fn claim_name(out: &Path, name: &str) -> anyhow::Result<()> {
     if name.is_empty() || name.contains(['/', '\\']) || name.contains("..") {
         bail!(
             "--name {name:?} is not a trace name: give a plain file name such as `walk` \
              (the folder goes in --out)"
+        );
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let csv = out.join(format!("{name}.csv"));
+    if csv.exists() {
+        bail!(
+            "{} exists; reckon never overwrites a trace: choose another --name, or another \
+             --out folder",
+            csv.display()
         );
     }
     Ok(())
@@ -252,17 +262,7 @@ pub fn simulate(args: &SimArgs) -> anyhow::Result<SimSummary> {
         temp: !args.no_temp,
     };
     let trace_name = args.name.clone().unwrap_or_else(|| scenario.name.clone());
-    check_name(&trace_name)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let csv = args.out.join(format!("{trace_name}.csv"));
-    if csv.exists() {
-        bail!(
-            "{} exists; reckon never overwrites a trace: choose another --name, or another \
-             --out folder",
-            csv.display()
-        );
-    }
+    claim_name(&args.out, &trace_name)?;
 
     let hat = SenseHat::new(scenario.trajectory.clone(), &errors, args.seed);
     let end_s = scenario.trajectory.duration_s();
