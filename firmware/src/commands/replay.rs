@@ -485,7 +485,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
         .iter()
         .flat_map(host_sim::trace::Sidecar::warnings)
     {
-        let side = host_sim::trace::sidecar_path(&args.trace);
+        let side = sidecar_path(&args.trace);
         eprintln!("reckon: warning: {}: {w}", side.display());
     }
     if trace.samples.is_empty() {
