@@ -80,6 +80,26 @@ impl Taus {
     }
 }
 
+impl Taus {
+    /// The listed taus (none for a named set) that round to no usable factor at `rate_hz`:
+    /// shorter than one sample, or longer than `max_factor` samples (the longest τ the
+    /// statistic has two terms at).
+    #[must_use]
+    pub fn unusable(&self, rate_hz: f64, max_factor: usize) -> Vec<f64> {
+        match self {
+            Self::Set(_) => Vec::new(),
+            Self::List(taus) => taus
+                .iter()
+                .copied()
+                .filter(|t| {
+                    let m = (t * rate_hz).round_ties_even();
+                    !(m >= 1.0 && m <= max_factor as f64)
+                })
+                .collect(),
+        }
+    }
+}
+
 /// One point of a curve with its uncertainty.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CurvePoint {
@@ -206,6 +226,8 @@ mod tests {
         // Half to even like numpy: 0.5 s at 1 Hz is m = 0 (dropped), 2.5 s is m = 2.
         let list = Taus::List(vec![0.5, 2.5, 3.5, 3.4, 100.0]);
         assert_eq!(list.factors(1.0, 50), [2, 3, 4]);
+        assert_eq!(list.unusable(1.0, 24), [0.5, 100.0]);
+        assert!(Taus::default().unusable(1.0, 1).is_empty());
     }
 
     #[test]

@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use host_sim::trace::{ImuSample, TraceReader};
 
+use super::table::sig3;
+
 /// Which sensor a series comes from; it decides units and how the noise is presented.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Sensor {
@@ -93,8 +95,9 @@ impl Input {
         {
             bail!("--rate must be a positive number of Hz, got {r}");
         }
-        let is_trace = first_line(path)?.trim_start().starts_with("#timestamp");
-        let input = if is_trace {
+        let first = first_line(path)?;
+        let text = first.trim();
+        let input = if text.starts_with("#timestamp") {
             if phase {
                 bail!(
                     "{}: --phase applies to one-column files; a trace's columns are rates",
@@ -103,6 +106,34 @@ impl Input {
             }
             read_trace(path, rate_hz)?
         } else {
+            if text.is_empty() {
+                bail!(
+                    "{}: the file is empty: expected a trace (header `{}`) or one number per line",
+                    path.display(),
+                    trace_header()
+                );
+            }
+            let fields: Vec<&str> = text
+                .split([',', ';', '\t', ' '])
+                .filter(|f| !f.is_empty())
+                .collect();
+            if fields.len() > 1 && !text.starts_with('#') {
+                let line_no = first.line_no;
+                if fields[0].parse::<f64>().is_ok() {
+                    bail!(
+                        "{}:{line_no}: {} fields but no header: a trace starts with the header `{}`; a one-column file has one number per line",
+                        path.display(),
+                        fields.len(),
+                        trace_header()
+                    );
+                }
+                bail!(
+                    "{}:{line_no}: the header names unknown columns ({}): a trace's header is `{}`",
+                    path.display(),
+                    fields.join(", "),
+                    trace_header()
+                );
+            }
             let Some(rate_hz) = rate_hz else {
                 bail!(
                     "{}: a one-column file has no timestamps; give the sample rate with --rate HZ",
@@ -128,19 +159,96 @@ impl Input {
     }
 }
 
-fn first_line(path: &Path) -> anyhow::Result<String> {
+/// The UTF-8 byte order mark some editors put at the start of a file.
+const BOM: char = '\u{feff}';
+
+/// The first line with text (BOM stripped) and its 1-based number; empty text if none.
+struct FirstLine {
+    text: String,
+    line_no: usize,
+}
+
+impl std::ops::Deref for FirstLine {
+    type Target = str;
+    fn deref(&self) -> &str {
+        &self.text
+    }
+}
+
+fn first_line(path: &Path) -> anyhow::Result<FirstLine> {
     let file = File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
     let mut reader = BufReader::new(file);
     let mut line = String::new();
+    let mut line_no = 0;
     loop {
         line.clear();
+        line_no += 1;
         let n = reader
             .read_line(&mut line)
-            .with_context(|| format!("{}: cannot read", path.display()))?;
-        if n == 0 || !line.trim().is_empty() {
-            return Ok(line);
+            .with_context(|| format!("{}:{line_no}: cannot read", path.display()))?;
+        let text = line.strip_prefix(BOM).unwrap_or(&line);
+        if n == 0 || !text.trim().is_empty() {
+            return Ok(FirstLine {
+                text: text.to_owned(),
+                line_no,
+            });
         }
     }
+}
+
+/// The full canonical header (magnetometer and temperature columns are optional).
+fn trace_header() -> String {
+    host_sim::trace::Columns {
+        mag: true,
+        temp: true,
+    }
+    .header()
+    .join(",")
+}
+
+/// Opens `path` with a leading BOM skipped.
+fn open_without_bom(path: &Path) -> anyhow::Result<BufReader<File>> {
+    let file = File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
+    let mut reader = BufReader::with_capacity(1 << 16, file);
+    let start = reader
+        .fill_buf()
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    if start.starts_with(BOM.to_string().as_bytes()) {
+        reader.consume(BOM.len_utf8());
+    }
+    Ok(reader)
+}
+
+/// The 1-based line of data row `row` (0-based) of `path`: rows are the lines with text
+/// after the header of a trace, or the lines with a number of a one-column file. Reads the
+/// file again; for error messages only.
+pub fn line_of_row(path: &Path, row: usize, trace: bool) -> Option<usize> {
+    let reader = open_without_bom(path).ok()?;
+    let mut rows = 0;
+    for (i, line) in reader.lines().enumerate() {
+        let line = line.ok()?;
+        let text = line.trim();
+        let is_row = if trace {
+            i > 0 && !text.is_empty()
+        } else {
+            !text.is_empty() && !text.starts_with('#')
+        };
+        if is_row {
+            if rows == row {
+                return Some(i + 1);
+            }
+            rows += 1;
+        }
+    }
+    None
+}
+
+/// `path:line` for data row `row`, or `path: row N` when the line cannot be found.
+pub fn row_location(path: &Path, row: usize, trace: bool) -> String {
+    line_of_row(path, row, trace).map_or_else(
+        || format!("{}: row {}", path.display(), row + 1),
+        |l| format!("{}:{l}", path.display()),
+    )
 }
 
 /// Rows a file of this size probably holds, from the length of its first rows, so the
@@ -151,7 +259,7 @@ fn estimate_rows(path: &Path, bytes_per_row: usize) -> usize {
 }
 
 fn read_trace(path: &Path, rate_hz: Option<f64>) -> anyhow::Result<Input> {
-    let reader = TraceReader::open(path)?;
+    let reader = TraceReader::new(open_without_bom(path)?, path)?;
     let columns = reader.columns();
     let n_columns = if columns.mag { 9 } else { 6 };
     // About 12 bytes per value in the canonical CSV.
@@ -173,6 +281,23 @@ fn read_trace(path: &Path, rate_hz: Option<f64>) -> anyhow::Result<Input> {
     }
     times.finish();
     let samples = values[0].len();
+    if samples < MIN_SAMPLES {
+        bail!(
+            "{}: {samples} samples; the Allan deviation needs at least {MIN_SAMPLES}",
+            path.display()
+        );
+    }
+    if rate_hz.is_none()
+        && let Some((dt, row, usual)) = times.long_gap()
+    {
+        bail!(
+            "{}: a gap of {} s before this row ({:.0} times the usual {} s interval): the Allan deviation needs evenly spaced samples; analyse the parts before and after it separately, or give --rate HZ to treat the samples as evenly spaced",
+            row_location(path, row, true),
+            sig3(dt as f64 * 1e-9),
+            dt as f64 / usual as f64,
+            sig3(usual as f64 * 1e-9)
+        );
+    }
     let rate = match rate_hz {
         Some(r) => r,
         None => times.rate_hz().with_context(|| {
@@ -292,7 +417,14 @@ struct TimeStats {
     reference_ns: Option<i64>,
     early: Vec<i64>,
     gaps: usize,
+    /// The longest interval, ns, and the (0-based) sample after it.
+    longest: (i64, usize),
 }
+
+/// A gap longer than this many usual intervals is an error unless `--rate` is given: the
+/// mean rate over it is not the sampling rate, and the Allan deviation assumes even
+/// sampling. (Real captures jitter, and may lose a sample or two, well below this.)
+pub const MAX_GAP_INTERVALS: i64 = 10;
 
 impl TimeStats {
     fn push(&mut self, t_ns: i64) {
@@ -300,6 +432,9 @@ impl TimeStats {
             self.first = Some(t_ns);
         } else {
             let dt = t_ns - self.last;
+            if dt > self.longest.0 {
+                self.longest = (dt, self.count);
+            }
             if let Some(r) = self.reference_ns {
                 self.gaps += usize::from(dt > 2 * r);
             } else {
@@ -323,6 +458,14 @@ impl TimeStats {
         }
     }
 
+    /// The longest interval, ns, and the sample after it, when it is longer than
+    /// [`MAX_GAP_INTERVALS`] usual intervals (also returned: the usual interval, ns).
+    fn long_gap(&self) -> Option<(i64, usize, i64)> {
+        let r = self.reference_ns.filter(|&r| r > 0)?;
+        let (dt, row) = self.longest;
+        (dt > MAX_GAP_INTERVALS * r).then_some((dt, row, r))
+    }
+
     /// What the user should know about the timing.
     fn warnings(&self) -> Vec<String> {
         if self.gaps == 0 {
@@ -342,9 +485,8 @@ impl TimeStats {
 }
 
 fn read_column(path: &Path, rate_hz: f64, phase: bool) -> anyhow::Result<Input> {
-    let file = File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
     let mut values = Vec::with_capacity(estimate_rows(path, 10));
-    for (i, line) in BufReader::new(file).lines().enumerate() {
+    for (i, line) in open_without_bom(path)?.lines().enumerate() {
         let line_no = i + 1;
         let line = line.with_context(|| format!("{}:{line_no}: cannot read", path.display()))?;
         let text = line.trim();

@@ -46,34 +46,49 @@ fn capitalised(s: &str) -> String {
         .map_or_else(String::new, |f| f.to_uppercase().chain(c).collect())
 }
 
-/// Writes `<sensor>.png` and `<sensor>.svg` for every sensor of `report` into `dir`.
+/// Whether a value can be drawn on a log axis.
+fn loggable(v: f64) -> bool {
+    v.is_finite() && v > 0.0
+}
+
+/// Whether `axis` has a point a log-log plot can show (a constant series has none: its
+/// deviation is 0 at every τ).
+#[must_use]
+pub fn plotted(axis: &Axis) -> bool {
+    axis.curve.points.iter().any(|p| loggable(p.point.dev))
+}
+
+/// Writes `<sensor>.png` and `<sensor>.svg` for every sensor of `report` with a
+/// [`plotted`] axis into `dir`; the legend names the axes left out.
 ///
 /// # Errors
-/// A file cannot be written.
+/// A file cannot be written, or the curves have no positive finite range.
 pub fn write_plots(report: &Report, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     register_font();
     let mut written = Vec::new();
     for sensor in [Sensor::Gyro, Sensor::Accel, Sensor::Mag, Sensor::Value] {
-        let axes: Vec<&Axis> = report
+        let (axes, left_out): (Vec<&Axis>, Vec<&Axis>) = report
             .axes
             .iter()
-            .filter(|a| a.sensor == sensor && !a.curve.points.is_empty())
-            .collect();
+            .filter(|a| a.sensor == sensor)
+            .partition(|a| plotted(a));
         if axes.is_empty() {
             continue;
         }
+        let left_out: Vec<&str> = left_out.iter().map(|a| a.name.as_str()).collect();
+        let axes = (axes.as_slice(), left_out.as_slice());
         let png = dir.join(format!("{}.png", sensor.file_stem()));
         let svg = dir.join(format!("{}.svg", sensor.file_stem()));
         {
             let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
-            draw(&root, report, sensor, &axes)
+            draw(&root, report, sensor, axes)
                 .with_context(|| format!("{}: cannot draw", png.display()))?;
             root.present()
                 .map_err(|e| anyhow!("{}: cannot write: {e}", png.display()))?;
         }
         {
             let root = SVGBackend::new(&svg, SIZE).into_drawing_area();
-            draw(&root, report, sensor, &axes)
+            draw(&root, report, sensor, axes)
                 .with_context(|| format!("{}: cannot draw", svg.display()))?;
             root.present()
                 .map_err(|e| anyhow!("{}: cannot write: {e}", svg.display()))?;
@@ -113,7 +128,7 @@ fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     report: &Report,
     sensor: Sensor,
-    axes: &[&Axis],
+    (axes, left_out): (&[&Axis], &[&str]),
 ) -> anyhow::Result<()>
 where
     DB::ErrorType: 'static,
@@ -123,13 +138,16 @@ where
     let json = report.to_json();
     root.fill(&WHITE).map_err(err)?;
 
-    // Ranges over every point and bound.
+    // Ranges over every point and bound a log axis can show.
     let (mut t_lo, mut t_hi, mut y_lo, mut y_hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for a in axes {
-        for p in &a.curve.points {
+        for p in a.curve.points.iter().filter(|p| loggable(p.point.dev)) {
             t_lo = t_lo.min(p.point.tau_s);
             t_hi = t_hi.max(p.point.tau_s);
-            let (lo, hi) = p.interval.unwrap_or((p.point.dev, p.point.dev));
+            let (lo, hi) = p
+                .interval
+                .filter(|&(lo, hi)| loggable(lo) && loggable(hi))
+                .unwrap_or((p.point.dev, p.point.dev));
             y_lo = y_lo.min(lo.max(p.point.dev * 0.05) * scale);
             y_hi = y_hi.max(hi.min(p.point.dev * 20.0) * scale);
         }
@@ -137,6 +155,17 @@ where
     let x_range = (t_lo / 1.6)..(t_hi * 1.6);
     // Room at the top for the region labels, at the bottom for the legend.
     let y_range = (y_lo / 4.0)..(y_hi * 6.0);
+    // plotters' log axes never finish placing ticks on a range with a bound ≤ 0 or not
+    // finite.
+    for r in [&x_range, &y_range] {
+        if !(loggable(r.start) && loggable(r.end) && r.start < r.end) {
+            return Err(anyhow!(
+                "no positive finite range to plot: {} to {}",
+                r.start,
+                r.end
+            ));
+        }
+    }
 
     let name = super::report::long_name(report.statistic);
     let title = format!(
@@ -173,7 +202,7 @@ where
     // Fitted lines first, so the data are drawn over them.
     for (i, entry) in entries.iter().enumerate() {
         if let Some(e) = entry {
-            draw_fits(&mut chart, e, scale, (AXIS_COLORS[i % 3], i), &x_range).map_err(err)?;
+            draw_fits(&mut chart, e, scale, AXIS_COLORS[i % 3], &x_range).map_err(err)?;
         }
     }
     for (i, (a, entry)) in axes.iter().zip(&entries).enumerate() {
@@ -182,6 +211,7 @@ where
             .curve
             .points
             .iter()
+            .filter(|p| loggable(p.point.dev))
             .map(|p| (p.point.tau_s, p.point.dev * scale))
             .collect();
         let label = if super::report::fits_noise(report.statistic) {
@@ -206,7 +236,9 @@ where
         let bar = color.mix(0.7).stroke_width(1);
         chart
             .draw_series(a.curve.points.iter().filter_map(|p| {
-                let (lo, hi) = p.interval?;
+                let (lo, hi) = p
+                    .interval
+                    .filter(|&(lo, hi)| loggable(lo) && loggable(hi))?;
                 let (t, lo, hi) = (p.point.tau_s, lo * scale, hi * scale);
                 let (l, r) = (t / 1.05, t * 1.05);
                 Some(PathElement::new(
@@ -217,6 +249,17 @@ where
             .map_err(err)?;
     }
 
+    if !left_out.is_empty() {
+        // A legend entry without a line: which axes are not drawn, and why.
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+            .map_err(err)?
+            .label(format!(
+                "{}: constant series, not plotted",
+                left_out.join(", ")
+            ))
+            .legend(|(x, y)| EmptyElement::at((x, y)));
+    }
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::LowerLeft)
@@ -257,12 +300,19 @@ fn legend_label(name: &str, sensor: Sensor, e: Option<&NoiseJson>) -> String {
             e.random_walk.map_or_else(|| "—".to_owned(), sig3)
         ),
     };
+    let breaks = e.breakpoints_tau_s.as_ref().map_or_else(String::new, |b| {
+        let taus: Vec<String> = std::iter::once(b.white_to_flat)
+            .chain(b.flat_to_random_walk)
+            .map(|t| format!("{} s", sig3(t)))
+            .collect();
+        format!("   ◆ {}", taus.join(", "))
+    });
     let flag = if e.quality == "ok" {
         String::new()
     } else {
         format!("   ({})", e.quality.replace('_', " ").replace(',', ", "))
     };
-    format!("{name}:  {body}{flag}")
+    format!("{name}:  {body}{breaks}{flag}")
 }
 
 /// The −1/2 line (solid over its fitted range, dashed beyond), the floor, the +1/2 line,
@@ -271,7 +321,7 @@ fn draw_fits<DB, X, Y>(
     chart: &mut Chart<'_, DB, X, Y>,
     e: &NoiseJson,
     scale: f64,
-    (color, index): (RGBColor, usize),
+    color: RGBColor,
     x_range: &std::ops::Range<f64>,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
 where
@@ -342,24 +392,14 @@ where
             chart.draw_series(LineSeries::new(line(&f, a, b), solid))?;
         }
     }
-    // Breakpoints: a diamond where the lines cross, labelled with its τ (each axis's label a
-    // little lower, so they do not overlap).
-    let label_drop = 1.12 * 1.22_f64.powi(index as i32);
+    // Breakpoints: a diamond where the lines cross (their τ are in the legend, where labels
+    // of different axes cannot collide).
     for t in [w_break, r_break].into_iter().flatten() {
-        if !(x_range.start..x_range.end).contains(&t) {
-            continue;
+        if (x_range.start..x_range.end).contains(&t) {
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((t, floor)) + diamond(color),
+            ))?;
         }
-        chart.draw_series(std::iter::once(
-            EmptyElement::at((t, floor)) + diamond(color),
-        ))?;
-        chart.draw_series(std::iter::once(Text::new(
-            format!("{} s", sig3(t)),
-            (t, floor / label_drop),
-            (FAMILY, 15)
-                .into_font()
-                .color(&color)
-                .pos(Pos::new(HPos::Center, VPos::Top)),
-        )))?;
     }
     Ok(())
 }

@@ -5,13 +5,14 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
+use anyhow::{Context, bail};
 use fusion_core::allan::{NoiseFit, Statistic, ci, identify, phase::freq_to_phase_in_place};
 use fusion_core::noise::ImuNoise;
 
 use super::compute::{Curve, Taus, curve};
-use super::input::{Input, Sensor};
+use super::input::{Input, Sensor, row_location};
 use super::json::{AllanJson, NoiseJson, SeriesJson};
+use super::table::sig3;
 
 /// How to analyse.
 #[derive(Debug, Clone, PartialEq)]
@@ -65,6 +66,9 @@ pub struct Axis {
     /// The noise parameters, `None` if the curve is empty (a constant series) or not an
     /// Allan deviation.
     pub fit: Option<NoiseFit>,
+    /// When the curve has a non-finite point (the sums overflowed): the 0-based sample
+    /// most likely to blame, the one farthest from the mean (for phase input, the largest).
+    pub overflow_row: Option<usize>,
 }
 
 /// The analysis of one input.
@@ -95,6 +99,23 @@ pub struct Report {
 #[must_use]
 pub fn analyze(input: Input, options: &Options) -> Report {
     let mut axes = Vec::with_capacity(input.series.len());
+    let mut warnings = input.warnings;
+    let n_phase = input.samples + usize::from(!input.is_phase);
+    let max_factor = options.statistic.max_factor(n_phase);
+    let unusable = options.taus.unusable(input.rate_hz, max_factor);
+    let listed = match &options.taus {
+        Taus::List(l) => l.len(),
+        Taus::Set(_) => 0,
+    };
+    if !unusable.is_empty() && unusable.len() < listed {
+        let texts: Vec<String> = unusable.iter().map(|t| format!("{t} s")).collect();
+        warnings.push(format!(
+            "--taus: {} dropped: these data allow τ from {} s (one sample) to {} s",
+            texts.join(", "),
+            sig3(1.0 / input.rate_hz),
+            sig3(max_factor as f64 / input.rate_hz)
+        ));
+    }
     for series in input.series {
         let mut phase = series.values;
         if !input.is_phase {
@@ -108,6 +129,11 @@ pub fn analyze(input: Input, options: &Options) -> Report {
             &options.taus,
             options.confidence,
         );
+        let overflow_row = c
+            .points
+            .iter()
+            .any(|p| !p.point.dev.is_finite())
+            .then(|| largest_step(&phase, input.is_phase));
         drop(phase);
         let fit = if fits_noise(options.statistic) {
             identify::fit(&c.fit_points())
@@ -119,6 +145,7 @@ pub fn analyze(input: Input, options: &Options) -> Report {
             sensor: series.sensor,
             curve: c,
             fit,
+            overflow_row,
         });
     }
     Report {
@@ -130,9 +157,48 @@ pub fn analyze(input: Input, options: &Options) -> Report {
         taus: options.taus.clone(),
         statistic: options.statistic,
         axes,
-        warnings: input.warnings,
+        warnings,
     }
 }
+
+/// The sample farthest from the mean: the largest phase step, or for phase input the
+/// largest phase value (the first, if several are not finite).
+fn largest_step(phase: &[f64], is_phase: bool) -> usize {
+    let size = |v: f64| {
+        if v.is_finite() {
+            v.abs()
+        } else {
+            f64::INFINITY
+        }
+    };
+    let sizes: Vec<f64> = if is_phase {
+        phase.iter().map(|&x| size(x)).collect()
+    } else {
+        phase.windows(2).map(|w| size(w[1] - w[0])).collect()
+    };
+    let mut best = 0;
+    for (i, &s) in sizes.iter().enumerate() {
+        if s > sizes[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+/// Every file [`Report::write_outputs`] may write. Those a run does not write are removed
+/// from its folder, so the folder holds this run's results only.
+pub const OUTPUT_NAMES: [&str; 10] = [
+    "allan.json",
+    "imu.yaml",
+    "gyro.png",
+    "gyro.svg",
+    "accel.png",
+    "accel.svg",
+    "mag.png",
+    "mag.svg",
+    "value.png",
+    "value.svg",
+];
 
 impl Report {
     /// Duration covered, s.
@@ -272,12 +338,88 @@ impl Report {
         super::table::render(self)
     }
 
-    /// Writes `allan.json`, `imu.yaml` (for a trace) and the plots (PNG and SVG per sensor)
-    /// into `dir`, creating it. Returns the files written.
+    /// Whether the results can be used: no axis overflowed, and some τ was computed.
     ///
     /// # Errors
-    /// The folder or a file cannot be written, or a plot cannot be drawn.
+    /// A deviation is not finite (the error names the file and line of the value to
+    /// blame), or no τ asked for fits the data (the error says the longest that does).
+    pub fn check(&self) -> anyhow::Result<()> {
+        for a in &self.axes {
+            if let Some(row) = a.overflow_row {
+                bail!(
+                    "{}: this row's {} is too large: the {} overflows (is not finite); a corrupt row?",
+                    row_location(&self.path, row, a.sensor != Sensor::Value),
+                    a.name,
+                    long_name(self.statistic)
+                );
+            }
+        }
+        if self.axes.iter().all(|a| a.curve.points.is_empty()) {
+            let n_phase = self.axes.first().map_or(0, |a| a.curve.n_phase);
+            bail!(
+                "--taus {}: no τ fits {} ({} samples at {} Hz): these data allow τ from {} s (one sample) to {} s",
+                self.taus,
+                self.file_name(),
+                self.samples,
+                sig3(self.rate_hz),
+                sig3(1.0 / self.rate_hz),
+                sig3(self.statistic.max_factor(n_phase) as f64 / self.rate_hz)
+            );
+        }
+        Ok(())
+    }
+
+    /// Writes `allan.json`, `imu.yaml` (for a trace) and the plots (PNG and SVG per sensor)
+    /// into `dir`, creating it, and removes the files of [`OUTPUT_NAMES`] this run does not
+    /// write. Returns the files written. Everything is drawn in a staging folder first and
+    /// moved in at the end, so an error leaves `dir` as it was.
+    ///
+    /// # Errors
+    /// [`Report::check`] fails, the folder or a file cannot be written, or a plot cannot be
+    /// drawn.
     pub fn write_outputs(&self, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+        self.check()?;
+        let created = !dir.exists();
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
+        let staging = dir.join(".reckon-allan.partial");
+        let _ = std::fs::remove_dir_all(&staging);
+        let result = self.write_to(&staging).and_then(|names| {
+            for n in &names {
+                std::fs::rename(staging.join(n), dir.join(n))
+                    .with_context(|| format!("{}: cannot write", dir.join(n).display()))?;
+            }
+            Ok(names)
+        });
+        let _ = std::fs::remove_dir_all(&staging);
+        let names = match result {
+            Ok(names) => names,
+            Err(e) => {
+                if created {
+                    let _ = std::fs::remove_dir(dir);
+                }
+                return Err(e);
+            }
+        };
+        for stale in OUTPUT_NAMES
+            .iter()
+            .filter(|n| !names.iter().any(|w| w == *n))
+        {
+            let p = dir.join(stale);
+            match std::fs::remove_file(&p) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(e).with_context(|| {
+                        format!("{}: cannot remove the previous run's file", p.display())
+                    });
+                }
+                _ => {}
+            }
+        }
+        Ok(names.iter().map(|n| dir.join(n)).collect())
+    }
+
+    /// Writes every output into `dir` (created); returns the file names.
+    fn write_to(&self, dir: &Path) -> anyhow::Result<Vec<String>> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
         let mut written = Vec::new();
@@ -292,6 +434,9 @@ impl Report {
             written.push(p);
         }
         written.extend(super::plot::write_plots(self, dir)?);
-        Ok(written)
+        Ok(written
+            .iter()
+            .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+            .collect())
     }
 }

@@ -128,6 +128,19 @@ pub fn run_to(args: &AllanArgs, out: &mut dyn Write, err: &mut dyn Write) -> any
     } else {
         write!(out, "{}", report.table())?;
     }
+    let left_out: Vec<&str> = report
+        .axes
+        .iter()
+        .filter(|a| !crate::allan::plot::plotted(a))
+        .map(|a| a.name.as_str())
+        .collect();
+    if !left_out.is_empty() {
+        writeln!(
+            err,
+            "reckon allan: not plotted (constant series): {}",
+            left_out.join(", ")
+        )?;
+    }
     let names: Vec<String> = written
         .iter()
         .map(|p| {
