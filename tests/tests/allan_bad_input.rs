@@ -73,7 +73,9 @@ fn values(dir: &Path, name: &str, text: &str) -> PathBuf {
 
 fn noisy_values(n: usize) -> String {
     let mut seed = 5;
-    (0..n).map(|_| format!("{}\n", noise(&mut seed))).collect()
+    (0..n)
+        .map(|_| noise(&mut seed).to_string() + "\n")
+        .collect()
 }
 
 fn s(p: &Path) -> &str {
@@ -242,8 +244,8 @@ fn taus_the_data_cannot_have_are_dropped_or_an_error() {
 #[test]
 fn a_long_timestamp_gap_is_an_error_unless_the_rate_is_given() {
     let dir = tempfile::tempdir().unwrap();
-    // 100 Hz with an hour missing before row 812 (line 813, after the header and a blank
-    // line), and ordinary jitter of ±30 % elsewhere.
+    // 100 Hz with an hour missing before row 812 (line 815, after the header, a blank line
+    // and rows 0-811), and ordinary jitter of ±30 % elsewhere.
     let t = |i: usize| {
         let jitter = if i % 2 == 1 { 3_000_000 } else { 0 };
         even(i) + jitter + if i >= 812 { 3_600_000_000_000 } else { 0 }
@@ -256,7 +258,7 @@ fn a_long_timestamp_gap_is_an_error_unless_the_rate_is_given() {
     let o = dir.path().join("o");
     let e = reckon_allan(&["allan", s(&p), "--out", s(&o)]).unwrap_err();
     assert!(
-        e.contains("gap.csv:814: a gap of 3600 s before this row"),
+        e.contains("gap.csv:815: a gap of 3600 s before this row"),
         "{e}"
     );
     assert!(e.contains("--rate"), "{e}");

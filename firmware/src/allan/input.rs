@@ -222,6 +222,7 @@ fn open_without_bom(path: &Path) -> anyhow::Result<BufReader<File>> {
 /// The 1-based line of data row `row` (0-based) of `path`: rows are the lines with text
 /// after the header of a trace, or the lines with a number of a one-column file. Reads the
 /// file again; for error messages only.
+#[must_use]
 pub fn line_of_row(path: &Path, row: usize, trace: bool) -> Option<usize> {
     let reader = open_without_bom(path).ok()?;
     let mut rows = 0;
@@ -244,6 +245,7 @@ pub fn line_of_row(path: &Path, row: usize, trace: bool) -> Option<usize> {
 }
 
 /// `path:line` for data row `row`, or `path: row N` when the line cannot be found.
+#[must_use]
 pub fn row_location(path: &Path, row: usize, trace: bool) -> String {
     line_of_row(path, row, trace).map_or_else(
         || format!("{}: row {}", path.display(), row + 1),

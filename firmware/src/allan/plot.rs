@@ -5,6 +5,7 @@
 //! Gyro curves are drawn in °/h and accelerometer curves in µg (the units these plots are
 //! usually read in); the JSON keeps SI units.
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, anyhow};
@@ -122,22 +123,13 @@ fn log_middle(values: impl Iterator<Item = f64>) -> Option<f64> {
     (n > 0.0).then(|| (s / n).exp())
 }
 
-type Chart<'a, DB, X, Y> = ChartContext<'a, DB, Cartesian2d<X, Y>>;
-
-fn draw<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    report: &Report,
-    sensor: Sensor,
-    (axes, left_out): (&[&Axis], &[&str]),
-) -> anyhow::Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
-    let (scale, unit, what) = display(sensor, report.is_phase);
-    let json = report.to_json();
-    root.fill(&WHITE).map_err(err)?;
-
+/// The τ and deviation ranges over every point and bound a log axis can show, with room
+/// for the labels.
+///
+/// # Errors
+/// A range has a bound ≤ 0 or not finite (plotters' log axes never finish placing ticks on
+/// one).
+fn ranges(axes: &[&Axis], scale: f64) -> anyhow::Result<(Range<f64>, Range<f64>)> {
     // Ranges over every point and bound a log axis can show.
     let (mut t_lo, mut t_hi, mut y_lo, mut y_hi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for a in axes {
@@ -155,8 +147,6 @@ where
     let x_range = (t_lo / 1.6)..(t_hi * 1.6);
     // Room at the top for the region labels, at the bottom for the legend.
     let y_range = (y_lo / 4.0)..(y_hi * 6.0);
-    // plotters' log axes never finish placing ticks on a range with a bound ≤ 0 or not
-    // finite.
     for r in [&x_range, &y_range] {
         if !(loggable(r.start) && loggable(r.end) && r.start < r.end) {
             return Err(anyhow!(
@@ -166,6 +156,27 @@ where
             ));
         }
     }
+
+    Ok((x_range, y_range))
+}
+
+type Chart<'a, DB, X, Y> = ChartContext<'a, DB, Cartesian2d<X, Y>>;
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    report: &Report,
+    sensor: Sensor,
+    (axes, left_out): (&[&Axis], &[&str]),
+) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
+    let (scale, unit, what) = display(sensor, report.is_phase);
+    let json = report.to_json();
+    root.fill(&WHITE).map_err(err)?;
+
+    let (x_range, y_range) = ranges(axes, scale)?;
 
     let name = super::report::long_name(report.statistic);
     let title = format!(
@@ -251,13 +262,11 @@ where
 
     if !left_out.is_empty() {
         // A legend entry without a line: which axes are not drawn, and why.
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-            .map_err(err)?
-            .label(format!(
-                "{}: constant series, not plotted",
-                left_out.join(", ")
-            ))
+        let label = format!("{}: constant series, not plotted", left_out.join(", "));
+        let empty = std::iter::empty::<Circle<(f64, f64), i32>>();
+        let series = chart.draw_series(empty).map_err(err)?;
+        series
+            .label(label)
             .legend(|(x, y)| EmptyElement::at((x, y)));
     }
     chart
@@ -322,7 +331,7 @@ fn draw_fits<DB, X, Y>(
     e: &NoiseJson,
     scale: f64,
     color: RGBColor,
-    x_range: &std::ops::Range<f64>,
+    x_range: &Range<f64>,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
 where
     DB: DrawingBackend,
@@ -413,8 +422,8 @@ fn diamond(color: RGBColor) -> Polygon<(i32, i32)> {
 fn draw_regions<DB, X, Y>(
     chart: &mut Chart<'_, DB, X, Y>,
     entries: &[Option<&NoiseJson>],
-    x_range: &std::ops::Range<f64>,
-    y_range: &std::ops::Range<f64>,
+    x_range: &Range<f64>,
+    y_range: &Range<f64>,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
 where
     DB: DrawingBackend,
