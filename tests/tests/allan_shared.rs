@@ -9,7 +9,7 @@ use reckon::allan::AllanJson;
 
 #[test]
 #[ignore = "needs the lab's shared recordings (../shared or RECKON_SHARED_DIR); run by .ci/run"]
-fn the_lab_capture_with_jittery_timestamps_analyses() {
+fn shared_the_lab_capture_with_jittery_timestamps_analyses() {
     let trace = reckon_tests::shared_dir()
         .expect("the shared data folder (set RECKON_SHARED_DIR)")
         .join("traces/clann__data2.csv");
