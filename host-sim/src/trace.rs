@@ -241,7 +241,7 @@ impl fmt::Display for TraceErrorKind {
                 limit,
             } => write!(
                 f,
-                "column `{column}`: {value} is beyond ±{limit:.1}, twice the largest full scale \
+                "column `{column}`: {value:e} is beyond ±{limit:.1}, twice the largest full scale \
                  of the ICM-20948 (±16 g, ±2000 °/s, ±4912 µT): not a sensor reading"
             ),
             Self::TimeBackwards { previous_ns, t_ns } => write!(
@@ -1426,7 +1426,7 @@ mod tests {
         let msg = e.to_string();
         assert!(
             msg.starts_with(
-                "t.csv:3: column `a_RS_S_x [m s^-2]`: 100000000000000000000 is beyond ±313.8"
+                "t.csv:3: column `a_RS_S_x [m s^-2]`: 1e20 is beyond ±313.8"
             ),
             "{msg}"
         );
