@@ -1425,9 +1425,7 @@ mod tests {
         assert_eq!(e.line, Some(3));
         let msg = e.to_string();
         assert!(
-            msg.starts_with(
-                "t.csv:3: column `a_RS_S_x [m s^-2]`: 1e20 is beyond ±313.8"
-            ),
+            msg.starts_with("t.csv:3: column `a_RS_S_x [m s^-2]`: 1e20 is beyond ±313.8"),
             "{msg}"
         );
         let e = read(&format!("{HEADER}\n0,0,0,1e308,0,0,9.8\n")).unwrap_err();

@@ -28,6 +28,25 @@ pub fn reckon(args: &[&str]) -> anyhow::Result<()> {
     reckon::cli::run(reckon::cli::Cli::try_parse_from(all)?)
 }
 
+/// Runs `reckon allan <args>` in-process (`args[0]` is `"allan"`) and returns (stdout,
+/// stderr), or the error as `reckon` prints it.
+///
+/// # Errors
+/// The arguments do not parse or the analysis fails: the message `reckon` would print.
+///
+/// # Panics
+/// `args[0]` is not `"allan"`, or the output is not UTF-8.
+pub fn reckon_allan(args: &[&str]) -> Result<(String, String), String> {
+    assert_eq!(args[0], "allan");
+    let a = reckon::commands::allan::parse(&args[1..]).map_err(|e| e.to_string())?;
+    let (mut out, mut err) = (Vec::new(), Vec::new());
+    reckon::commands::allan::run_to(&a, &mut out, &mut err).map_err(|e| format!("{e:#}"))?;
+    Ok((
+        String::from_utf8(out).expect("utf-8 stdout"),
+        String::from_utf8(err).expect("utf-8 stderr"),
+    ))
+}
+
 /// A path as an argument for [`reckon()`].
 ///
 /// # Panics

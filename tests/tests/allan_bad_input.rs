@@ -6,20 +6,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use reckon::allan::AllanJson;
+use reckon_tests::reckon_allan;
 
 const HEADER: &str = "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]";
-
-/// Runs `reckon allan <args>` and returns (stdout, stderr), or the error as `reckon` prints it.
-fn reckon_allan(args: &[&str]) -> Result<(String, String), String> {
-    assert_eq!(args[0], "allan");
-    let a = reckon::commands::allan::parse(&args[1..]).map_err(|e| e.to_string())?;
-    let (mut out, mut err) = (Vec::new(), Vec::new());
-    reckon::commands::allan::run_to(&a, &mut out, &mut err).map_err(|e| format!("{e:#}"))?;
-    Ok((
-        String::from_utf8(out).unwrap(),
-        String::from_utf8(err).unwrap(),
-    ))
-}
 
 /// Uniform noise in [−0.5, 0.5) from an LCG.
 fn noise(seed: &mut u64) -> f64 {

@@ -9,6 +9,7 @@ use host_sim::quick::{SimSpec, simulate};
 use host_sim::scenario::{self, Options};
 use host_sim::trace::Trace;
 use reckon::allan::AllanJson;
+use reckon_tests::reckon_allan;
 use serde_json::Value;
 
 /// A stationary simulated trace of `seconds` (datasheet noise, constant temperature).
@@ -22,18 +23,6 @@ fn still_trace(dir: &Path, name: &str, seconds: f64) -> PathBuf {
         ..SimSpec::new(scenario::build("stationary", &opts).unwrap(), 5)
     };
     simulate(&spec).write(dir, name, &spec).unwrap()
-}
-
-/// Runs `reckon allan <args>` and returns (stdout, stderr), or the error as `reckon` prints it.
-fn reckon_allan(args: &[&str]) -> Result<(String, String), String> {
-    assert_eq!(args[0], "allan");
-    let a = reckon::commands::allan::parse(&args[1..]).map_err(|e| e.to_string())?;
-    let (mut out, mut err) = (Vec::new(), Vec::new());
-    reckon::commands::allan::run_to(&a, &mut out, &mut err).map_err(|e| format!("{e:#}"))?;
-    Ok((
-        String::from_utf8(out).unwrap(),
-        String::from_utf8(err).unwrap(),
-    ))
 }
 
 fn floats(v: &Value) -> Vec<f64> {
