@@ -36,7 +36,7 @@ pub struct AllanArgs {
     #[arg(long)]
     pub json: bool,
     /// Folder for the plots (PNG and SVG), allan.json and imu.yaml (default: `<input
-    /// name>_allan` in the current folder).
+    /// name>_allan` beside the input, as `record --allan` and `replay` write theirs).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 }
@@ -93,13 +93,14 @@ pub fn run(args: &AllanArgs) -> anyhow::Result<()> {
     )
 }
 
-/// The default output folder: `<stem>_allan` in the current folder.
+/// The default output folder: `<stem>_allan` beside the input (where `record --allan` puts
+/// it, and `replay` its `NAME-replay`), not in the current folder.
 #[must_use]
 pub fn default_out_dir(input: &Path) -> PathBuf {
     let stem = input
         .file_stem()
         .map_or_else(|| "input".into(), |s| s.to_string_lossy().into_owned());
-    PathBuf::from(format!("{stem}_allan"))
+    input.with_file_name(format!("{stem}_allan"))
 }
 
 /// Runs `reckon allan` with its table (or JSON) on `out` and notes on `err`.
@@ -155,4 +156,25 @@ pub fn run_to(args: &AllanArgs, out: &mut dyn Write, err: &mut dyn Write) -> any
         dir.display()
     )?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_folder_is_beside_the_input() {
+        assert_eq!(
+            default_out_dir(Path::new("caps/bench/still.csv")),
+            Path::new("caps/bench/still_allan")
+        );
+        assert_eq!(
+            default_out_dir(Path::new("still.csv")),
+            Path::new("still_allan")
+        );
+        assert_eq!(
+            default_out_dir(Path::new("/data/values.txt")),
+            Path::new("/data/values_allan")
+        );
+    }
 }
