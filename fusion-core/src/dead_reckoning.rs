@@ -216,9 +216,6 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     relearned_seen: u32,
     /// Time (ns) and position (m, ENU) of the latest zero-velocity update.
     last_rest: Option<(i64, Vector3<f32>)>,
-    /// Where navigation starts (again), m ENU: the origin, or the position reached before a
-    /// gap in the data.
-    start_m: Vector3<f32>,
     /// Gaps in the data navigation started again after.
     gaps: u32,
     body_bias: BodyBias,
@@ -311,7 +308,6 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             relevels: 0,
             relearned_seen: 0,
             last_rest: None,
-            start_m: Vector3::zeros(),
             gaps: 0,
             body_bias: BodyBias::new(settings.body_bias_sigma_mps2).expect("finite settings"),
             turned_rad: Vector3::zeros(),
@@ -506,7 +502,6 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         self.first_ns = Some(t_ns);
         self.zupt = Zupt::new(self.settings.zupt);
         self.relearned_seen = 0;
-        self.start_m = Vector3::from(self.estimate.position_m);
         self.estimate.velocity_mps = [0.0; 3];
         self.quiet_since_rest = false;
         self.matched_for_s = 0.0;
@@ -536,8 +531,11 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps,
             self.settings.initial_bias_variance(),
         ));
+        // From where the estimate stands: the origin at first, the position reached before a
+        // gap after one (start-up leaves it untouched).
+        let start_m = self.estimate.position_m;
         for (i, kf) in self.axes.iter_mut().enumerate() {
-            let x0 = Vector3::new(self.start_m[i], 0.0, 0.0);
+            let x0 = Vector3::new(start_m[i], 0.0, 0.0);
             *kf = KalmanFilter::new(x0, p0).expect("finite settings");
         }
         // Levelled just now, whether or not the board was still.
