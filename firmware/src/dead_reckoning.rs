@@ -129,6 +129,13 @@ impl Options {
     }
 }
 
+/// The default estimator's `max_gap_s`, s: a step between rows longer than this is a gap
+/// in the data, which it does not integrate across (nor does the path length count it).
+#[must_use]
+pub fn max_gap_s() -> f64 {
+    f64::from(DeadReckoningSettings::default().max_gap_s)
+}
+
 /// The dimensions a recording runs in unless told: the lab's `_1d` scenarios
 /// (`there_and_back_1d`, the sidecar's `scenario`) moved along the board's x axis only and
 /// run in 1-D, everything else in 3-D. (No recording names a 2-D scenario.)

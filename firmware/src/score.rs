@@ -24,8 +24,7 @@ fn f64s(v: [f32; 3]) -> [f64; 3] {
 /// estimator's `max_gap_s` is a gap in the data, which the estimator does not move across,
 /// and counts nothing either.
 pub fn distance_travelled(samples: impl IntoIterator<Item = (i64, [f64; 3], bool)>) -> f64 {
-    let max_gap_s =
-        f64::from(fusion_core::dead_reckoning::DeadReckoningSettings::default().max_gap_s);
+    let max_gap_s = crate::dead_reckoning::max_gap_s();
     let mut total = 0.0;
     let mut prev: Option<(i64, f64, bool)> = None;
     for (t_ns, v, at_rest) in samples {
