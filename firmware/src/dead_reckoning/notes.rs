@@ -8,9 +8,11 @@
 
 use std::fmt;
 
+use fusion_core::gyro_integration::StartBias;
 use host_sim::trace::Trace;
+use nalgebra::Vector3;
 
-use super::{Estimator, Options, Run};
+use super::{Estimator, Options, Run, max_gap_s};
 
 /// Below this sample rate a hand's rotation (the lab's traces turn at up to 0.2 rad/s RMS
 /// above 2 Hz) is not resolved, Hz.
@@ -19,11 +21,6 @@ pub const LOW_RATE_HZ: f64 = 40.0;
 /// A board turning faster than this was moved by hand (the lab's rocked at 0.2–0.4 rad/s;
 /// a still gyro reads under 0.01), rad/s.
 const HAND_RATE_RAD_S: f64 = 0.1;
-
-/// The default estimator's `max_gap_s`, s.
-fn max_gap_s() -> f64 {
-    f64::from(fusion_core::dead_reckoning::DeadReckoningSettings::default().max_gap_s)
-}
 
 /// One condition of a recording that limits dead reckoning.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -127,20 +124,21 @@ pub fn notes(trace: &Trace, run: &Run, options: &Options) -> Vec<Note> {
         .saturating_sub(usize::try_from(m.duplicates_dropped).unwrap_or(0));
     if span_s > 0.0 && distinct > 1 {
         let rate_hz = (distinct - 1) as f64 / span_s;
-        // Against the first second's mean: a still gyro's offset can be up to 0.09 rad/s.
-        let t0_ns = trace.samples[0].t_ns;
-        let first: Vec<_> = trace
+        // Against the first second's mean (the lab's gyro calibration): a still gyro's
+        // offset can be up to 0.09 rad/s.
+        let rate = |x: &host_sim::trace::ImuSample| Vector3::from(x.gyro_rad_s.map(|v| v as f32));
+        let mut start = StartBias::new(1.0);
+        for x in &trace.samples {
+            start.update(x.t_ns, &rate(x));
+            if start.done() {
+                break;
+            }
+        }
+        let offset = start.bias_rad_s();
+        let turned = trace
             .samples
             .iter()
-            .take_while(|x| x.t_ns - t0_ns < 1_000_000_000)
-            .collect();
-        let offset: [f64; 3] = std::array::from_fn(|i| {
-            first.iter().map(|x| x.gyro_rad_s[i]).sum::<f64>() / first.len() as f64
-        });
-        let turned = trace.samples.iter().any(|x| {
-            let [a, b, c]: [f64; 3] = std::array::from_fn(|i| x.gyro_rad_s[i] - offset[i]);
-            a.hypot(b).hypot(c) > HAND_RATE_RAD_S
-        });
+            .any(|x| f64::from((rate(x) - offset).norm()) > HAND_RATE_RAD_S);
         if rate_hz < LOW_RATE_HZ && turned {
             notes.push(Note::LowRate {
                 rate_hz,
