@@ -633,15 +633,19 @@ pub const TRUTH_COLUMNS: [&str; 17] = [
     "f_z [m s^-2]",
 ];
 
-/// Reads a text file (JSON, a segment file, a recorder's output) without the UTF-8 byte
-/// order mark some Windows editors put first, which no parser here expects.
+/// The UTF-8 byte order mark some (Windows) editors put at the start of a text file, which
+/// no parser here expects.
+pub const UTF8_BOM: &str = "\u{feff}";
+
+/// Reads a text file (JSON, a segment file, a recorder's output) without a leading
+/// [`UTF8_BOM`].
 ///
 /// # Errors
 /// The file cannot be read or is not UTF-8.
 pub fn read_text(path: impl AsRef<Path>) -> io::Result<String> {
     let mut text = std::fs::read_to_string(path)?;
-    if text.starts_with('\u{feff}') {
-        text.drain(..'\u{feff}'.len_utf8());
+    if text.starts_with(UTF8_BOM) {
+        text.drain(..UTF8_BOM.len());
     }
     Ok(text)
 }
@@ -649,7 +653,7 @@ pub fn read_text(path: impl AsRef<Path>) -> io::Result<String> {
 /// `bytes` without a leading UTF-8 byte order mark (see [`read_text`]).
 #[must_use]
 pub fn strip_bom(bytes: &[u8]) -> &[u8] {
-    bytes.strip_prefix("\u{feff}".as_bytes()).unwrap_or(bytes)
+    bytes.strip_prefix(UTF8_BOM.as_bytes()).unwrap_or(bytes)
 }
 
 /// The truth file that belongs to a trace: `a/b.csv` → `a/b.truth.csv`.

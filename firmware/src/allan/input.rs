@@ -6,7 +6,7 @@ use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use host_sim::trace::{ImuSample, TraceReader};
+use host_sim::trace::{ImuSample, TraceReader, UTF8_BOM};
 
 use super::table::sig3;
 
@@ -159,9 +159,6 @@ impl Input {
     }
 }
 
-/// The UTF-8 byte order mark some editors put at the start of a file.
-const BOM: char = '\u{feff}';
-
 /// The first line with text (BOM stripped) and its 1-based number; empty text if none.
 struct FirstLine {
     text: String,
@@ -186,7 +183,7 @@ fn first_line(path: &Path) -> anyhow::Result<FirstLine> {
         let n = reader
             .read_line(&mut line)
             .with_context(|| format!("{}:{line_no}: cannot read", path.display()))?;
-        let text = line.strip_prefix(BOM).unwrap_or(&line);
+        let text = line.strip_prefix(UTF8_BOM).unwrap_or(&line);
         if n == 0 || !text.trim().is_empty() {
             return Ok(FirstLine {
                 text: text.to_owned(),
@@ -213,8 +210,8 @@ fn open_without_bom(path: &Path) -> anyhow::Result<BufReader<File>> {
     let start = reader
         .fill_buf()
         .with_context(|| format!("{}: cannot read", path.display()))?;
-    if start.starts_with(BOM.to_string().as_bytes()) {
-        reader.consume(BOM.len_utf8());
+    if start.starts_with(UTF8_BOM.as_bytes()) {
+        reader.consume(UTF8_BOM.len());
     }
     Ok(reader)
 }

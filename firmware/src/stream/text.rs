@@ -2,6 +2,7 @@
 
 use std::fmt::Write as _;
 
+use host_sim::trace::UTF8_BOM;
 use serde::Serialize;
 
 use crate::estimate::{Estimate, Flags};
@@ -163,8 +164,8 @@ impl JsonlDecoder {
             }
             self.lines += 1;
             let mut line = std::mem::take(&mut self.line);
-            if self.lines == 1 && line.starts_with(BOM) {
-                line.drain(..BOM.len());
+            if self.lines == 1 && line.starts_with(UTF8_BOM.as_bytes()) {
+                line.drain(..UTF8_BOM.len());
             }
             if line.len() > MAX_LINE {
                 self.warn(&format!("longer than {MAX_LINE} bytes, skipped"));
@@ -195,9 +196,6 @@ impl JsonlDecoder {
 
 /// Longest `jsonl` line accepted, bytes.
 const MAX_LINE: usize = 4096;
-
-/// The UTF-8 byte-order mark some editors put at the start of a text file.
-const BOM: &[u8] = "\u{feff}".as_bytes();
 
 /// A moving, tilted estimate with every field non-trivial, for sizing lines.
 #[must_use]
