@@ -183,7 +183,11 @@ impl std::error::Error for ConvertError {}
 /// One raw sample before timestamps are settled: time (s) if the input has it, accel in
 /// m/s², gyro in rad/s.
 struct RawRow {
+    /// The sample's first line (its `time:` line, if it has one): where time errors point.
     line: usize,
+    /// The lines holding the accelerometer and the gyro values: where range errors point.
+    accel_line: usize,
+    gyro_line: usize,
     t_s: Option<f64>,
     accel_mps2: [f64; 3],
     gyro_rad_s: [f64; 3],
@@ -287,7 +291,11 @@ pub fn convert(
         if opts.restore_gravity {
             accel[2] += G_MPS2;
         }
-        check_range(&accel, &row.gyro_rad_s).map_err(|e| err(Some(row.line), e))?;
+        check_range("accel", &accel, ACCEL_LIMIT_MPS2, "g", G_MPS2)
+            .map_err(|e| err(Some(row.accel_line), e))?;
+        let deg = 1f64.to_radians();
+        check_range("gyro", &row.gyro_rad_s, GYRO_LIMIT_RAD_S, "deg/s", deg)
+            .map_err(|e| err(Some(row.gyro_line), e))?;
         samples.push(ImuSample::new(t_ns, row.gyro_rad_s, accel));
     }
     warnings.extend(gravity_warning(&samples, opts));
@@ -301,31 +309,25 @@ pub fn convert(
 
 /// Refuses a value the trace reader would refuse: beyond twice the chip's largest full scale
 /// (or not finite after the unit conversion, e.g. `1e308` g).
-fn check_range(accel_mps2: &[f64; 3], gyro_rad_s: &[f64; 3]) -> Result<(), String> {
-    let axes = ["x", "y", "z"];
-    for (what, values, limit, unit, per) in [
-        ("accel", accel_mps2, ACCEL_LIMIT_MPS2, "g", G_MPS2),
-        (
-            "gyro",
-            gyro_rad_s,
-            GYRO_LIMIT_RAD_S,
-            "deg/s",
-            1f64.to_radians(),
-        ),
-    ] {
-        for (v, axis) in values.iter().zip(axes) {
-            if v.is_nan() || v.abs() > limit {
-                let value = if v.is_finite() {
-                    format!("{} {unit}", v / per)
-                } else {
-                    "the value (too large to convert)".to_owned()
-                };
-                return Err(format!(
-                    "{what} {axis}: {value} is beyond ±{} {unit}, twice the ICM-20948's \
-                     largest full scale: not a sensor reading",
-                    (limit / per).round()
-                ));
-            }
+fn check_range(
+    what: &str,
+    values: &[f64; 3],
+    limit: f64,
+    unit: &str,
+    per: f64,
+) -> Result<(), String> {
+    for (v, axis) in values.iter().zip(["x", "y", "z"]) {
+        if v.is_nan() || v.abs() > limit {
+            let value = if v.is_finite() {
+                format!("{} {unit}", v / per)
+            } else {
+                "the value (too large to convert)".to_owned()
+            };
+            return Err(format!(
+                "{what} {axis}: {value} is beyond ±{} {unit}, twice the ICM-20948's \
+                 largest full scale: not a sensor reading",
+                (limit / per).round()
+            ));
         }
     }
     Ok(())
@@ -492,6 +494,8 @@ fn parse_legacy_text(lines: &[String], accel_scale: f64) -> Parsed {
                 }
                 rows.push(RawRow {
                     line: t.map_or(an, |(tn, _)| tn),
+                    accel_line: an,
+                    gyro_line: n,
                     t_s: t.map(|(_, v)| v),
                     accel_mps2: a,
                     gyro_rad_s: g,
@@ -624,6 +628,8 @@ fn vendor_demo_rows(
                 };
                 rows.push(RawRow {
                     line: an,
+                    accel_line: an,
+                    gyro_line: n,
                     t_s: None,
                     accel_mps2: a,
                     gyro_rad_s: dps_to_rad_s(dps),
@@ -725,6 +731,8 @@ fn raw_csv_rows(lines: &[String], scales: Scales, has_time: &mut bool) -> Parsed
         }
         rows.push(RawRow {
             line: n,
+            accel_line: n,
+            gyro_line: n,
             t_s,
             accel_mps2: [v[0], v[1], v[2]].map(|c| c / scales.accel_lsb_per_g * G_MPS2),
             gyro_rad_s: dps_to_rad_s([v[3], v[4], v[5]].map(|c| c / scales.gyro_lsb_per_dps)),
@@ -750,7 +758,11 @@ mod tests {
         )
         .err()
         .unwrap();
-        assert_eq!(e.line, Some(4));
+        assert_eq!(
+            e.line,
+            Some(5),
+            "the `a:` line, not the sample's `time:` line"
+        );
         assert!(
             e.message
                 .starts_with("accel x: the value (too large to convert) is beyond ±32 g"),
@@ -767,8 +779,20 @@ mod tests {
         .err()
         .unwrap();
         let msg = e.to_string();
-        assert!(msg.starts_with("in.txt:1: gyro z: 40"), "{msg}");
+        assert!(msg.starts_with("in.txt:2: gyro z: 40"), "{msg}");
         assert!(msg.contains("beyond ±4000 deg/s"), "{msg}");
+
+        let e = run(
+            "Accel: X = 0 , Y = 0 , Z = 1\nGyro: X = 0 , Y = 5000 , Z = 0\n",
+            LegacyFormat::VendorDemo,
+            &Options {
+                rate_hz: Some(10.0),
+                ..Options::default()
+            },
+        )
+        .err()
+        .unwrap();
+        assert!(e.to_string().starts_with("in.txt:2: gyro y: 5000"), "{e}");
 
         let e = run(
             ",t,ax,ay,az,gx,gy,gz\n0,0.0,1,2,16384,4,5,6\n1,0.01,99999999999999999999,2,3,4,5,6\n",
