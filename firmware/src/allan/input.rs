@@ -289,13 +289,7 @@ fn read_trace(path: &Path, rate_hz: Option<f64>) -> anyhow::Result<Input> {
     if rate_hz.is_none()
         && let Some((dt, row, usual)) = times.long_gap()
     {
-        bail!(
-            "{}: a gap of {} s before this row ({:.0} times the usual {} s interval): the Allan deviation needs evenly spaced samples; analyse the parts before and after it separately, or give --rate HZ to treat the samples as evenly spaced",
-            row_location(path, row, true),
-            sig3(dt as f64 * 1e-9),
-            dt as f64 / usual as f64,
-            sig3(usual as f64 * 1e-9)
-        );
+        bail!(gap_error(&row_location(path, row, true), "row", dt, usual));
     }
     let rate = match rate_hz {
         Some(r) => r,
@@ -365,7 +359,9 @@ impl Input {
     /// timestamps when `None`. The magnetometer is included when the first sample has it.
     ///
     /// # Errors
-    /// Fewer than [`MIN_SAMPLES`] samples, or no rate (timestamps that do not advance).
+    /// Fewer than [`MIN_SAMPLES`] samples, no rate (timestamps that do not advance), or,
+    /// without `rate_hz`, a gap longer than [`MAX_GAP_INTERVALS`] usual intervals (as
+    /// [`Input::read`]).
     pub fn from_samples(
         label: &Path,
         samples: &[ImuSample],
@@ -388,6 +384,12 @@ impl Input {
             push_sample(&mut columns, s);
         }
         times.finish();
+        if rate_hz.is_none()
+            && let Some((dt, i, usual)) = times.long_gap()
+        {
+            let at = format!("{}: sample {}", label.display(), i + 1);
+            bail!(gap_error(&at, "sample", dt, usual));
+        }
         let rate = match rate_hz {
             Some(r) => r,
             None => times
@@ -404,6 +406,17 @@ impl Input {
             warnings: times.warnings(),
         })
     }
+}
+
+/// The error for a gap of `dt_ns` before the `what` (row or sample) at `at`: a mean rate
+/// across it would mislabel every τ.
+fn gap_error(at: &str, what: &str, dt_ns: i64, usual_ns: i64) -> String {
+    format!(
+        "{at}: a gap of {} s before this {what} ({:.0} times the usual {} s interval): the Allan deviation needs evenly spaced samples; analyse the parts before and after it separately, or give --rate HZ to treat the samples as evenly spaced",
+        sig3(dt_ns as f64 * 1e-9),
+        dt_ns as f64 / usual_ns as f64,
+        sig3(usual_ns as f64 * 1e-9)
+    )
 }
 
 /// First and last timestamps and gaps, without keeping every interval.
@@ -597,5 +610,31 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("missing.txt"), "{e}");
+    }
+
+    #[test]
+    fn samples_with_a_long_gap_are_refused_unless_the_rate_is_given() {
+        // 100 Hz, with 1 s missing before the 51st sample.
+        let samples: Vec<ImuSample> = (0..100_i64)
+            .map(|i| {
+                let t_ns = i * 10_000_000 + if i >= 50 { 1_000_000_000 } else { 0 };
+                ImuSample::new(t_ns, [0.0; 3], [0.0, 0.0, 9.8])
+            })
+            .collect();
+        let label = Path::new("live");
+        let e = Input::from_samples(label, &samples, None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("live: sample 51: a gap of 1.01 s before this sample (101 times"),
+            "{e}"
+        );
+        let given = Input::from_samples(label, &samples, Some(100.0)).unwrap();
+        assert_eq!((given.samples, given.rate_hz), (100, 100.0));
+        assert!(
+            given.warnings[0].starts_with("1 gaps longer"),
+            "{:?}",
+            given.warnings
+        );
     }
 }
