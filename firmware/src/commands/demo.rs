@@ -144,7 +144,9 @@ pub fn run(args: &DemoArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Angle between two attitudes' body z axes measured from level: the tilt error, degrees.
+/// The tilt error, degrees: the difference of two tilts from level (the lab's Part I
+/// compares angles from level; the angle between the two "up" directions is larger when the
+/// estimate leans the other way).
 fn tilt_error_deg(estimated_rad: f32, true_rad: f32) -> f64 {
     f64::from((estimated_rad - true_rad).abs()).to_degrees()
 }
