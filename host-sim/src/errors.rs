@@ -237,6 +237,10 @@ pub struct SensorErrors {
     pub clock: ClockError,
 }
 
+/// An Allan JSON noise value more than this many times the datasheet's is refused: a MEMS
+/// part at rest is far inside it, and beyond it the file is of something else.
+pub const MAX_NOISE_OVER_DATASHEET: f64 = 1000.0;
+
 impl SensorErrors {
     /// The datasheet's sensor (module docs).
     #[must_use]
@@ -272,8 +276,12 @@ impl SensorErrors {
     /// Datasheet errors with the stochastic terms (N, B, K per axis) of a
     /// `reckon allan --json` result (shared contract 3). A `null` random walk means none.
     ///
+    /// Zero is allowed (an ideal axis); more than [`MAX_NOISE_OVER_DATASHEET`] times the
+    /// datasheet's figure is not (the same bound `reckon` puts on a filter's noise file).
+    ///
     /// # Errors
-    /// The file cannot be read, is not JSON, or lacks a gyro/accel axis or a number.
+    /// The file cannot be read, is not JSON, lacks a gyro/accel axis or a number, or a value
+    /// is negative or beyond that bound (naming the entry, `noise.gyro_x.white_noise`).
     pub fn with_allan_json(path: impl AsRef<Path>) -> Result<Self, NoiseFileError> {
         let path = path.as_ref();
         let err = |msg: String| NoiseFileError {
@@ -286,27 +294,36 @@ impl SensorErrors {
         let mut s = Self::datasheet();
         s.name = path.display().to_string();
         for (triad, prefix) in [(&mut s.gyro, "gyro"), (&mut s.accel, "accel")] {
+            let datasheet = *triad;
             for (i, axis) in ["x", "y", "z"].iter().enumerate() {
                 let key = format!("{prefix}_{axis}");
                 let entry = v
                     .get("noise")
                     .and_then(|n| n.get(&key))
                     .ok_or_else(|| err(format!("missing `noise.{key}`")))?;
-                let field = |name: &str, nullable: bool| -> Result<f64, NoiseFileError> {
-                    match entry.get(name) {
-                        Some(serde_json::Value::Null) | None if nullable => Ok(0.0),
+                let field = |name: &str, nullable: bool, datasheet: f64| {
+                    let v = match entry.get(name) {
+                        Some(serde_json::Value::Null) | None if nullable => return Ok(0.0),
                         Some(x) => x
                             .as_f64()
                             .filter(|x| x.is_finite() && *x >= 0.0)
                             .ok_or_else(|| {
                                 err(format!("`noise.{key}.{name}` is {x}, not a number >= 0"))
-                            }),
-                        None => Err(err(format!("missing `noise.{key}.{name}`"))),
+                            })?,
+                        None => return Err(err(format!("missing `noise.{key}.{name}`"))),
+                    };
+                    let max = datasheet * MAX_NOISE_OVER_DATASHEET;
+                    if v > max {
+                        return Err(err(format!(
+                            "`noise.{key}.{name}` is {v:e}, more than {MAX_NOISE_OVER_DATASHEET}× the datasheet's {datasheet:e} (not an IMU at rest, or not SI units)"
+                        )));
                     }
+                    Ok(v)
                 };
-                triad.noise_density[i] = field("white_noise", false)?;
-                triad.bias_instability[i] = field("bias_instability", true)?;
-                triad.random_walk[i] = field("random_walk", true)?;
+                triad.noise_density[i] = field("white_noise", false, datasheet.noise_density[i])?;
+                triad.bias_instability[i] =
+                    field("bias_instability", true, datasheet.bias_instability[i])?;
+                triad.random_walk[i] = field("random_walk", true, datasheet.random_walk[i])?;
             }
         }
         Ok(s)
@@ -399,6 +416,20 @@ mod tests {
         assert_eq!(
             s.gyro.turn_on_bias_sigma,
             TriadErrors::GYRO_DATASHEET.turn_on_bias_sigma
+        );
+
+        // Zero is an ideal axis; a thousand times the datasheet's is not an IMU at rest.
+        let with_gyro_x = |white_noise: f64| {
+            let mut n = noise.clone();
+            n["gyro_x"]["white_noise"] = white_noise.into();
+            std::fs::write(&p, serde_json::json!({ "noise": n }).to_string()).unwrap();
+            SensorErrors::from_profile(p.to_str().unwrap())
+        };
+        assert_eq!(with_gyro_x(0.0).unwrap().gyro.noise_density[0], 0.0);
+        let e = with_gyro_x(1.0).unwrap_err().to_string();
+        assert!(
+            e.contains("`noise.gyro_x.white_noise` is 1e0, more than 1000× the datasheet's"),
+            "{e}"
         );
 
         std::fs::write(&p, r#"{"noise": {"gyro_x": {"white_noise": "big"}}}"#).unwrap();
