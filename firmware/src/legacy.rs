@@ -193,6 +193,18 @@ struct RawRow {
     gyro_rad_s: [f64; 3],
 }
 
+impl RawRow {
+    /// Refuses an accelerometer (`accel_mps2`, after any gravity restored) or gyro value no
+    /// chip outputs, with the line that holds it.
+    fn check_ranges(&self, accel_mps2: &[f64; 3]) -> Result<(), (usize, String)> {
+        check_range("accel", accel_mps2, ACCEL_LIMIT_MPS2, "g", G_MPS2)
+            .map_err(|e| (self.accel_line, e))?;
+        let deg = 1f64.to_radians();
+        check_range("gyro", &self.gyro_rad_s, GYRO_LIMIT_RAD_S, "deg/s", deg)
+            .map_err(|e| (self.gyro_line, e))
+    }
+}
+
 /// Reads `input` (named `path` in errors) in `format`.
 ///
 /// # Errors
@@ -291,11 +303,8 @@ pub fn convert(
         if opts.restore_gravity {
             accel[2] += G_MPS2;
         }
-        check_range("accel", &accel, ACCEL_LIMIT_MPS2, "g", G_MPS2)
-            .map_err(|e| err(Some(row.accel_line), e))?;
-        let deg = 1f64.to_radians();
-        check_range("gyro", &row.gyro_rad_s, GYRO_LIMIT_RAD_S, "deg/s", deg)
-            .map_err(|e| err(Some(row.gyro_line), e))?;
+        row.check_ranges(&accel)
+            .map_err(|(line, e)| err(Some(line), e))?;
         samples.push(ImuSample::new(t_ns, row.gyro_rad_s, accel));
     }
     warnings.extend(gravity_warning(&samples, opts));
@@ -818,6 +827,22 @@ mod tests {
         assert!(
             e.to_string()
                 .starts_with("in.txt:2: Gyroscope Y: -32769 is not a raw count"),
+            "{e}"
+        );
+        // Accelerometer counts are int16 too.
+        let e = run(
+            "Acceleration: X = 40000 , Y = 2 , Z = 16384\nGyroscope: X = 1 , Y = 2 , Z = 0\n",
+            LegacyFormat::VendorDemo,
+            &Options {
+                rate_hz: Some(10.0),
+                ..Options::default()
+            },
+        )
+        .err()
+        .unwrap();
+        assert!(
+            e.to_string()
+                .starts_with("in.txt:1: Acceleration X: 40000 is not a raw count"),
             "{e}"
         );
         // Full-scale counts are fine.

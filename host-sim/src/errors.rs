@@ -418,6 +418,15 @@ mod tests {
             TriadErrors::GYRO_DATASHEET.turn_on_bias_sigma
         );
 
+        // A leading UTF-8 BOM (Windows editors write one) is skipped.
+        let text = std::fs::read_to_string(&p).unwrap();
+        std::fs::write(&p, format!("\u{feff}{text}")).unwrap();
+        assert_eq!(
+            SensorErrors::from_profile(p.to_str().unwrap()).unwrap(),
+            s,
+            "with a BOM"
+        );
+
         // Zero is an ideal axis; a thousand times the datasheet's is not an IMU at rest.
         let with_gyro_x = |white_noise: f64| {
             let mut n = noise.clone();
