@@ -375,7 +375,10 @@ pub fn build(name: &str, opts: &Options) -> Result<Scenario, ScenarioError> {
     };
     let mut gt = truth(path, distance, &traj);
     if path == "tilt" {
-        gt.tilt_deg = Some(90.0);
+        // `tilt_deg` is the final tilt (what a tilt recording is scored against), not the
+        // largest: tilt-steps goes up to 90° but ends level.
+        let up = traj.state(traj.duration_s()).q_nb * Vector3::z();
+        gt.tilt_deg = Some(up.xy().norm().atan2(up.z).to_degrees());
     }
     Ok(Scenario {
         name: name.to_owned(),
@@ -743,6 +746,14 @@ mod tests {
         assert!((mid.position_m.x - 1.8288).abs() < 1e-12);
         assert_eq!(slow.truth.returns_to_start, Some(true));
         assert!((slow.truth.distance_travelled_m.unwrap() - 2.0 * 1.8288).abs() < 1e-12);
+    }
+
+    /// The stated tilt is where the scenario ends (level), not the 90° it passes through.
+    #[test]
+    fn tilt_steps_state_their_final_tilt() {
+        let s = build("tilt-steps", &Options::default()).unwrap();
+        let tilt = s.truth.tilt_deg.unwrap();
+        assert!(tilt.abs() < 1e-6, "{tilt}");
     }
 
     #[test]
