@@ -62,13 +62,15 @@ pub enum Status {
 pub struct Estimate {
     /// Time of the sample, ns.
     pub t_ns: i64,
-    /// Position, m, ENU, from where navigation started.
+    /// Position, m, navigation frame (z up, x the horizontal direction of body x at the
+    /// start, y left of it: the heading is relative, there is no magnetometer), from where
+    /// navigation started.
     pub position_m: [f32; 3],
-    /// Velocity, m/s, ENU.
+    /// Velocity, m/s, navigation frame.
     pub velocity_mps: [f32; 3],
-    /// Estimated acceleration bias in ENU, m/s².
+    /// Estimated acceleration bias in the navigation frame, m/s².
     pub accel_bias_mps2: [f32; 3],
-    /// Orientation `q_nb` as `[w, x, y, z]`.
+    /// Orientation `q_nb` as `[w, x, y, z]`: rotates body vectors into the navigation frame.
     pub q_nb: [f32; 4],
     /// A zero-velocity update was applied.
     pub still: bool,
