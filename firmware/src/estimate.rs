@@ -117,28 +117,33 @@ impl std::ops::BitOrAssign for Flags {
 
 /// One state estimate.
 ///
-/// Frames: body = ICM-20948 axes as printed on the Sense HAT (B); navigation = ENU (x east,
-/// y north, z up); `q_nb` rotates body vectors into ENU. Angles are Z-Y-X (yaw, pitch, roll)
-/// Euler angles of `q_nb`.
+/// Frames: body = ICM-20948 axes as printed on the Sense HAT (B); navigation = z up, x the
+/// horizontal direction of body x at the first sample, y left of it (the heading is
+/// relative: dead reckoning uses no magnetometer). `q_nb` rotates body vectors into that
+/// frame, or, with [`Flags::MAG_IN_USE`], into ENU (x east, y north, z up); positions and
+/// velocities stay in the relative frame. Angles are Z-Y-X (yaw, pitch, roll) Euler angles
+/// of `q_nb`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Estimate {
     /// Frame counter, +1 per estimate, wrapping at 2³².
     pub seq: u32,
     /// Time of the newest IMU sample used, ns since the first sample.
     pub t_ns: u64,
-    /// Orientation, unit quaternion `[w, x, y, z]`, body → ENU.
+    /// Orientation, unit quaternion `[w, x, y, z]`, body → navigation (ENU with
+    /// [`Flags::MAG_IN_USE`]).
     pub q_nb: [f32; 4],
     /// Roll, degrees (rotation about body x).
     pub roll_deg: f32,
     /// Pitch, degrees (rotation about body y).
     pub pitch_deg: f32,
-    /// Yaw, degrees (rotation about ENU z, counter-clockwise from east).
+    /// Yaw, degrees (rotation about z, counter-clockwise from navigation x: from east with
+    /// [`Flags::MAG_IN_USE`]).
     pub yaw_deg: f32,
-    /// Angle between body z and ENU up, degrees (the lab's "angle from level").
+    /// Angle between body z and up, degrees (the lab's "angle from level").
     pub tilt_deg: f32,
-    /// Position, m, ENU, from the start.
+    /// Position, m, navigation frame (heading relative), from the start.
     pub position_m: [f32; 3],
-    /// Velocity, m/s, ENU.
+    /// Velocity, m/s, navigation frame (heading relative).
     pub velocity_mps: [f32; 3],
     /// Status bits.
     pub flags: Flags,
@@ -164,26 +169,13 @@ impl Estimate {
     }
 }
 
-/// Roll, pitch and yaw (degrees, Z-Y-X convention) of a body → ENU quaternion `[w, x, y, z]`.
-#[must_use]
-pub fn euler_deg(q: [f32; 4]) -> [f32; 3] {
-    let [w, x, y, z] = q.map(f64::from);
-    let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
-    let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
-    let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
-    [roll, pitch, yaw].map(|a| a.to_degrees() as f32)
-}
-
-/// Angle between body z and ENU up, degrees, of a body → ENU quaternion `[w, x, y, z]`.
+/// Angle between body z and up, degrees, of a unit quaternion `q_nb` `[w, x, y, z]`
+/// ([`fusion_core::tilt::tilt_of_attitude_rad`], as every estimate's `tilt_deg`).
 #[must_use]
 pub fn tilt_deg(q: [f32; 4]) -> f32 {
-    let [w, x, y, z] = q.map(f64::from);
-    // Body z in ENU: the third column of the rotation matrix of q_nb. atan2 keeps small
-    // angles accurate where acos of a number near 1 would not.
-    let zx = 2.0 * (x * z + w * y);
-    let zy = 2.0 * (y * z - w * x);
-    let zz = w * w - x * x - y * y + z * z;
-    zx.hypot(zy).atan2(zz).to_degrees() as f32
+    let [w, x, y, z] = q;
+    let q = nalgebra::UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(w, x, y, z));
+    fusion_core::tilt::tilt_of_attitude_rad(&q).to_degrees()
 }
 
 #[cfg(test)]
@@ -194,16 +186,6 @@ mod tests {
         let h = angle_deg.to_radians() / 2.0;
         let s = h.sin();
         [h.cos(), axis[0] * s, axis[1] * s, axis[2] * s].map(|v| v as f32)
-    }
-
-    #[test]
-    fn euler_of_single_axis_rotations() {
-        let [r, p, y] = euler_deg(q_axis_angle([1.0, 0.0, 0.0], 30.0));
-        assert!((r - 30.0).abs() < 1e-4 && p.abs() < 1e-4 && y.abs() < 1e-4);
-        let [r, p, y] = euler_deg(q_axis_angle([0.0, 1.0, 0.0], -20.0));
-        assert!(r.abs() < 1e-4 && (p + 20.0).abs() < 1e-4 && y.abs() < 1e-4);
-        let [r, p, y] = euler_deg(q_axis_angle([0.0, 0.0, 1.0], 135.0));
-        assert!(r.abs() < 1e-4 && p.abs() < 1e-4 && (y - 135.0).abs() < 1e-4);
     }
 
     #[test]
