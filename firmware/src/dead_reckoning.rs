@@ -6,7 +6,8 @@
 //! kept in `Vec`s here; the backward pass is `fusion_core`'s) — and returns one
 //! [`Point`] per row plus the [`Metrics`] a lab report asks for: how far from the start the
 //! estimate ends, how far it got, the path length, the error as a percentage of the
-//! distance travelled, and, when a truth file is given, errors against it.
+//! distance travelled, and, when a truth file is given, errors against it (all scored by
+//! [`crate::score`]).
 //!
 //! `reckon replay` uses it; tests use it on the simulator's traces and on the lab's
 //! recordings.
@@ -21,7 +22,7 @@
 //! let result = run(&trace, Some(&out.truth), &Options::default()).unwrap();
 //! assert_eq!(result.points.len(), trace.samples.len());
 //! // Back within a few centimetres of the start after 3.7 m of travel.
-//! assert!(result.metrics.back_at_start_error_m < 0.1, "{:?}", result.metrics);
+//! assert!(result.metrics.track.final_distance_m < 0.1, "{:?}", result.metrics);
 //! ```
 
 use std::fmt;
@@ -37,7 +38,9 @@ use fusion_core::kalman::KalmanError;
 use fusion_core::seed::{Seed, SeedDims, SeedSettings};
 use fusion_core::smoother::StepRecord;
 use host_sim::trace::{Trace, TruthSample, truth_path};
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::UnitQuaternion;
+
+use crate::score::{self, Heading, Track, TruthErrors};
 
 /// Which estimator to run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -153,8 +156,9 @@ pub fn scenario_dims(scenario: Option<&str>) -> Dims {
 pub struct Point {
     /// Time, ns (the row's).
     pub t_ns: i64,
-    /// Position, m, in the estimator's frame (ENU from the start for the default; the start
-    /// frame for seed presets).
+    /// Position, m, in the estimator's frame, from the start: z up, x the horizontal
+    /// direction of body x at the start (no magnetometer), y left of it; the seed presets'
+    /// frame is the board's own at the start.
     pub position_m: [f64; 3],
     /// Velocity, m/s, same frame.
     pub velocity_mps: [f64; 3],
@@ -164,46 +168,22 @@ pub struct Point {
     pub unaccelerated: bool,
 }
 
-/// Errors against a truth file (positions aligned on the start point and heading).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct TruthErrors {
-    /// RMS position error over all rows, m.
-    pub rms_m: f64,
-    /// Largest position error, m.
-    pub max_m: f64,
-    /// Position error at the last row, m.
-    pub final_m: f64,
-    /// Largest vertical error, m.
-    pub max_z_m: f64,
-    /// Largest displacement from the start in the truth, m.
-    pub true_peak_displacement_m: f64,
-    /// Error of the estimated peak displacement against the true one, as a fraction of the
-    /// true one (0.01 = 1 %).
-    pub peak_displacement_error: f64,
-}
-
 /// The score of one run.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Metrics {
-    /// Distance from the first to the last estimated position, m.
-    pub back_at_start_error_m: f64,
-    /// Largest distance of an estimated position from the first one, m.
-    pub peak_displacement_m: f64,
-    /// Distance the estimate travelled, m ([`crate::score::distance_travelled`]).
-    pub path_length_m: f64,
+    /// Where the estimate went: `final_distance_m` is the lab's back-at-start error,
+    /// `max_displacement_m` its peak displacement.
+    pub track: Track,
     /// Distance really travelled, m: the truth file's path length, else the sidecar's
     /// `ground_truth.distance_travelled_m`, else unknown.
     pub distance_travelled_m: Option<f64>,
-    /// `back_at_start_error_m` as a percentage of `distance_travelled_m`.
+    /// `track.final_distance_m` as a percentage of `distance_travelled_m`.
     pub error_pct_of_distance: Option<f64>,
-    /// Errors against the truth file, when one was given.
+    /// Errors against the truth file, when one was given (positions only: a [`Point`] has
+    /// no attitude).
     pub truth: Option<TruthErrors>,
-    /// Rows in the trace.
-    pub samples: usize,
     /// Rows dropped as exact duplicates.
     pub duplicates_dropped: u64,
-    /// Fraction of rows with a zero-velocity update.
-    pub zero_velocity_fraction: f64,
     /// Times the detector found the gyro's zero-rate output moved and learned it again
     /// (default estimator only).
     pub gyro_bias_relearned: u32,
@@ -222,6 +202,8 @@ pub struct Run {
     pub label: String,
     /// One point per row of the trace.
     pub points: Vec<Point>,
+    /// What the points' yaw is measured from (the truth is turned into their frame).
+    pub heading: Heading,
     /// The score.
     pub metrics: Metrics,
 }
@@ -332,20 +314,32 @@ pub fn run(
             )?,
         },
     };
-    let mut metrics = score(
-        trace,
-        truth,
-        &outcome.points,
-        outcome.start_yaw_rad,
-        outcome.duplicates,
-    );
-    metrics.gyro_bias_relearned = outcome.gyro_bias_relearned;
-    metrics.relevels = outcome.relevels;
-    metrics.body_accel_bias_mps2 = outcome.body_accel_bias_mps2;
-    let points = outcome.points;
+    // No magnetometer here: the heading is the estimator's own, from its start.
+    let heading = Heading::Relative {
+        start_yaw_rad: outcome.start_yaw_rad,
+    };
+    let track = score::track(&outcome.points);
+    let truth_errors = truth.and_then(|t| score::truth_errors(&outcome.points, t, heading));
+    let distance_travelled_m = truth_errors.map(|t| t.true_path_length_m).or_else(|| {
+        let g = trace.sidecar.as_ref()?.ground_truth.as_ref()?;
+        g.distance_travelled_m
+    });
+    let metrics = Metrics {
+        track,
+        distance_travelled_m,
+        error_pct_of_distance: distance_travelled_m
+            .filter(|d| *d > 0.0)
+            .map(|d| 100.0 * track.final_distance_m / d),
+        truth: truth_errors,
+        duplicates_dropped: outcome.duplicates,
+        gyro_bias_relearned: outcome.gyro_bias_relearned,
+        relevels: outcome.relevels,
+        body_accel_bias_mps2: outcome.body_accel_bias_mps2,
+    };
     Ok(Run {
         label: options.label(),
-        points,
+        points: outcome.points,
+        heading,
         metrics,
     })
 }
@@ -490,7 +484,7 @@ fn pass<A: Attitude>(
             .map_err(|e| sample_error(trace, row, e))?;
         if e.status == Status::Navigating && start_yaw.is_none() {
             let [w, x, y, z] = e.q_nb.map(f64::from);
-            start_yaw = Some(yaw_of(&UnitQuaternion::from_quaternion(
+            start_yaw = Some(score::yaw_rad(&UnitQuaternion::from_quaternion(
                 nalgebra::Quaternion::new(w, x, y, z),
             )));
         }
@@ -534,121 +528,6 @@ fn pass<A: Attitude>(
     })
 }
 
-fn yaw_of(q: &UnitQuaternion<f64>) -> f64 {
-    // Heading of body x projected on the horizontal, from +x (east) towards +y (north).
-    let x = q * Vector3::x();
-    x.y.atan2(x.x)
-}
-
-fn norm(v: [f64; 3]) -> f64 {
-    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn path_length(points: impl Iterator<Item = [f64; 3]>) -> f64 {
-    let mut total = 0.0;
-    let mut prev: Option<[f64; 3]> = None;
-    for p in points {
-        if let Some(q) = prev {
-            total += norm(sub(p, q));
-        }
-        prev = Some(p);
-    }
-    total
-}
-
-fn score(
-    trace: &Trace,
-    truth: Option<&[TruthSample]>,
-    points: &[Point],
-    start_yaw_rad: f64,
-    duplicates: u64,
-) -> Metrics {
-    let start = points.first().map_or([0.0; 3], |p| p.position_m);
-    let end = points.last().map_or([0.0; 3], |p| p.position_m);
-    let peak = points
-        .iter()
-        .map(|p| norm(sub(p.position_m, start)))
-        .fold(0.0, f64::max);
-    let truth_errors = truth.map(|t| truth_errors(t, points, start_yaw_rad));
-    let travelled = truth
-        .map(|t| path_length(t.iter().map(|s| s.position_m)))
-        .or_else(|| {
-            trace
-                .sidecar
-                .as_ref()
-                .and_then(|s| s.ground_truth.as_ref())
-                .and_then(|g| g.distance_travelled_m)
-        });
-    let back = norm(sub(end, start));
-    let zv = points.iter().filter(|p| p.zero_velocity).count();
-    Metrics {
-        back_at_start_error_m: back,
-        peak_displacement_m: peak,
-        path_length_m: crate::score::distance_travelled(
-            points
-                .iter()
-                .map(|p| (p.t_ns, p.velocity_mps, p.zero_velocity)),
-        ),
-        distance_travelled_m: travelled,
-        error_pct_of_distance: travelled.filter(|d| *d > 0.0).map(|d| 100.0 * back / d),
-        truth: truth_errors,
-        samples: points.len(),
-        duplicates_dropped: duplicates,
-        zero_velocity_fraction: if points.is_empty() {
-            0.0
-        } else {
-            zv as f64 / points.len() as f64
-        },
-        ..Metrics::default()
-    }
-}
-
-/// Errors of `points` against `truth`, both taken from their first row, the estimate turned
-/// about z so that its start heading is the truth's (a heading the IMU alone cannot know).
-fn truth_errors(truth: &[TruthSample], points: &[Point], start_yaw_rad: f64) -> TruthErrors {
-    let Some(t0) = truth.first() else {
-        return TruthErrors::default();
-    };
-    let q0 = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-        t0.q_nb[0], t0.q_nb[1], t0.q_nb[2], t0.q_nb[3],
-    ));
-    let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_of(&q0) - start_yaw_rad);
-    let e0 = points.first().map_or([0.0; 3], |p| p.position_m);
-    let mut sum2 = 0.0;
-    let mut max = 0.0_f64;
-    let mut max_z = 0.0_f64;
-    let mut last = 0.0;
-    let mut true_peak = 0.0_f64;
-    let mut est_peak = 0.0_f64;
-    for (t, p) in truth.iter().zip(points) {
-        let tp = Vector3::from(sub(t.position_m, t0.position_m));
-        let ep = turn * Vector3::from(sub(p.position_m, e0));
-        let err = ep - tp;
-        sum2 += err.norm_squared();
-        max = max.max(err.norm());
-        max_z = max_z.max(err.z.abs());
-        last = err.norm();
-        true_peak = true_peak.max(tp.norm());
-        est_peak = est_peak.max(ep.norm());
-    }
-    TruthErrors {
-        rms_m: (sum2 / truth.len().max(1) as f64).sqrt(),
-        max_m: max,
-        final_m: last,
-        max_z_m: max_z,
-        true_peak_displacement_m: true_peak,
-        peak_displacement_error: if true_peak > 0.0 {
-            (est_peak - true_peak) / true_peak
-        } else {
-            0.0
-        },
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -681,7 +560,7 @@ mod tests {
         ] {
             let run = run(&trace, None, &options).unwrap();
             assert!(
-                run.metrics.back_at_start_error_m < 1e-3,
+                run.metrics.track.final_distance_m < 1e-3,
                 "{}: {:?}",
                 run.label,
                 run.metrics

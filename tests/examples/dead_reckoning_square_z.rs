@@ -40,7 +40,7 @@ fn max_z_m(
             ..Trace::default()
         };
         let m = run(&trace, Some(&out.truth), &options)?.metrics;
-        sum += m.truth.map_or(f64::NAN, |t| t.max_z_m);
+        sum += m.truth.map_or(f64::NAN, |t| t.max_z_error_m);
     }
     Ok(sum / SEEDS as f64)
 }

@@ -23,9 +23,9 @@ fn score(trip: &Trip, options: &Options) -> Result<[f64; 4]> {
     let m = trip.score(options)?;
     let stated = trip.lab.stated_m;
     Ok([
-        100.0 * m.back_at_start_error_m / trip.plan.travelled_m,
-        100.0 * (m.peak_displacement_m - stated).abs() / stated,
-        100.0 * m.truth.unwrap_or_default().max_m,
+        100.0 * m.track.final_distance_m / trip.plan.travelled_m,
+        100.0 * (m.track.max_displacement_m - stated).abs() / stated,
+        100.0 * m.truth.unwrap_or_default().max_error_m,
         trip.geometry_error(&m),
     ])
 }

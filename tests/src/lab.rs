@@ -102,7 +102,7 @@ pub fn default_with(lab: &Lab, smooth: bool, tune: impl Fn(&mut DeadReckoningSet
 /// A sample the estimator refuses.
 pub fn score(lab: &Lab, options: &Options) -> Result<(f64, f64)> {
     let m = run(&lab.trace, None, options)?.metrics;
-    Ok((m.back_at_start_error_m, m.peak_displacement_m))
+    Ok((m.track.final_distance_m, m.track.max_displacement_m))
 }
 
 /// The geometry error of `(back-at-start, peak)` against the stated distance, m.

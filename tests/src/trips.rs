@@ -291,7 +291,7 @@ impl Trip {
     #[must_use]
     pub fn geometry_error(&self, m: &Metrics) -> f64 {
         geometry_error(
-            (m.back_at_start_error_m, m.peak_displacement_m),
+            (m.track.final_distance_m, m.track.max_displacement_m),
             self.lab.stated_m,
         )
     }

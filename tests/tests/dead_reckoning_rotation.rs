@@ -31,7 +31,7 @@ fn errors(name: &str, settings: DeadReckoningSettings) -> Vec<(f64, f64)> {
             };
             let m = run(&trace, Some(&out.truth), &options).unwrap().metrics;
             let t = m.truth.unwrap();
-            (t.final_m, t.max_m)
+            (t.final_error_m, t.max_error_m)
         })
         .collect()
 }

@@ -40,11 +40,11 @@ fn evaluate(name: &str, opts: &ScenarioOptions, options: &Options) -> Mean {
         };
         let m = run(&trace, Some(&out.truth), options).unwrap().metrics;
         let t = m.truth.unwrap();
-        sum.back_m += m.back_at_start_error_m;
+        sum.back_m += m.track.final_distance_m;
         sum.peak_error += t.peak_displacement_error.abs();
-        sum.max_z_m += t.max_z_m;
-        sum.rms_m += t.rms_m;
-        sum.max_m += t.max_m;
+        sum.max_z_m += t.max_z_error_m;
+        sum.rms_m += t.rms_error_m;
+        sum.max_m += t.max_error_m;
     }
     let n = SEEDS as f64;
     Mean {

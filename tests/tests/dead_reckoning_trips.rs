@@ -23,11 +23,11 @@ fn targets(recording: Recording, worst_forward_below_m: f64) {
         let s = trip.score(&seed(SeedQ::Code)).unwrap();
         let d = trip.score(&trip.default_options(false)).unwrap();
         wins += usize::from(trip.geometry_error(&d) < trip.geometry_error(&s));
-        back_pct.push(100.0 * d.back_at_start_error_m / trip.plan.travelled_m);
+        back_pct.push(100.0 * d.track.final_distance_m / trip.plan.travelled_m);
         if trip.plan.strokes {
             let r = trip.score(&trip.default_options(true)).unwrap();
-            worst_fwd.push(d.truth.unwrap().max_m);
-            worst_rts.push(r.truth.unwrap().max_m);
+            worst_fwd.push(d.truth.unwrap().max_error_m);
+            worst_rts.push(r.truth.unwrap().max_error_m);
         }
     }
     let median_pct = median(back_pct);

@@ -84,21 +84,21 @@ fn runtime_record_then_replay_reproduces_the_truth() {
     let t = s.truth.as_ref().unwrap();
     eprintln!(
         "default: final error {:.3} m, peak {:.3} m, rms {:.3} m",
-        t.final_error_m, s.max_displacement_m, t.rms_error_m
+        t.final_error_m, s.track.max_displacement_m, t.rms_error_m
     );
     // The dead-reckoning issue: there-and-back (slow) back-at-start error within 12 cm,
     // peak displacement within 3 % of 6 ft.
     assert!(t.final_error_m <= 0.12, "{t:?}");
     assert!(
-        (s.max_displacement_m - 1.8288).abs() <= 0.03 * 1.8288,
+        (s.track.max_displacement_m - 1.8288).abs() <= 0.03 * 1.8288,
         "{s:?}"
     );
-    assert_eq!(s.samples, trace.samples.len());
+    assert_eq!(s.track.samples, trace.samples.len());
     assert!(s.final_tilt_deg.abs() < 3.0);
 
     let seed =
         replay::replay(&trace, Some(truth), &replay::options(1, Model::Seed, false)).unwrap();
-    assert_eq!(seed.score.samples, trace.samples.len());
+    assert_eq!(seed.score.track.samples, trace.samples.len());
 
     // The files and the one JSON object.
     let out = dir.path().join("replay");
@@ -432,7 +432,7 @@ fn runtime_replay_counts_a_gyro_offset_that_moved() {
     let options = replay::options(3, Model::Default, false);
     let counts = |t: &Trace| {
         let m = replay::replay(t, None, &options).unwrap().metrics;
-        (m.gyro_bias_relearned, m.relevels, m.back_at_start_error_m)
+        (m.gyro_bias_relearned, m.relevels, m.track.final_distance_m)
     };
     let (relearned, relevels, clean_m) = counts(&clean);
     assert_eq!((relearned, relevels), (0, 0));
@@ -464,4 +464,60 @@ fn runtime_replay_refuses_a_truth_row_at_another_time() {
         "{msg}"
     );
     assert!(!dir.path().join("trip-replay").exists());
+}
+
+/// Replay has no magnetometer: its x is where body x pointed at the start. The same 1 m trip
+/// along body x, started facing east, north or 200° round, is scored the same against the
+/// ENU truth (before, facing north was scored 1.4 m and 91° off).
+#[test]
+fn runtime_replay_scores_a_trip_the_same_whichever_way_it_starts() {
+    use host_sim::quick::{SimSpec, simulate};
+    use host_sim::scenario::{Scenario, parse_segments};
+    let errors = |yaw_deg: f64| {
+        let (c, s) = (yaw_deg.to_radians().cos(), yaw_deg.to_radians().sin());
+        let text =
+            format!("start 0 0 0 attitude 0 0 {yaw_deg}\nhold 3\nmove {c} {s} 0 in 4\nhold 3\n");
+        let sc = Scenario {
+            name: "turned".into(),
+            trajectory: parse_segments(&text).unwrap().build(),
+            truth: host_sim::trace::GroundTruth::default(),
+        };
+        let out = simulate(&SimSpec::new(sc, 1));
+        let trace = Trace {
+            samples: out.imu,
+            ..Trace::default()
+        };
+        let options = replay::options(3, Model::Default, false);
+        let r = replay::replay(&trace, Some(out.truth), &options).unwrap();
+        let t = r.score.truth.unwrap();
+        let m = r.metrics.truth.unwrap();
+        assert_eq!(m.rms_error_m, t.rms_error_m, "one computation");
+        (
+            t.final_error_m,
+            t.rms_error_m,
+            t.final_attitude_error_deg.unwrap(),
+            t.true_final_position_m,
+        )
+    };
+    let east = errors(0.0);
+    println!("facing east: {east:?}");
+    assert!(east.0 < 0.05 && east.2 < 2.0, "{east:?}");
+    for yaw_deg in [90.0, 200.0] {
+        let e = errors(yaw_deg);
+        println!("facing {yaw_deg}°: {e:?}");
+        assert!(
+            (e.0 - east.0).abs() < 2e-3,
+            "{yaw_deg}°: {e:?} against {east:?}"
+        );
+        assert!(
+            (e.1 - east.1).abs() < 2e-3,
+            "{yaw_deg}°: {e:?} against {east:?}"
+        );
+        assert!(
+            (e.2 - east.2).abs() < 0.05,
+            "{yaw_deg}°: {e:?} against {east:?}"
+        );
+        // The truth is given in the estimate's frame: 1 m along x.
+        assert!((e.3[0] - 1.0).abs() < 1e-9 && e.3[1].abs() < 1e-9, "{e:?}");
+    }
 }

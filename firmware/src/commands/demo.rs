@@ -305,15 +305,15 @@ fn dead_reckoning(
             &replay::options(dims, model, smooth),
         )?;
         let m = &r.metrics;
-        let mut line = format!("back at start {}", metres(m.back_at_start_error_m));
+        let mut line = format!("back at start {}", metres(m.track.final_distance_m));
         if let Some(t) = &m.truth {
             let _ = write!(
                 line,
                 ", peak {:.3} m of {:.3} m ({:+.1} %), RMS {}",
-                m.peak_displacement_m,
+                m.track.max_displacement_m,
                 t.true_peak_displacement_m,
                 100.0 * t.peak_displacement_error,
-                metres(t.rms_m)
+                metres(t.rms_error_m)
             );
         }
         let scenario = if i == 0 { run.label } else { "" };
@@ -354,7 +354,7 @@ fn stationary(dir: &Path, seed: u64, duration_s: f64, out: &mut dyn Write) -> an
         out,
         "{label:<22} {:<36} max {drift:.2}° after 10 s; position {} from the start",
         "tilt, AHRS",
-        metres(r.metrics.back_at_start_error_m)
+        metres(r.metrics.track.final_distance_m)
     )?;
 
     let input = allan::Input::from_samples(&trace.path, &trace.samples, None)?;

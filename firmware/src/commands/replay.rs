@@ -18,7 +18,7 @@ use crate::estimate::Estimate;
 use crate::pipeline::Reading;
 use crate::pipeline::fusion::{Fusion, FusionSettings};
 use crate::plots::{self, AXIS_COLORS, Chart, Series, TRUTH_COLOR};
-use crate::score::{self, Score};
+use crate::score::{self, Heading, Score, TruthFrame};
 use crate::stream::{EstimateWriter, Format};
 
 /// A learned body-frame accelerometer bias this large (m/s²) is reported in the text output
@@ -169,6 +169,8 @@ pub struct Replay {
     /// The dead-reckoning runner's own metrics (error as a percentage of the distance
     /// travelled, duplicates dropped).
     pub metrics: dead_reckoning::Metrics,
+    /// What the positions' yaw is measured from ([`dead_reckoning::Run::heading`]).
+    pub heading: Heading,
     /// What in the recording limits the result.
     pub notes: Vec<Note>,
 }
@@ -222,7 +224,13 @@ pub fn replay(
         estimates.push(e);
     }
     let stated = trace.sidecar.as_ref().and_then(|s| s.ground_truth.clone());
-    let score = score::score(&estimates, truth.as_deref(), stated.as_ref());
+    let score = score::score(
+        run.metrics.track,
+        run.metrics.truth,
+        &estimates,
+        truth.as_deref(),
+        stated.as_ref(),
+    );
     Ok(Replay {
         notes: notes(trace, &run, options),
         label: run.label,
@@ -231,6 +239,7 @@ pub fn replay(
         truth,
         stated,
         metrics: run.metrics,
+        heading: run.heading,
     })
 }
 
@@ -272,7 +281,7 @@ pub fn write_outputs(r: &Replay, dir: &Path, plots_too: bool) -> anyhow::Result<
     if !plots_too {
         return Ok(written);
     }
-    let truth = r.truth.as_ref().map(|t| Truth::new(t));
+    let truth = r.truth.as_ref().map(|t| Truth::new(t, r.heading));
     for (name, chart) in [
         ("position.png", position_chart(r, truth.as_ref())),
         ("trajectory.png", trajectory_chart(r, truth.as_ref())),
@@ -302,25 +311,25 @@ fn draws_error_plot(r: &Replay) -> bool {
             .is_some_and(|t| t.true_path_length_m >= MIN_TRAVELLED_FOR_PLOT_M)
 }
 
-/// Ground truth relative to its first row (where the estimates start).
+/// Ground truth in the estimates' frame ([`TruthFrame`]), as the score compares them.
 struct Truth<'a> {
     rows: &'a [TruthSample],
-    origin: [f64; 3],
+    frame: TruthFrame,
     t0_ns: i64,
 }
 
 impl<'a> Truth<'a> {
-    fn new(rows: &'a [TruthSample]) -> Self {
+    fn new(rows: &'a [TruthSample], heading: Heading) -> Self {
         let first = rows.first().copied().unwrap_or_default();
         Self {
             rows,
-            origin: first.position_m,
+            frame: TruthFrame::new(&first, heading),
             t0_ns: first.t_ns,
         }
     }
 
     fn position(&self, s: &TruthSample) -> [f64; 3] {
-        std::array::from_fn(|i| s.position_m[i] - self.origin[i])
+        self.frame.position_m(s)
     }
 }
 
@@ -401,21 +410,13 @@ fn trajectory_chart(r: &Replay, truth: Option<&Truth<'_>>) -> Chart<'static> {
 }
 
 fn error_chart(r: &Replay, t: &Truth<'_>) -> Chart<'static> {
-    let mut travelled = 0.0;
-    let mut prev: Option<[f64; 3]> = None;
-    let mut points = Vec::new();
-    for (e, s) in score::matched(&r.estimates, t.rows) {
-        let p = t.position(s);
-        if let Some(q) = prev {
-            travelled += (0..3).map(|i| (p[i] - q[i]).powi(2)).sum::<f64>().sqrt();
-        }
-        prev = Some(p);
-        let err = (0..3)
-            .map(|i| (f64::from(e.position_m[i]) - p[i]).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        points.push((travelled, err));
-    }
+    let positions = r.estimates.iter().map(|e| e.position_m.map(f64::from));
+    let points = score::row_errors(positions, t.rows, t.frame)
+        .map(|e| {
+            let [x, y, z] = e.error_m;
+            (e.true_travelled_m, x.hypot(y).hypot(z))
+        })
+        .collect();
     Chart {
         title: format!("position error against distance travelled ({})", r.label),
         x_label: "distance travelled [m]",
@@ -571,11 +572,11 @@ pub fn summary(r: &Replay, trace: &Path) -> Vec<String> {
          final roll {:.2}°, pitch {:.2}°, yaw {:.2}°, tilt {:.2}° from level",
         trace.display(),
         r.label,
-        s.samples,
-        s.duration_s,
-        s.final_distance_m,
-        s.max_displacement_m,
-        s.path_length_m,
+        s.track.samples,
+        s.track.duration_s,
+        s.track.final_distance_m,
+        s.track.max_displacement_m,
+        s.track.path_length_m,
         s.final_roll_deg,
         s.final_pitch_deg,
         s.final_yaw_deg,
@@ -593,22 +594,22 @@ pub fn summary(r: &Replay, trace: &Path) -> Vec<String> {
         if g.returns_to_start == Some(true) {
             stated(format!(
                 "returns to its start; the estimate ends {:.3} m from it",
-                s.final_distance_m
+                s.track.final_distance_m
             ));
         }
         if let (Some(peak), Some(d)) = (score::stated_peak_m(g), g.distance_m) {
             let path = g.path.as_deref().unwrap_or("distance");
             stated(format!(
                 "farthest {peak:.3} m ({path} of {d:.3} m); estimated peak {:.3} m ({:+.3} m)",
-                s.max_displacement_m,
-                s.max_displacement_m - peak
+                s.track.max_displacement_m,
+                s.track.max_displacement_m - peak
             ));
         }
         if let Some(d) = g.distance_travelled_m {
             stated(format!(
                 "path {d:.3} m; estimated {:.3} m ({:+.3} m)",
-                s.path_length_m,
-                s.path_length_m - d
+                s.track.path_length_m,
+                s.track.path_length_m - d
             ));
         }
         if let Some(tilt) = g.tilt_deg {

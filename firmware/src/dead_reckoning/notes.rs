@@ -120,6 +120,7 @@ pub fn notes(trace: &Trace, run: &Run, options: &Options) -> Vec<Note> {
         _ => 0.0,
     };
     let distinct = m
+        .track
         .samples
         .saturating_sub(usize::try_from(m.duplicates_dropped).unwrap_or(0));
     if span_s > 0.0 && distinct > 1 {
@@ -183,7 +184,7 @@ pub fn notes(trace: &Trace, run: &Run, options: &Options) -> Vec<Note> {
     if m.duplicates_dropped > 0 {
         notes.push(Note::Duplicates {
             dropped: m.duplicates_dropped,
-            rows: m.samples,
+            rows: m.track.samples,
         });
     }
     notes
