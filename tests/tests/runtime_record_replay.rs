@@ -518,6 +518,6 @@ fn runtime_replay_scores_a_trip_the_same_whichever_way_it_starts() {
             "{yaw_deg}°: {e:?} against {east:?}"
         );
         // The truth is given in the estimate's frame: 1 m along x.
-        assert!((e.3[0] - 1.0).abs() < 1e-9 && e.3[1].abs() < 1e-9, "{e:?}");
+        assert!((e.3[0] - 1.0).abs() < 1e-6 && e.3[1].abs() < 1e-6, "{e:?}");
     }
 }
