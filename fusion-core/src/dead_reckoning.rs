@@ -126,6 +126,7 @@ mod settings;
 
 pub use attitude::{Attitude, LevelledGyro, Planar};
 pub use body_bias::{BodyBias, BodyBiasNoise};
+pub(crate) use estimate::elapsed_ns;
 pub use estimate::{Estimate, EstimatorError, Status, Step};
 pub use settings::{CALIBRATED_BODY_BIAS_SIGMA_MPS2, DeadReckoningSettings, Dims};
 
@@ -261,6 +262,9 @@ pub fn transition(dt_s: f32) -> Matrix3<f32> {
 impl DeadReckoning<Ahrs> {
     /// An estimator with the project's AHRS ([`crate::ahrs`], default settings) as its
     /// orientation source.
+    ///
+    /// # Panics
+    /// As [`DeadReckoning::with_window`].
     #[must_use]
     pub fn new(settings: DeadReckoningSettings) -> Self {
         Self::with_attitude(settings, Ahrs::new(AhrsSettings::default()))
@@ -270,6 +274,9 @@ impl DeadReckoning<Ahrs> {
 impl<A: Attitude> DeadReckoning<A> {
     /// An estimator over the orientation source `attitude` (detector window of up to 256
     /// samples).
+    ///
+    /// # Panics
+    /// As [`DeadReckoning::with_window`].
     #[must_use]
     pub fn with_attitude(settings: DeadReckoningSettings, attitude: A) -> Self {
         Self::with_window(settings, attitude)
@@ -278,10 +285,12 @@ impl<A: Attitude> DeadReckoning<A> {
 
 impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     /// An estimator over the orientation source `attitude`, with a detector window of up to
-    /// `W` samples (name `W` with the type: `DeadReckoning::<Ahrs, 64>::with_window`).
+    /// `W` samples (name `W` with the type: `DeadReckoning::<Ahrs, 64>::with_window`;
+    /// `W < 2` does not compile, as [`Zupt::new`]).
     ///
     /// # Panics
-    /// If `W < 2` (as [`Zupt::new`]).
+    /// If `settings.body_bias_sigma_mps2` is not finite or too large to square: check
+    /// settings read from a file with [`DeadReckoningSettings::check`] first.
     #[must_use]
     pub fn with_window(settings: DeadReckoningSettings, attitude: A) -> Self {
         let kf = KalmanFilter::new(Vector3::zeros(), Matrix3::zeros()).expect("finite constants");
@@ -309,7 +318,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             relearned_seen: 0,
             last_rest: None,
             gaps: 0,
-            body_bias: BodyBias::new(settings.body_bias_sigma_mps2).expect("finite settings"),
+            body_bias: BodyBias::new(settings.body_bias_sigma_mps2)
+                .expect("body_bias_sigma_mps2 is not finite (DeadReckoningSettings::check)"),
             turned_rad: Vector3::zeros(),
             levelled_bias_var: [0.0; 3],
         }
@@ -384,7 +394,9 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     /// [`EstimatorError::NonFinite`] for a NaN or infinite value and
     /// [`EstimatorError::TimeBackwards`] for a timestamp before the previous sample's (the
     /// estimator is unchanged after either); [`EstimatorError::Filter`] if a filter step would
-    /// not be finite (the filters are unchanged).
+    /// not be finite (the filters are unchanged); [`EstimatorError::Setting`] from the sample
+    /// navigation would start at, and every one after, if the settings fail
+    /// [`DeadReckoningSettings::check`].
     pub fn update(
         &mut self,
         t_ns: i64,
@@ -446,13 +458,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         if !gyro_rad_s.iter().chain(&accel_mps2).all(|v| v.is_finite()) {
             return Err(EstimatorError::NonFinite);
         }
+        let since_last_ns = self.last.map(|l| elapsed_ns(l.t_ns, t_ns)).transpose()?;
         if let Some(last) = self.last {
-            if t_ns < last.t_ns {
-                return Err(EstimatorError::TimeBackwards {
-                    previous_ns: last.t_ns,
-                    t_ns,
-                });
-            }
             let repeat = last.gyro == gyro_rad_s && last.accel == accel_mps2;
             self.repeats = if repeat { self.repeats + 1 } else { 0 };
             if repeat && self.repeats <= self.settings.max_duplicates {
@@ -462,9 +469,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
                 return Ok(self.estimate);
             }
         }
-        if let Some(last) = self.last
-            && self.navigating
-            && (t_ns - last.t_ns) as f32 * 1e-9 > self.settings.max_gap_s
+        if self.navigating
+            && since_last_ns.is_some_and(|ns| ns as f32 * 1e-9 > self.settings.max_gap_s)
         {
             self.restart_after_gap(t_ns);
         }
@@ -473,11 +479,12 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         let result = if self.navigating {
             self.navigate(t_ns, gyro_rad_s, accel_mps2, zupt, moving, step)
         } else {
-            let waited_s = (t_ns - first) as f32 * 1e-9;
+            let waited_s = elapsed_ns(first, t_ns).unwrap_or(0) as f32 * 1e-9;
             if self.zupt.learned() || waited_s >= self.settings.startup_timeout_s {
-                self.start(gyro_rad_s, accel_mps2);
+                self.start(gyro_rad_s, accel_mps2)
+            } else {
+                Ok(())
             }
-            Ok(())
         };
         // The filters are untouched when they refuse a step (they only do so for results
         // that would not be finite); the detector and the attitude have seen the sample.
@@ -509,7 +516,22 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         self.last_rest = None;
     }
 
-    fn start(&mut self, gyro_rad_s: [f32; 3], accel_mps2: [f32; 3]) {
+    /// Starts navigating; refuses (unchanged) with settings the filters cannot start from.
+    fn start(&mut self, gyro_rad_s: [f32; 3], accel_mps2: [f32; 3]) -> Result<(), EstimatorError> {
+        self.settings.check()?;
+        let p0 = Matrix3::from_diagonal(&Vector3::new(
+            0.0,
+            self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps,
+            self.settings.initial_bias_variance(),
+        ));
+        // From where the estimate stands: the origin at first, the position reached before a
+        // gap after one (start-up leaves it untouched).
+        let start_m = self.estimate.position_m;
+        let mut axes = self.axes;
+        for (i, kf) in axes.iter_mut().enumerate() {
+            let x0 = Vector3::new(start_m[i], 0.0, 0.0);
+            *kf = KalmanFilter::new(x0, p0)?;
+        }
         let bias = self.zupt.gyro_bias_rad_s();
         self.w_prev = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
         let level_on = if self.zupt.learned() {
@@ -526,18 +548,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             // After a gap: level the tilt, keep the heading (the best guess, as the position).
             self.attitude.relevel(self.corrected(level_on));
         }
-        let p0 = Matrix3::from_diagonal(&Vector3::new(
-            0.0,
-            self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps,
-            self.settings.initial_bias_variance(),
-        ));
-        // From where the estimate stands: the origin at first, the position reached before a
-        // gap after one (start-up leaves it untouched).
-        let start_m = self.estimate.position_m;
-        for (i, kf) in self.axes.iter_mut().enumerate() {
-            let x0 = Vector3::new(start_m[i], 0.0, 0.0);
-            *kf = KalmanFilter::new(x0, p0).expect("finite settings");
-        }
+        self.axes = axes;
         // Levelled just now, whether or not the board was still.
         self.mark_levelled();
         self.a_nav_prev = self.nav_accel(accel_mps2);
@@ -545,6 +556,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         let q = self.attitude.q_nb();
         self.estimate.q_nb = [q.w, q.i, q.j, q.k];
         self.estimate.status = Status::Navigating;
+        Ok(())
     }
 
     /// The specific force less the body-frame bias learned so far, m/s².
@@ -660,7 +672,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
                 high: r,
             };
         }
-        (t_ns - d.since_ns) as f32 * 1e-9 >= self.settings.relevel_after_s
+        elapsed_ns(d.since_ns, t_ns).unwrap_or(0) as f32 * 1e-9 >= self.settings.relevel_after_s
     }
 
     /// The detector has said still for a while and the orientation disagrees, steadily: the
@@ -775,7 +787,9 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         moving: bool,
         step: Option<&mut Option<Step>>,
     ) -> Result<(), EstimatorError> {
-        let dt_s = self.last.map_or(0.0, |l| (t_ns - l.t_ns) as f32 * 1e-9);
+        let dt_s = self
+            .last
+            .map_or(0.0, |l| elapsed_ns(l.t_ns, t_ns).unwrap_or(0) as f32 * 1e-9);
         let bias = self.zupt.gyro_bias_rad_s();
         let w = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
         let f_c = self.corrected(accel_mps2);
@@ -804,10 +818,10 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             // Still since the last zero-velocity update if the stretch reaches back to it
             // (within the detector's window): the position has not changed since.
             let span_ns =
-                ((self.zupt.relearn_span_s() + 2.0 * self.settings.zupt.window_s) * 1e9) as i64;
+                ((self.zupt.relearn_span_s() + 2.0 * self.settings.zupt.window_s) * 1e9) as u64;
             Some(
                 self.last_rest
-                    .filter(|(since_ns, _)| t_ns - since_ns <= span_ns)
+                    .filter(|&(since_ns, _)| elapsed_ns(since_ns, t_ns).unwrap_or(0) <= span_ns)
                     .map(|(_, p)| p),
             )
         };
@@ -1145,6 +1159,129 @@ mod tests {
             dr.update(5, [0.0; 3], [0.0, 0.0, 9.7]),
             Err(EstimatorError::TimeBackwards { .. })
         ));
+    }
+
+    #[test]
+    fn time_backwards_reads_in_seconds() {
+        extern crate std;
+        use std::string::ToString as _;
+        let e = EstimatorError::TimeBackwards {
+            previous_ns: 1_505_000_000,
+            t_ns: 0,
+        };
+        assert_eq!(
+            e.to_string(),
+            "time goes backwards: 0.000000 s after 1.505000 s"
+        );
+    }
+
+    #[test]
+    fn settings_check_names_a_prior_that_is_not_finite() {
+        let bad = |f: fn(&mut DeadReckoningSettings)| {
+            let mut s = DeadReckoningSettings::default();
+            f(&mut s);
+            s.check()
+        };
+        assert_eq!(DeadReckoningSettings::default().check(), Ok(()));
+        assert_eq!(
+            bad(|s| s.zupt_sigma_mps = f32::NAN),
+            Err(EstimatorError::Setting("zupt_sigma_mps"))
+        );
+        assert_eq!(
+            bad(|s| s.body_bias_sigma_mps2 = f32::INFINITY),
+            Err(EstimatorError::Setting("body_bias_sigma_mps2"))
+        );
+        // Finite, but its square (the variance) is not.
+        assert_eq!(
+            bad(|s| s.level_sigma_mps2 = 1e20),
+            Err(EstimatorError::Setting("level_sigma_mps2"))
+        );
+        assert_eq!(
+            bad(|s| s.noise.accel.bias_instability = [f32::NAN; 3]),
+            Err(EstimatorError::Setting("noise.accel.bias_instability"))
+        );
+    }
+
+    #[test]
+    fn a_bad_setting_is_an_error_when_navigation_would_start() {
+        let mut dr = DeadReckoning::new(DeadReckoningSettings {
+            zupt_sigma_mps: f32::NAN,
+            ..DeadReckoningSettings::default()
+        });
+        // Still samples: waiting until the detector has learned its references, then refused.
+        let bad = Err(EstimatorError::Setting("zupt_sigma_mps"));
+        let mut refused_from = None;
+        for k in 0..400_i64 {
+            let r = dr.update(k * 10_000_000, [0.0; 3], [0.0, 0.0, 9.8 + 1e-5 * k as f32]);
+            match refused_from {
+                None if r.is_ok() => assert_eq!(r.map(|e| e.status), Ok(Status::Startup)),
+                None => {
+                    assert_eq!(r, bad, "{k}");
+                    refused_from = Some(k);
+                }
+                Some(_) => assert_eq!(r, bad, "{k}"),
+            }
+        }
+        assert!(refused_from.is_some_and(|k| k > 10), "{refused_from:?}");
+        assert_eq!(dr.estimate().status, Status::Startup);
+        assert_eq!(dr.estimate().position_m, [0.0; 3]);
+    }
+
+    #[test]
+    #[should_panic(expected = "body_bias_sigma_mps2 is not finite")]
+    fn a_bad_body_bias_sigma_panics_at_construction() {
+        let _ = DeadReckoning::new(DeadReckoningSettings {
+            body_bias_sigma_mps2: f32::NAN,
+            ..DeadReckoningSettings::default()
+        });
+    }
+
+    #[test]
+    fn extreme_timestamps_do_not_overflow() {
+        use crate::gyro_integration::StartBias;
+        use crate::seed::{Seed, SeedDims, SeedSettings};
+        use crate::zupt::ZuptSettings;
+
+        assert_eq!(elapsed_ns(i64::MIN, i64::MAX), Ok(u64::MAX));
+        // 2⁶³ ns (292 years) is a gap: navigation starts again, from where it was.
+        let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
+        let status = [(i64::MIN, 9.8), (0, 9.81), (i64::MAX, 9.79)]
+            .map(|(t, z)| dr.update(t, [0.0; 3], [0.0, 0.0, z]).map(|e| e.status));
+        assert_eq!(
+            status,
+            [
+                Ok(Status::Startup),
+                Ok(Status::Navigating),
+                Ok(Status::Startup)
+            ]
+        );
+        assert_eq!(dr.gaps(), 1);
+        assert_eq!(dr.estimate().position_m, [0.0; 3]);
+        assert_eq!(
+            dr.update(i64::MIN, [0.0; 3], [0.0, 0.0, 9.7]),
+            Err(EstimatorError::TimeBackwards {
+                previous_ns: i64::MAX,
+                t_ns: i64::MIN
+            })
+        );
+        // The seed preset integrates straight through: a 292-year step is finite in f64.
+        let mut seed = Seed::new(SeedSettings::<f64>::new(SeedDims::Three));
+        for t in [i64::MIN, 0, i64::MAX] {
+            assert!(seed.update(t, [0.0; 3], [0.0, 0.0, 9.8]).is_ok(), "{t}");
+        }
+        assert!(matches!(
+            seed.update(0, [0.0; 3], [0.0, 0.0, 9.8]),
+            Err(EstimatorError::TimeBackwards { .. })
+        ));
+        // The detector and the start bias have no errors: they must simply not overflow.
+        let mut zupt: Zupt = Zupt::new(ZuptSettings::default());
+        let mut bias = StartBias::new(1.0);
+        for t in [i64::MIN, 0, i64::MAX] {
+            zupt.update(t, [0.0; 3], [0.0, 0.0, 9.8]);
+            bias.update(t, &Vector3::new(0.0, 0.0, 0.01));
+        }
+        assert!(bias.done());
+        assert_eq!(bias.bias_rad_s(), Vector3::new(0.0, 0.0, 0.01));
     }
 
     #[test]

@@ -30,6 +30,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::convention::{Euler, wrap_pi};
+use crate::dead_reckoning::elapsed_ns;
 
 /// The lab's integrator: each body rate added to one Euler angle, each angle wrapped to
 /// `[−180°, 180°)` (rad here).
@@ -160,9 +161,11 @@ impl StartBias {
     }
 
     /// Feeds the rate (rad/s) measured at `t_ns` and returns the bias to subtract from it.
+    /// A time before the first sample's counts as the first's.
     pub fn update(&mut self, t_ns: i64, gyro_rad_s: &Vector3<f32>) -> Vector3<f32> {
         let start = *self.start_ns.get_or_insert(t_ns);
-        if !self.done && ((t_ns - start) as f32) * 1e-9 < self.window_s {
+        let elapsed_s = elapsed_ns(start, t_ns).unwrap_or(0) as f32 * 1e-9;
+        if !self.done && elapsed_s < self.window_s {
             self.sum += gyro_rad_s;
             self.n += 1;
         } else {

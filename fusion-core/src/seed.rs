@@ -51,7 +51,7 @@
 
 use nalgebra::{RealField, SMatrix, SVector, UnitQuaternion, Vector3};
 
-use crate::dead_reckoning::EstimatorError;
+use crate::dead_reckoning::{EstimatorError, elapsed_ns};
 use crate::kalman::KalmanFilter;
 
 /// Which of the lab's process-noise values to use.
@@ -369,11 +369,7 @@ impl<T: RealField + Copy> Seed<T> {
         {
             return Err(EstimatorError::NonFinite);
         }
-        if let Some(previous_ns) = self.last_ns
-            && t_ns < previous_ns
-        {
-            return Err(EstimatorError::TimeBackwards { previous_ns, t_ns });
-        }
+        let since_last_ns = self.last_ns.map(|l| elapsed_ns(l, t_ns)).transpose()?;
         let accel = Vector3::from(accel_mps2);
         let gyro = Vector3::from(gyro_rad_s);
         let t0 = *self.t0_ns.get_or_insert(t_ns);
@@ -381,7 +377,7 @@ impl<T: RealField + Copy> Seed<T> {
             .to_subset()
             .unwrap_or(0.0);
         if !self.calibrated {
-            if ((t_ns - t0) as f64) < window_ns {
+            if (elapsed_ns(t0, t_ns).unwrap_or(0) as f64) < window_ns {
                 self.sum_accel += accel;
                 self.sum_gyro += gyro;
                 self.count += 1;
@@ -395,9 +391,9 @@ impl<T: RealField + Copy> Seed<T> {
             }
             self.calibrated = true;
         }
-        let dt = match (self.settings.fixed_dt_s, self.last_ns) {
+        let dt = match (self.settings.fixed_dt_s, since_last_ns) {
             (Some(dt), _) => dt,
-            (None, Some(last)) => c::<T>((t_ns - last) as f64 / 1e9),
+            (None, Some(ns)) => c::<T>(ns as f64 / 1e9),
             (None, None) => T::zero(),
         };
         let mut next = *self;

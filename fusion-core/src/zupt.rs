@@ -60,6 +60,8 @@
 
 use nalgebra::Vector3;
 
+use crate::dead_reckoning::elapsed_ns;
+
 /// The gravity reference and the gyro bias average over at most this much still time, s.
 const BIAS_MEMORY_S: f32 = 10.0;
 
@@ -194,7 +196,7 @@ impl<const W: usize> Zupt<W> {
     /// A detector that has seen nothing yet.
     #[must_use]
     pub fn new(settings: ZuptSettings) -> Self {
-        assert!(W >= 2, "the window needs room for two samples");
+        const { assert!(W >= 2, "the window needs room for two samples") };
         Self {
             settings,
             ring: [Entry::default(); W],
@@ -314,12 +316,12 @@ impl<const W: usize> Zupt<W> {
     }
 
     /// Feeds one sample: time (ns), body angular rate (rad/s), body specific force (m/s²).
-    /// Samples must come in time order; the caller drops duplicates and non-finite values.
+    /// Samples must come in time order (one before the previous counts as no time passing);
+    /// the caller drops duplicates and non-finite values.
     pub fn update(&mut self, t_ns: i64, gyro_rad_s: [f32; 3], accel_mps2: [f32; 3]) -> ZuptState {
-        let dt_s = self.last_ns.map_or(0.0, |l| (t_ns - l) as f32 * 1e-9);
-        let gap_ns = self
-            .last_ns
-            .map_or(0, |l| u32::try_from((t_ns - l).max(0)).unwrap_or(u32::MAX));
+        let elapsed = self.last_ns.map_or(0, |l| elapsed_ns(l, t_ns).unwrap_or(0));
+        let dt_s = elapsed as f32 * 1e-9;
+        let gap_ns = u32::try_from(elapsed).unwrap_or(u32::MAX);
         self.last_ns = Some(t_ns);
         let e = Entry {
             gap_ns,
@@ -376,8 +378,10 @@ impl<const W: usize> Zupt<W> {
         if !steady {
             self.steady_since_ns = None;
         } else if !self.learned {
-            let since = *self.steady_since_ns.get_or_insert(t_ns - self.window_ns());
-            if (t_ns - since) as f32 * 1e-9 >= s.learn_after_s {
+            let since = *self
+                .steady_since_ns
+                .get_or_insert(t_ns.saturating_sub(self.window_ns()));
+            if elapsed_ns(since, t_ns).unwrap_or(0) as f32 * 1e-9 >= s.learn_after_s {
                 self.gravity_mps2 = mean_a.norm();
                 self.gyro_bias = mean_w;
                 self.learned_s = s.window_s;

@@ -22,6 +22,11 @@ pub enum EstimatorError {
     },
     /// The Kalman filter refused a step.
     Filter(KalmanError),
+    /// A standard deviation in the settings that the filters start from is not finite, or
+    /// its square overflows `f32` ([`DeadReckoningSettings::check`]): the field's name.
+    ///
+    /// [`DeadReckoningSettings::check`]: super::DeadReckoningSettings::check
+    Setting(&'static str),
 }
 
 impl From<KalmanError> for EstimatorError {
@@ -34,15 +39,36 @@ impl core::fmt::Display for EstimatorError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             Self::NonFinite => f.write_str("sample has a NaN or infinite value"),
-            Self::TimeBackwards { previous_ns, t_ns } => {
-                write!(f, "time goes backwards: {t_ns} ns after {previous_ns} ns")
-            }
+            Self::TimeBackwards { previous_ns, t_ns } => write!(
+                f,
+                "time goes backwards: {:.6} s after {:.6} s",
+                *t_ns as f64 * 1e-9,
+                *previous_ns as f64 * 1e-9
+            ),
             Self::Filter(e) => write!(f, "{e}"),
+            Self::Setting(name) => write!(
+                f,
+                "setting `{name}` is not finite (or too large to square): the filters cannot \
+                 start from it"
+            ),
         }
     }
 }
 
 impl core::error::Error for EstimatorError {}
+
+/// Time from `previous_ns` to `t_ns`, ns. Unlike `t_ns - previous_ns` it cannot overflow: two
+/// `i64` stamps can be up to 2⁶⁴ − 1 ns apart.
+///
+/// # Errors
+/// [`EstimatorError::TimeBackwards`] if `t_ns` is before `previous_ns`.
+pub(crate) fn elapsed_ns(previous_ns: i64, t_ns: i64) -> Result<u64, EstimatorError> {
+    if t_ns < previous_ns {
+        Err(EstimatorError::TimeBackwards { previous_ns, t_ns })
+    } else {
+        Ok(t_ns.abs_diff(previous_ns))
+    }
+}
 
 /// What the estimator did with a sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -1,5 +1,6 @@
 //! The default estimator's settings, each with its default and why.
 
+use super::EstimatorError;
 use crate::noise::ImuNoise;
 use crate::zupt::ZuptSettings;
 
@@ -176,6 +177,31 @@ impl DeadReckoningSettings {
         let tilt = crate::noise::G_MPS2 * max3(self.noise.gyro.noise_density);
         let h = libm::sqrtf(k_a * k_a + tilt * tilt);
         [h, h, k_a]
+    }
+
+    /// Checks the standard deviations the filters start from: `zupt_sigma_mps`,
+    /// `body_bias_sigma_mps2`, `level_sigma_mps2` and the accelerometer's
+    /// `noise.accel.bias_instability` must be finite, and so must their squares. Settings
+    /// read from a file can hold anything; [`DeadReckoning::new`](super::DeadReckoning::new)
+    /// panics on a bad `body_bias_sigma_mps2`, and with any other the estimator refuses every
+    /// sample once it would start navigating.
+    ///
+    /// # Errors
+    /// [`EstimatorError::Setting`] naming the first bad field.
+    pub fn check(&self) -> Result<(), EstimatorError> {
+        let sigmas = [
+            ("zupt_sigma_mps", self.zupt_sigma_mps),
+            ("body_bias_sigma_mps2", self.body_bias_sigma_mps2),
+            ("level_sigma_mps2", self.level_sigma_mps2),
+            (
+                "noise.accel.bias_instability",
+                max3(self.noise.accel.bias_instability),
+            ),
+        ];
+        match sigmas.iter().find(|(_, s)| !(s * s).is_finite()) {
+            Some(&(name, _)) => Err(EstimatorError::Setting(name)),
+            None => Ok(()),
+        }
     }
 
     /// Initial bias variance, (m/s²)².
