@@ -206,6 +206,8 @@ pub enum TraceErrorKind {
         /// The largest magnitude allowed, in the column's unit.
         limit: f64,
     },
+    /// A timestamp is negative: timestamps count ns from the recording's start or the epoch.
+    NegativeTime(i64),
     /// A timestamp is earlier than the row before it.
     TimeBackwards {
         /// Previous timestamp, ns.
@@ -243,6 +245,12 @@ impl fmt::Display for TraceErrorKind {
                 f,
                 "column `{column}`: {value:e} is beyond ±{limit:.1}, twice the largest full scale \
                  of the ICM-20948 (±16 g, ±2000 °/s, ±4912 µT): not a sensor reading"
+            ),
+            Self::NegativeTime(t_ns) => write!(
+                f,
+                "column `{}`: {t_ns} is negative; timestamps count ns from the recording's \
+                 start or the epoch",
+                BASE_COLUMNS[0]
             ),
             Self::TimeBackwards { previous_ns, t_ns } => write!(
                 f,
@@ -429,6 +437,9 @@ impl<R: Read> TraceReader<R> {
                 value: t_text.to_owned(),
             })
         })?;
+        if t_ns < 0 {
+            return Err(err(TraceErrorKind::NegativeTime(t_ns)));
+        }
         let mut values = [0.0_f64; 11];
         for (i, text) in record.iter().enumerate().skip(1) {
             let column = column_name(self.columns, i);
@@ -774,12 +785,15 @@ pub fn read_truth(path: impl AsRef<Path>) -> Result<Vec<TruthSample>, TraceError
                 found: record.len(),
             }));
         }
-        let t_ns = record[0].parse().map_err(|_| {
+        let t_ns: i64 = record[0].parse().map_err(|_| {
             err(TraceErrorKind::NotANumber {
                 column: TRUTH_COLUMNS[0],
                 value: record[0].into(),
             })
         })?;
+        if t_ns < 0 {
+            return Err(err(TraceErrorKind::NegativeTime(t_ns)));
+        }
         let mut v = [0.0_f64; 16];
         for (i, slot) in v.iter_mut().enumerate() {
             let text = &record[i + 1];
@@ -1123,27 +1137,38 @@ impl Trace {
     /// Median interval between consecutive rows, s (0 for fewer than two rows).
     #[must_use]
     pub fn median_period_s(&self) -> f64 {
-        let mut dt: Vec<i64> = self
-            .samples
-            .windows(2)
-            .map(|w| w[1].t_ns - w[0].t_ns)
-            .collect();
-        if dt.is_empty() {
-            return 0.0;
-        }
-        let mid = dt.len() / 2;
-        let (_, m, _) = dt.select_nth_unstable(mid);
-        *m as f64 * 1e-9
+        median_period_s(&self.samples)
     }
 
     /// Duration from the first to the last row, s.
     #[must_use]
     pub fn duration_s(&self) -> f64 {
         match (self.samples.first(), self.samples.last()) {
-            (Some(a), Some(b)) => (b.t_ns - a.t_ns) as f64 * 1e-9,
+            (Some(a), Some(b)) => b.t_ns.saturating_sub(a.t_ns) as f64 * 1e-9,
             _ => 0.0,
         }
     }
+}
+
+/// Median interval between consecutive samples, s (0 for fewer than two): what
+/// [`Trace::median_period_s`] gives, for samples not in a [`Trace`].
+#[must_use]
+pub fn median_period_s(samples: &[ImuSample]) -> f64 {
+    let mut dt: Vec<i64> = samples
+        .windows(2)
+        .map(|w| w[1].t_ns.saturating_sub(w[0].t_ns))
+        .collect();
+    median_ns(&mut dt).map_or(0.0, |m| m as f64 * 1e-9)
+}
+
+/// The median of `values_ns` (of an even count, the upper of the two middle ones), which it
+/// reorders; `None` when empty.
+pub fn median_ns(values_ns: &mut [i64]) -> Option<i64> {
+    if values_ns.is_empty() {
+        return None;
+    }
+    let mid = values_ns.len() / 2;
+    Some(*values_ns.select_nth_unstable(mid).1)
 }
 
 #[cfg(test)]
@@ -1395,6 +1420,48 @@ mod tests {
         std::fs::write(&p, "\u{feff}{\"rate_hz\": 100}").unwrap();
         assert_eq!(Sidecar::read(&p).unwrap().rate_hz, Some(100.0));
         assert_eq!(read_text(&p).unwrap(), "{\"rate_hz\": 100}");
+    }
+
+    #[test]
+    fn negative_times_are_refused_and_a_huge_span_is_not_an_overflow() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.csv");
+        let row = |t: i64| format!("{t},0,0,0,0,0,9.8\n");
+        std::fs::write(
+            &path,
+            format!("{HEADER}\n{}{}", row(i64::MIN), row(i64::MAX)),
+        )
+        .unwrap();
+        let e = Trace::load(&path).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "{}:2: column `#timestamp [ns]`: -9223372036854775808 is negative; timestamps \
+                 count ns from the recording's start or the epoch",
+                path.display()
+            )
+        );
+        std::fs::write(&path, format!("{HEADER}\n{}{}", row(0), row(-1))).unwrap();
+        assert_eq!(Trace::load(&path).unwrap_err().line, Some(3));
+        // The largest span there can be: 292 years.
+        std::fs::write(&path, format!("{HEADER}\n{}{}", row(0), row(i64::MAX))).unwrap();
+        let t = Trace::load(&path).unwrap();
+        assert_eq!(t.duration_s(), 9_223_372_036.854_776);
+        assert_eq!(t.median_period_s(), 9_223_372_036.854_776);
+        // The upper of the two middle values, as the estimators' tables expect.
+        assert_eq!(median_ns(&mut [40, 10, 30, 20]), Some(30));
+        assert_eq!(median_ns(&mut []), None);
+        assert_eq!(median_period_s(&t.samples[..1]), 0.0);
+
+        let truth = dir.path().join("x.truth.csv");
+        let header = TRUTH_COLUMNS.join(",") + "\n";
+        std::fs::write(&truth, header + "-5,0,0,0,0,0,0,1,0,0,0,0,0,0,0,0,9.8\n").unwrap();
+        let e = read_truth(&truth).unwrap_err();
+        assert_eq!(e.line, Some(2));
+        assert!(
+            e.to_string().contains("`#timestamp [ns]`: -5 is negative"),
+            "{e}"
+        );
     }
 
     #[test]
