@@ -448,7 +448,7 @@ impl TimeStats {
                 self.longest = (dt, self.count);
             }
             if let Some(r) = self.reference_ns {
-                self.gaps += usize::from(dt > 2 * r);
+                self.gaps += usize::from(dt > r.saturating_mul(2));
             } else {
                 self.early.push(dt);
                 if self.early.len() == 101 {
@@ -462,10 +462,14 @@ impl TimeStats {
 
     /// Settles the typical interval when the trace had fewer than 101 intervals.
     fn finish(&mut self) {
-        if self.reference_ns.is_none() && !self.early.is_empty() {
-            self.early.sort_unstable();
-            let r = self.early[self.early.len() / 2];
-            self.gaps += self.early.iter().filter(|&&d| d > 2 * r).count();
+        if self.reference_ns.is_none()
+            && let Some(r) = host_sim::trace::median_ns(&mut self.early)
+        {
+            self.gaps += self
+                .early
+                .iter()
+                .filter(|&&d| d > r.saturating_mul(2))
+                .count();
             self.reference_ns = Some(r);
         }
     }
@@ -475,7 +479,7 @@ impl TimeStats {
     fn long_gap(&self) -> Option<(i64, usize, i64)> {
         let r = self.reference_ns.filter(|&r| r > 0)?;
         let (dt, row) = self.longest;
-        (dt > MAX_GAP_INTERVALS * r).then_some((dt, row, r))
+        (dt > r.saturating_mul(MAX_GAP_INTERVALS)).then_some((dt, row, r))
     }
 
     /// What the user should know about the timing.
@@ -610,6 +614,34 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("missing.txt"), "{e}");
+    }
+
+    #[test]
+    fn intervals_near_the_i64_limit_do_not_overflow() {
+        // A usual interval of 1.4e18 ns: ten of them are beyond i64 (the limit wrapped to a
+        // negative number, and the longer interval became a "gap").
+        let samples: Vec<ImuSample> = [0, 1, 1_400_000_000_000_000_001, 2_900_000_000_000_000_001]
+            .map(|t| ImuSample::new(t, [0.0; 3], [0.0, 0.0, 9.8]))
+            .into();
+        let input = Input::from_samples(Path::new("live"), &samples, None).unwrap();
+        assert!(
+            (input.rate_hz * 2.9e9 - 3.0).abs() < 1e-9,
+            "{}",
+            input.rate_hz
+        );
+        assert!(input.warnings.is_empty(), "{:?}", input.warnings);
+        // Twice an interval of i64::MAX - 1 ns, in a trace too short to analyse.
+        let dir = tempfile::tempdir().unwrap();
+        let text = format!(
+            "{HEADER}\n0,0,0,0,0,0,9.8\n1,0,0,0,0,0,9.8\n{},0,0,0,0,0,9.8\n",
+            i64::MAX
+        );
+        let p = write(dir.path(), "t.csv", &text);
+        let e = Input::read(&p, None, false).unwrap_err().to_string();
+        assert!(
+            e.ends_with("3 samples; the Allan deviation needs at least 4"),
+            "{e}"
+        );
     }
 
     #[test]

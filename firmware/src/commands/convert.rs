@@ -149,13 +149,7 @@ fn sidecar(
         .samples
         .last()
         .map_or(0.0, host_sim::trace::ImuSample::t_s);
-    let mut dt: Vec<i64> = c
-        .samples
-        .windows(2)
-        .map(|w| w[1].t_ns - w[0].t_ns)
-        .collect();
-    dt.sort_unstable();
-    let median_period_s = dt.get(dt.len() / 2).map_or(0.0, |&d| d as f64 * 1e-9);
+    let median_period_s = host_sim::trace::median_period_s(&c.samples);
     let duplicates = c
         .samples
         .windows(2)

@@ -115,10 +115,7 @@ impl fmt::Display for Note {
 pub fn notes(trace: &Trace, run: &Run, options: &Options) -> Vec<Note> {
     let mut notes = Vec::new();
     let m = &run.metrics;
-    let span_s = match (trace.samples.first(), trace.samples.last()) {
-        (Some(a), Some(b)) => (b.t_ns - a.t_ns) as f64 * 1e-9,
-        _ => 0.0,
-    };
+    let span_s = trace.duration_s();
     let distinct = m
         .samples
         .saturating_sub(usize::try_from(m.duplicates_dropped).unwrap_or(0));
