@@ -581,6 +581,24 @@ mod tests {
         );
     }
 
+    /// `run` pairs truth rows with trace rows by position: a host-stamped trip, whose rows'
+    /// times are jittered against the truth's, is still scored (replay checks the times).
+    #[test]
+    fn run_pairs_truth_rows_by_position() {
+        let trace = still_trace(10);
+        let mut truth: Vec<TruthSample> = trace
+            .samples
+            .iter()
+            .map(|s| TruthSample {
+                t_ns: s.t_ns,
+                ..TruthSample::default()
+            })
+            .collect();
+        truth[4].t_ns += 7;
+        let r = run(&trace, Some(&truth), &Options::default()).unwrap();
+        assert!(r.metrics.truth.is_some());
+    }
+
     /// A truth row off its trace row's time is named, not left out of the score.
     #[test]
     fn truth_at_another_time_is_an_error() {

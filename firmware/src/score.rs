@@ -619,4 +619,21 @@ mod tests {
         let err = stated(&p, &g).displacement_error_m.unwrap();
         assert!((err - 0.1).abs() < 1e-9, "{err}");
     }
+
+    /// The farthest a stated shape takes the board from its start: a square's diagonal, a
+    /// figure-eight's half length, a there-and-back's distance.
+    #[test]
+    fn stated_peak_per_shape() {
+        let g = |path: &str| GroundTruth {
+            path: Some(path.into()),
+            distance_m: Some(2.0),
+            ..GroundTruth::default()
+        };
+        assert_eq!(stated_peak_m(&g("figure_eight")), Some(1.0));
+        assert_eq!(stated_peak_m(&g("there_and_back")), Some(2.0));
+        assert_eq!(
+            stated_peak_m(&g("square")),
+            Some(2.0 * std::f64::consts::SQRT_2)
+        );
+    }
 }

@@ -755,4 +755,29 @@ mod tests {
         let lines = summary(&r, Path::new("still.csv"));
         assert!(!lines.iter().any(|l| l.contains("stated")), "{lines:#?}");
     }
+
+    /// Truth that goes nowhere (a board turning on the spot) gets no error-against-distance
+    /// chart, and one left by an earlier replay is removed.
+    #[test]
+    fn no_error_chart_when_the_truth_goes_nowhere() {
+        let trace = still(host_sim::trace::Sidecar::default());
+        let truth: Vec<TruthSample> = trace
+            .samples
+            .iter()
+            .map(|s| TruthSample {
+                t_ns: s.t_ns,
+                q_nb: [1.0, 0.0, 0.0, 0.0],
+                ..TruthSample::default()
+            })
+            .collect();
+        let r = replay(&trace, Some(truth), &options(3, Model::Default, false)).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("error_vs_distance.png"), b"old").unwrap();
+        let written = write_outputs(&r, dir.path(), true).unwrap();
+        assert!(dir.path().join("position.png").exists(), "{written:?}");
+        assert!(
+            !dir.path().join("error_vs_distance.png").exists(),
+            "{written:?}"
+        );
+    }
 }
