@@ -33,15 +33,3 @@ pub use input::{Input, Sensor, Series};
 pub use json::{AllanJson, NoiseJson, SeriesJson};
 pub use live::LiveNoise;
 pub use report::{Axis, Options, Report, analyze};
-
-/// Reads and analyses a recorded trace (what `reckon record --allan` runs at the end).
-///
-/// # Errors
-/// As [`Input::read`].
-pub fn analyze_file(
-    path: &std::path::Path,
-    rate_hz: Option<f64>,
-    options: &Options,
-) -> anyhow::Result<Report> {
-    Ok(analyze(Input::read(path, rate_hz, false)?, options))
-}
