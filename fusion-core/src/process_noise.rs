@@ -8,8 +8,9 @@
 //!
 //! Conventions: a white noise of density `N` has power spectral density `N²` and variance
 //! `N²·dt` once integrated over `dt`; a random walk of density `K` (units/s/√Hz) grows by
-//! variance `K²·dt`. Every function is exact for a constant `dt` (Van Loan's integral,
-//! checked against `scipy.linalg.expm` in `fusion-core/tests/kalman_filterpy.rs`).
+//! variance `K²·dt`. Every function takes the step `dt_s` first, then the noise (so a swap
+//! reads wrong at the call), and is exact for a constant `dt` (Van Loan's integral, checked
+//! against `scipy.linalg.expm` in `fusion-core/tests/kalman_filterpy.rs`).
 //!
 //! ```
 //! use fusion_core::process_noise::position_velocity_bias;
@@ -24,13 +25,6 @@ use nalgebra::{Matrix2, Matrix3, RealField};
 
 fn c<T: RealField + Copy>(v: f64) -> T {
     nalgebra::convert(v)
-}
-
-/// Standard deviation of one sample of white noise with density `density` (units/√Hz)
-/// sampled every `dt_s` seconds with a Nyquist-wide bandwidth: `density / √dt`.
-#[must_use]
-pub fn white_noise_sample_std<T: RealField + Copy>(density: T, dt_s: T) -> T {
-    density / dt_s.sqrt()
 }
 
 /// Variance added in `dt_s` by a random walk of density `density` (units/s/√Hz): `K²·dt`.
@@ -130,7 +124,6 @@ mod tests {
         let large = white_noise_acceleration(0.01, n)[(1, 1)];
         assert!((small - large).abs() < 1e-18);
         assert!((random_walk(0.01_f64, 3.0) - 0.09).abs() < 1e-15);
-        assert!((white_noise_sample_std(2.0e-3_f64, 0.01) - 0.02).abs() < 1e-15);
     }
 
     #[test]
