@@ -40,7 +40,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Deserializer, Serialize};
 use serde_json::{Map, Value};
 
-/// Standard gravity, m/s², as the traces use it.
+/// Standard gravity, m/s², as the traces use it (its own copy: the simulator depends on
+/// neither imu-driver nor fusion-core, so it checks the driver rather than sharing its facts).
 pub const G_MPS2: f64 = 9.80665;
 
 /// The seven columns every trace has, in order.

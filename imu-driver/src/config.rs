@@ -2,7 +2,8 @@
 
 use crate::types::ConfigError;
 
-/// Standard gravity, m/s², used to turn g into m/s².
+/// Standard gravity, m/s², used to turn g into m/s² (its own copy: the driver depends on
+/// neither fusion-core nor host-sim).
 pub const STANDARD_GRAVITY_MPS2: f32 = 9.80665;
 /// The internal sample clock the dividers divide, Hz (DS-000189 Table 16 and 18).
 pub const BASE_ODR_HZ: f32 = 1125.0;

@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use anyhow::bail;
 use fusion_core::calibration::{AccelCalibration, Pose, SixPosition, StillAverager};
 use fusion_core::stillness::{StillnessDetector, StillnessSettings};
-use host_sim::trace::{ImuSample, TraceReader};
+use host_sim::trace::{G_MPS2, ImuSample, TraceReader};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -55,9 +55,6 @@ pub const MAX_BIAS_G: f64 = 0.1;
 /// fraction: the Earth's surface gravity is within 0.3 % of it everywhere, so beyond 10 % the
 /// file is damaged or not of this planet (a sign error, a unit in g).
 pub const MAX_GRAVITY_ERROR: f64 = 0.1;
-
-/// Standard gravity, m/s²: `--gravity`'s default.
-pub const STANDARD_GRAVITY_MPS2: f64 = 9.806_65;
 
 /// Length of the stillness detector's window, s.
 const WINDOW_S: f64 = 0.25;
@@ -174,10 +171,10 @@ impl StoredAccelCalibration {
         }
         if let Some(g) = self.gravity_mps2
             && !(g.is_finite()
-                && (g - STANDARD_GRAVITY_MPS2).abs() <= MAX_GRAVITY_ERROR * STANDARD_GRAVITY_MPS2)
+                && (g - G_MPS2).abs() <= MAX_GRAVITY_ERROR * G_MPS2)
         {
             return Err(format!(
-                "gravity_mps2 {g} is not the Earth's (within {:.0} % of {STANDARD_GRAVITY_MPS2})",
+                "gravity_mps2 {g} is not the Earth's (within {:.0} % of {G_MPS2})",
                 100.0 * MAX_GRAVITY_ERROR
             ));
         }
@@ -191,7 +188,7 @@ impl StoredAccelCalibration {
 
 /// Refuses a correction no ICM-20948 needs.
 fn check_plausible(bias_mps2: &[f64; 3], scale: &[f64; 3]) -> Result<(), String> {
-    let max_bias = MAX_BIAS_G * STANDARD_GRAVITY_MPS2;
+    let max_bias = MAX_BIAS_G * G_MPS2;
     for (i, axis) in ["x", "y", "z"].iter().enumerate() {
         let (b, s) = (bias_mps2[i], scale[i]);
         if !(b.is_finite() && s.is_finite()) {
@@ -825,7 +822,7 @@ pub fn write(file: &AccelCalibrationFile, out: &Path) -> anyhow::Result<()> {
 /// As [`calibrate_accel`] or [`live::run`]; the output exists (without `--force`) or cannot be
 /// written.
 pub fn run(args: &AccelArgs, config: &Config) -> anyhow::Result<()> {
-    let gravity_mps2 = args.gravity.unwrap_or(STANDARD_GRAVITY_MPS2);
+    let gravity_mps2 = args.gravity.unwrap_or(G_MPS2);
     let Some(trace) = args.trace.as_deref().filter(|_| !args.live) else {
         return live::run(args, config, gravity_mps2);
     };
