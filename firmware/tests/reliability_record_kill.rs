@@ -1,6 +1,8 @@
 //! `reckon record` killed with SIGINT, SIGTERM or SIGKILL (the built binary, a real-time
-//! simulated recording): the CSV reads up to its last complete row, at most the last flush
-//! interval is lost, and the sidecar is always whole JSON (it is replaced by a rename).
+//! simulated recording): the CSV reads up to its last complete row, at most what came after
+//! the last flush is lost, and the sidecar is always whole JSON (it is replaced by a rename).
+//! The signals are placed by watching the sidecar's flushes, and the checks are on the data,
+//! not on how long anything took.
 
 use std::io::Cursor;
 use std::process::{Command, Stdio};
@@ -16,13 +18,25 @@ struct Left {
     rows: usize,
     /// Time of the last complete row, s.
     last_t_s: f64,
-    /// Wall time from the first row being on disk to the kill, s.
-    recorded_s: f64,
+    /// The last flush seen before the signal: its sample count and sensor time, s.
+    flushed: (u64, f64),
     sidecar: Sidecar,
     exit: std::process::ExitStatus,
 }
 
-fn record_and_kill(signal: Signal, after: Duration) -> Left {
+/// The sidecar's counts (`sample_count`, `duration_s`), once a flush has written them.
+fn flushed(s: &Sidecar) -> Option<(u64, f64)> {
+    Some((
+        s.extra.get("sample_count")?.as_u64()?,
+        s.extra.get("duration_s")?.as_f64()?,
+    ))
+}
+
+/// Starts a real-time recording, waits until its sidecar has shown `flushes` flushes (each
+/// a new count: the CSV held those rows on disk before the sidecar said so), waits `then`
+/// (only to vary where in the flush interval the signal lands; nothing is timed) and sends
+/// `signal`.
+fn record_and_kill(signal: Signal, flushes: usize, then: Duration) -> Left {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("killed");
     let csv = dir.path().join("killed.csv");
@@ -36,27 +50,28 @@ fn record_and_kill(signal: Signal, after: Duration) -> Left {
             "--out",
         ])
         .arg(&out)
-        .args(["--duration", "60s"])
+        .args(["--duration", "120s"])
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    // The recording has begun once its first flush reached the disk.
-    let wait_start = Instant::now();
-    let started = loop {
-        let rows = std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count());
-        if rows > 1 {
-            break Instant::now();
+    // Only against a hang: a flush a second is due, so this is minutes of slack.
+    let give_up = Instant::now() + Duration::from_secs(100);
+    let mut seen: Vec<(u64, f64)> = Vec::new();
+    while seen.len() < flushes {
+        if let Some(f) = Sidecar::read(sidecar_path(&csv))
+            .ok()
+            .as_ref()
+            .and_then(flushed)
+            && seen.last().is_none_or(|last| f.0 > last.0)
+        {
+            seen.push(f);
         }
-        assert!(
-            wait_start.elapsed() < Duration::from_secs(20),
-            "no rows on disk"
-        );
+        assert!(Instant::now() < give_up, "{signal}: only {seen:?} flushed");
         std::thread::sleep(Duration::from_millis(10));
-    };
-    std::thread::sleep(after);
-    let recorded_s = started.elapsed().as_secs_f64();
+    }
+    std::thread::sleep(then);
     kill(Pid::from_raw(child.id() as i32), signal).unwrap();
     let exit = child.wait().unwrap();
     let text = std::fs::read(&csv).unwrap();
@@ -97,7 +112,7 @@ fn record_and_kill(signal: Signal, after: Duration) -> Left {
         last_t_s: rows
             .last()
             .map_or(0.0, |s: &host_sim::trace::ImuSample| s.t_s()),
-        recorded_s,
+        flushed: *seen.last().unwrap(),
         sidecar,
         exit,
     }
@@ -107,51 +122,55 @@ fn status(s: &Sidecar) -> &str {
     s.extra["status"].as_str().unwrap()
 }
 
+/// Every row the last flush before the signal had counted is in the CSV.
+fn keeps_the_flushed_rows(signal: Signal, left: &Left) {
+    let (samples, t_s) = left.flushed;
+    assert!(
+        left.rows as u64 >= samples && left.last_t_s >= t_s,
+        "{signal}: {} rows to {} s kept, {samples} to {t_s} s flushed",
+        left.rows,
+        left.last_t_s
+    );
+}
+
 #[test]
 fn sigint_and_sigterm_stop_the_recording_cleanly() {
-    for signal in [Signal::SIGINT, Signal::SIGTERM] {
-        let left = record_and_kill(signal, Duration::from_millis(1500));
+    for (signal, then_ms) in [(Signal::SIGINT, 0), (Signal::SIGTERM, 500)] {
+        let left = record_and_kill(signal, 2, Duration::from_millis(then_ms));
         assert!(left.exit.success(), "{signal}: {:?}", left.exit);
         assert_eq!(status(&left.sidecar), "complete", "{signal}");
-        // Every sample up to the signal is kept: ~1.5 s of recording after the first flush
-        // (which itself came a second in).
-        assert!(
-            left.last_t_s > left.recorded_s + 0.8,
-            "{signal}: {} s",
-            left.last_t_s
-        );
-        let samples = left.sidecar.extra["sample_count"].as_u64();
+        keeps_the_flushed_rows(signal, &left);
+        // Every sample read up to the signal is kept, the unflushed tail too: the final count
+        // is the CSV's rows, and its time the last row's.
+        let (samples, t_s) = flushed(&left.sidecar).unwrap();
         assert_eq!(
-            samples,
-            Some(left.rows as u64),
+            samples, left.rows as u64,
             "{signal}: {:?}",
             left.sidecar.extra
+        );
+        assert!(
+            (t_s - left.last_t_s).abs() < 1e-9,
+            "{signal}: {t_s} vs {}",
+            left.last_t_s
         );
     }
 }
 
 #[test]
 fn sigkill_loses_at_most_the_last_flush_interval() {
-    for after_ms in [1300, 2100] {
-        let left = record_and_kill(Signal::SIGKILL, Duration::from_millis(after_ms));
+    // Killed right after a flush, and half a flush interval later.
+    for (flushes, then_ms) in [(2, 0), (3, 500)] {
+        let left = record_and_kill(Signal::SIGKILL, flushes, Duration::from_millis(then_ms));
         assert!(!left.exit.success());
         // The sidecar says the recording never finished.
         assert_eq!(status(&left.sidecar), "recording");
-        // The first flush was at about 1 s of sensor time; the kill came `recorded_s` later.
-        // At most one flush interval (1 s) is lost, with 0.3 s for the host's timing.
-        let sensor_at_kill_s = 1.0 + left.recorded_s;
-        eprintln!(
-            "SIGKILL at ~{sensor_at_kill_s:.2} s of sensor time: {} rows kept, the last at {:.2} s",
-            left.rows, left.last_t_s
-        );
-        assert!(
-            left.last_t_s > sensor_at_kill_s - 1.0 - 0.3,
-            "{} s kept of {sensor_at_kill_s} s",
-            left.last_t_s
-        );
-        // The sidecar's counts are from a flush the CSV already holds.
-        let samples = left.sidecar.extra["sample_count"].as_u64().unwrap();
+        // What is lost is only what came after the last flush: the rows that flush counted
+        // are all there, and the sidecar left behind counts no more than the CSV holds.
+        keeps_the_flushed_rows(Signal::SIGKILL, &left);
+        let (samples, t_s) = flushed(&left.sidecar).unwrap();
+        assert!(samples >= left.flushed.0, "{samples} < {:?}", left.flushed);
         assert!(samples as usize <= left.rows, "{samples} > {}", left.rows);
+        assert!(t_s <= left.last_t_s, "{t_s} > {}", left.last_t_s);
         assert!(left.rows > 200, "{}", left.rows);
     }
 }

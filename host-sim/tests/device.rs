@@ -439,20 +439,33 @@ fn ak09916_flags_magnetic_overflow() {
 fn real_time_clock_paces_the_chip() {
     use host_sim::clock::SimClock;
     use host_sim::device::SenseHat;
-    // At 100× real time, 40 ms of sleep on the wall clock are 4 simulated seconds.
+    use std::time::{Duration, Instant};
+    // At 100× real time the chip samples as the clock goes, with nothing driving it: wait
+    // until the clock has passed 4 simulated seconds since the FIFO started (a few tens of
+    // ms; the limit only guards against a clock that stands still), then count.
     let s =
         host_sim::scenario::build("stationary", &host_sim::scenario::Options::default()).unwrap();
-    let mut h = SenseHat::with_clock(
-        s.trajectory,
-        &SensorErrors::ideal(),
-        1,
-        SimClock::real_time(100.0),
-    );
+    let clock = SimClock::real_time(100.0);
+    let mut h = SenseHat::with_clock(s.trajectory, &SensorErrors::ideal(), 1, clock.clone());
+    let before_s = clock.now_s();
     wr(&mut h, PWR_MGMT_1, 0x01);
     start_fifo(&mut h, 0x1E);
-    std::thread::sleep(std::time::Duration::from_millis(40));
-    // At least (4 s − start-up) · 1125 Hz (the reset rate) were taken; the FIFO holds 512 B.
+    let started_s = clock.now_s();
+    let give_up = Instant::now() + Duration::from_secs(60);
+    while clock.now_s() < started_s + 4.0 {
+        assert!(Instant::now() < give_up, "the real-time clock stands still");
+        std::thread::sleep(Duration::from_millis(1));
+    }
     h.catch_up();
-    assert!(h.fifo_samples().0 >= 4400, "{:?}", h.fifo_samples());
+    let after_s = clock.now_s();
+    // At least (4 s − start-up) · 1125 Hz (the reset rate) were taken, and no more than the
+    // clock allows; the FIFO holds 512 B.
+    let taken = h.fifo_samples().0;
+    assert!(taken >= 4400, "{:?}", h.fifo_samples());
+    assert!(
+        taken as f64 <= (after_s - before_s) * 1125.0 + 1.0,
+        "{taken} samples in {} s",
+        after_s - before_s
+    );
     assert_eq!(fifo_count(&mut h), 512);
 }

@@ -3,15 +3,20 @@
 //! the samples, flags on the estimates, the summary).
 
 use std::io::Write;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+use host_sim::clock::SimClock;
+use host_sim::device::SenseHat;
+use host_sim::errors::SensorErrors;
 use host_sim::faults::{Fault, FaultPlan, Trigger};
+use host_sim::scenario::Options;
 use reckon::commands::run::{RunSummary, stream};
 use reckon::estimate::{Estimate, Flags};
 use reckon::io::StopFlag;
-use reckon::pipeline::device::{SimSource, open_sim_with_faults};
+use reckon::pipeline::device::{SharedHat, SimSource, open_sim_with_faults};
 use reckon::pipeline::fusion::MagSettings;
-use reckon::pipeline::source::DeviceSettings;
+use reckon::pipeline::source::{DeviceSettings, FifoSource, RETRY_BACKOFF_US};
 use reckon::pipeline::{Flow, GapCause, LoopSummary, Reading, drive};
 use reckon::stream::binary::FrameDecoder;
 use reckon::stream::{EstimateWriter, Format};
@@ -413,21 +418,23 @@ fn the_magnetometer_disappearing_leaves_heading_to_the_gyro_and_it_comes_back() 
 
 #[test]
 fn a_device_absent_at_start_is_a_clear_error_not_a_hang() {
-    let start = std::time::Instant::now();
-    // A chip that never acknowledges.
-    let plan = FaultPlan::new().with(
-        Trigger::AtTransaction(0),
-        Fault::NackBurst {
-            transactions: u32::MAX,
-        },
-    );
+    // A chip that does not acknowledge its first 10 000 transactions: far more than the
+    // bring-up's retries, so a bring-up that kept trying would get through and open.
+    let never_answers = || {
+        FaultPlan::new().with(
+            Trigger::AtTransaction(0),
+            Fault::NackBurst {
+                transactions: 10_000,
+            },
+        )
+    };
     let e = open_sim_with_faults(
         "stationary",
         1,
         &DeviceSettings::default(),
         false,
         None,
-        plan,
+        never_answers(),
     )
     .err()
     .expect("no device");
@@ -437,7 +444,47 @@ fn a_device_absent_at_start_is_a_clear_error_not_a_hang() {
         ),
         "{e}"
     );
-    assert!(start.elapsed() < Duration::from_secs(2));
+
+    // Not a hang: counted on the simulated bus and clock (the bring-up's waits pass simulated
+    // time), so a loaded machine cannot fail it. One try and one per backoff step, within
+    // their 15.5 ms of waits.
+    let built = host_sim::scenario::build("stationary", &Options::default()).unwrap();
+    let clock = SimClock::simulated();
+    let mut hat = SenseHat::with_clock(
+        built.trajectory,
+        &SensorErrors::datasheet(),
+        1,
+        clock.clone(),
+    );
+    hat.set_faults(never_answers());
+    let hat = Arc::new(Mutex::new(hat));
+    let e = FifoSource::open(
+        SharedHat(Arc::clone(&hat)),
+        clock.delay(),
+        clock.clone(),
+        &DeviceSettings::default(),
+        "the bus",
+        true,
+    )
+    .err()
+    .expect("no device");
+    assert!(e.to_string().contains("nothing answered"), "{e}");
+    let stats = hat.lock().unwrap().stats();
+    assert_eq!(stats.errors, stats.transactions, "{stats:?}");
+    assert_eq!(
+        stats.transactions,
+        1 + RETRY_BACKOFF_US.len() as u64,
+        "{stats:?}"
+    );
+    let waits_ns: u64 = RETRY_BACKOFF_US
+        .iter()
+        .map(|&us| u64::from(us) * 1000)
+        .sum();
+    assert!(
+        clock.now_ns() <= waits_ns + 1_000_000,
+        "{} ns",
+        clock.now_ns()
+    );
 }
 
 #[test]
