@@ -58,7 +58,7 @@ fn run_json(dir: &Path) -> (String, String, PathBuf, PathBuf) {
 }
 
 #[test]
-fn json_on_stdout_is_one_object_matching_an_independent_computation() {
+fn json_on_stdout_is_one_object_with_every_series_and_its_noise() {
     let dir = tempfile::tempdir().unwrap();
     let (stdout, stderr, csv, _) = run_json(dir.path());
 
@@ -87,42 +87,26 @@ fn json_on_stdout_is_one_object_matching_an_independent_computation() {
         ]
     );
 
-    // gyro_y and accel_z recomputed from the trace with fusion-core directly.
+    // The curve's values are checked against allantools in
+    // `oadev_of_a_trace_matches_allantools`; here, what each series carries.
     let trace = Trace::load(&csv).unwrap();
-    let n = trace.samples.len();
-    let rate = (n - 1) as f64 / trace.duration_s();
-    for (index, name, pick) in [
-        (
-            1,
-            "gyro_y",
-            (|s: &host_sim::trace::ImuSample| s.gyro_rad_s[1]) as fn(&_) -> f64,
-        ),
-        (5, "accel_z", |s| s.accel_mps2[2]),
-    ] {
+    let rate = (trace.samples.len() - 1) as f64 / trace.duration_s();
+    for (index, name) in [(1, "gyro_y"), (5, "accel_z")] {
         let series = &json["series"][index];
         assert_eq!(series["name"], name);
         assert_eq!(series["unit"], if index < 3 { "rad/s" } else { "m/s^2" });
         assert!((series["rate_hz"].as_f64().unwrap() - rate).abs() < 1e-9 * rate);
-        let mut phase: Vec<f64> = trace.samples.iter().map(pick).collect();
-        phase.push(0.0);
-        freq_to_phase_in_place(&mut phase, rate);
-        let expected: Vec<_> = TauSet::Octave
-            .factors(phase.len())
-            .filter_map(|m| Statistic::Oadev.point(&phase, rate, m))
-            .collect();
         let (tau, adev, lo, hi) = (
             floats(&series["tau_s"]),
             floats(&series["adev"]),
             floats(&series["adev_lo"]),
             floats(&series["adev_hi"]),
         );
-        assert_eq!(tau.len(), expected.len());
-        for (i, p) in expected.iter().enumerate() {
-            assert_eq!(tau[i], p.tau_s);
-            assert!((adev[i] - p.dev).abs() <= 1e-12 * p.dev, "{name} {i}");
-            assert_eq!(series["n_terms"][i].as_u64().unwrap() as usize, p.n_terms);
+        assert!(tau.len() > 10, "{name}: {tau:?}");
+        for i in 0..tau.len() {
             assert!(lo[i] < adev[i] && adev[i] < hi[i], "{name} {i}");
         }
+        assert_eq!(series["n_terms"].as_array().unwrap().len(), tau.len());
         let entry = &json["noise"][name];
         for key in [
             "white_noise",
@@ -144,6 +128,111 @@ fn json_on_stdout_is_one_object_matching_an_independent_computation() {
     );
     assert!(json["noise"]["gyro_x"]["white_noise_deg_sqrt_h"].is_f64());
     assert!(json["noise"]["accel_x"]["bias_instability_ug"].is_f64());
+}
+
+/// A 2 000-sample trace at 200 Hz from a fixed formula: the NBS14 generator (nᵢ₊₁ =
+/// 16807·nᵢ mod 2³¹−1) from two seeds, `u` and `v` in [0, 1); gyro_y is white noise plus a
+/// rate ramp, accel_z white noise plus a random walk (the running sum of `v`'s steps).
+fn formula_trace(path: &Path) {
+    let next = |n: &mut u64| {
+        *n = *n * 16_807 % 2_147_483_647;
+        *n as f64 / 2_147_483_647.0
+    };
+    let (mut nu, mut nv) = (1_234_567_890_u64, 987_654_321_u64);
+    let mut walk = 0.0;
+    let mut text = String::from(
+        "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n",
+    );
+    for i in 0..2000_u64 {
+        let (u, v) = (next(&mut nu), next(&mut nv));
+        walk += 1e-4 * (v - 0.5);
+        let gyro_y = 1e-3 * (u - 0.5) + 1e-6 * i as f64;
+        let accel_z = 9.8 + 1e-2 * (u - 0.5) + walk;
+        text += &format!(
+            "{},{:.12},{gyro_y:.12},{:.12},{:.12},{:.12},{accel_z:.12}\n",
+            i * 5_000_000,
+            1e-3 * (v - 0.5),
+            -1e-3 * (u - 0.5),
+            1e-2 * (v - 0.5),
+            -1e-2 * (v - 0.5),
+        );
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+#[test]
+fn oadev_of_a_trace_matches_allantools() {
+    // Golden values made once with allantools 2024.6 (numpy 2.4) on the file `formula_trace`
+    // writes: `allantools.oadev(column, rate=200.0, data_type="freq", taus="octave")`, each
+    // column read back from that CSV with Python's float() (so the same digits as reckon reads).
+    // Tau (s), n_terms, OADEV for gyro_y (rad/s) and accel_z (m/s²).
+    const GOLDEN: [(f64, usize, f64, f64); 10] = [
+        (0.005, 1999, 0.0002897189879894024, 0.0028965938698229856),
+        (0.01, 1997, 0.00020621459198452447, 0.0020614945172553905),
+        (0.02, 1993, 0.00014494404270366633, 0.0014479393002160286),
+        (0.04, 1985, 0.00010058264004592927, 0.001001838922451921),
+        (0.08, 1969, 6.878578785413753e-05, 0.0006787902843825079),
+        (0.16, 1937, 5.5668975633950036e-05, 0.0005183540670223184),
+        (0.32, 1873, 6.342583419055513e-05, 0.0004758674396740901),
+        (0.64, 1745, 9.566457641540675e-05, 0.00033148661034694066),
+        (1.28, 1489, 0.000184061266044301, 0.0003087711906421177),
+        (2.56, 977, 0.0003661287185180311, 0.0003169377039620934),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("formula.csv");
+    formula_trace(&csv);
+    let (stdout, _) = reckon_allan(&[
+        "allan",
+        csv.to_str().unwrap(),
+        "--json",
+        "--out",
+        dir.path().join("out").to_str().unwrap(),
+    ])
+    .unwrap();
+    let json: Value = serde_json::from_str(&stdout).unwrap();
+    let series = |name: &str| {
+        json["series"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["name"] == name)
+            .unwrap_or_else(|| panic!("no {name}"))
+            .clone()
+    };
+    let (gyro_y, accel_z) = (series("gyro_y"), series("accel_z"));
+    // The rate from the timestamps, (n − 1)/(t_last − t_first), is 200 Hz to rounding.
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b;
+    assert!(close(gyro_y["rate_hz"].as_f64().unwrap(), 200.0));
+    for s in [&gyro_y, &accel_z] {
+        let tau = floats(&s["tau_s"]);
+        assert_eq!(tau.len(), GOLDEN.len(), "{}: {tau:?}", s["name"]);
+        assert!(
+            tau.iter().zip(GOLDEN).all(|(t, g)| close(*t, g.0)),
+            "{}: {tau:?}",
+            s["name"]
+        );
+        let n: Vec<usize> = s["n_terms"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_u64().unwrap() as usize)
+            .collect();
+        assert_eq!(n, GOLDEN.map(|g| g.1), "{}", s["name"]);
+    }
+    // allantools sums in numpy's order, reckon in its own: 1e-9 relative covers the rounding.
+    for (series, want) in [
+        (&gyro_y, GOLDEN.map(|g| g.2)),
+        (&accel_z, GOLDEN.map(|g| g.3)),
+    ] {
+        for (i, (got, want)) in floats(&series["adev"]).iter().zip(want).enumerate() {
+            assert!(
+                (got - want).abs() <= 1e-9 * want,
+                "{} tau {}: {got} vs allantools {want}",
+                series["name"],
+                GOLDEN[i].0
+            );
+        }
+    }
 }
 
 #[test]
