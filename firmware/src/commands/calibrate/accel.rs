@@ -170,8 +170,7 @@ impl StoredAccelCalibration {
             return Err(format!("it is a {kind:?}, not a {FILE_KIND:?}"));
         }
         if let Some(g) = self.gravity_mps2
-            && !(g.is_finite()
-                && (g - G_MPS2).abs() <= MAX_GRAVITY_ERROR * G_MPS2)
+            && !(g.is_finite() && (g - G_MPS2).abs() <= MAX_GRAVITY_ERROR * G_MPS2)
         {
             return Err(format!(
                 "gravity_mps2 {g} is not the Earth's (within {:.0} % of {G_MPS2})",
