@@ -47,8 +47,9 @@ use super::ci;
 
 /// Slopes within this distance of −1/2 (+1/2) count as white noise (random walk).
 pub const SLOPE_TOLERANCE: f64 = 0.2;
-/// The flicker floor factor: `σ_min` = 0.664·B.
-pub const FLOOR_FACTOR: f64 = 0.664;
+/// The flicker floor factor √(2 ln 2/π) = 0.66428…: `σ_min` = 0.664·B. All the digits an
+/// `f64` holds (a test checks them against the expression), not the rounded 0.664.
+pub const FLOOR_FACTOR: f64 = 0.664_282_470_267_960_1;
 /// Largest distance (in ln σ, about 6 %) of a fitted line's end points from it.
 pub const FIT_TRIM: f64 = 0.06;
 /// Slopes within this distance of 0 count as flat.
@@ -153,7 +154,7 @@ pub struct NoiseFit {
     pub white_noise: f64,
     /// τ range (s) of the white-noise fit, `None` if there is no such region.
     pub white_noise_tau_s: Option<(f64, f64)>,
-    /// Bias instability `B` = `σ_min` / 0.664, u.
+    /// Bias instability `B` = `σ_min` / [`FLOOR_FACTOR`] (0.664), u.
     pub bias_instability: f64,
     /// The minimum `σ_min` itself, u.
     pub floor: f64,
@@ -464,6 +465,12 @@ mod tests {
                 edf: 1e9 / f64::from(1_u32 << i),
             }
         })
+    }
+
+    #[test]
+    fn floor_factor_is_the_flicker_expression() {
+        use core::f64::consts::{LN_2, PI};
+        assert_eq!(FLOOR_FACTOR, sqrt(2.0 * LN_2 / PI));
     }
 
     #[test]
