@@ -1,7 +1,10 @@
 //! The fake chip of the `embedded/` program, on the host: the driver must bring it up and
 //! read it, or the Cortex-M4F program would just halt.
 
-#[allow(dead_code, clippy::pedantic)]
+#[expect(
+    dead_code,
+    reason = "`FakeImu::moving` is the embedded program's; this test needs only `new`"
+)]
 #[path = "../../embedded/src/fake_imu.rs"]
 mod fake_imu;
 

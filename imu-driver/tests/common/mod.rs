@@ -1,6 +1,11 @@
 //! Register facts re-declared from the datasheet (not imported from the driver, so a wrong
 //! constant there fails here), and builders for the expected bus transactions.
-#![allow(dead_code)]
+// `allow`, not `expect`: each test binary compiles this module and uses a different part of
+// it (some use all of it), so whether `dead_code` fires depends on the binary.
+#![allow(
+    dead_code,
+    reason = "each test binary uses only part of the shared helpers"
+)]
 
 use embedded_hal_mock::eh1::delay::NoopDelay;
 use embedded_hal_mock::eh1::i2c::{Mock as I2cMock, Transaction as I2cTrans};
