@@ -1,7 +1,7 @@
 //! Register facts re-declared from the datasheet (not imported from the driver, so a wrong
 //! constant there fails here), and builders for the expected bus transactions.
 // `allow`, not `expect`: each test binary compiles this module and uses a different part of
-// it (some use all of it), so whether `dead_code` fires depends on the binary.
+// it, so whether `dead_code` fires depends on the binary (`expect` fails in one using all).
 #![allow(
     dead_code,
     reason = "each test binary uses only part of the shared helpers"

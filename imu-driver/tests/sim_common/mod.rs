@@ -1,7 +1,7 @@
 //! Shared set-up for the behaviour tests against host-sim's register model (which has its
 //! own register definitions, so the driver and the model check each other).
 // `allow`, not `expect`: each test binary compiles this module and uses a different part of
-// it (some use all of it), so whether `dead_code` fires depends on the binary.
+// it, so whether `dead_code` fires depends on the binary (`sim_gravity` uses all of it).
 #![allow(
     dead_code,
     reason = "each test binary uses only part of the shared helpers"
