@@ -7,6 +7,9 @@
 //! (the driver, the AHRS, the estimator and the FIFO buffer live there, not in statics) and
 //! the deepest call below them.
 
+// The only unsafe code of the program: each use says why below.
+#![deny(unsafe_code)]
+
 use core::ptr::{addr_of, read_volatile, write_volatile};
 
 use cortex_m_semihosting::{debug, hprintln};
@@ -16,6 +19,10 @@ const PAINT: u32 = 0x5AA5_C33C;
 /// Words left unpainted below the painter's own stack pointer.
 const MARGIN_BYTES: usize = 64;
 
+#[expect(
+    unsafe_code,
+    reason = "the linker script's symbols are extern statics, declared in an `unsafe extern` block"
+)]
 unsafe extern "C" {
     /// First free byte after `.bss` and `.uninit` (cortex-m-rt's linker script).
     static __sheap: u32;
@@ -39,7 +46,7 @@ pub fn paint() {
     while addr < sp - MARGIN_BYTES {
         // SAFETY: [__sheap, sp - margin) is RAM that nothing uses yet: below the live stack,
         // above every static, and there is no heap.
-        #[allow(unsafe_code)]
+        #[expect(unsafe_code, reason = "painting writes the free RAM directly")]
         unsafe {
             write_volatile(addr as *mut u32, PAINT);
         }
@@ -51,7 +58,7 @@ pub fn paint() {
 pub fn high_water_bytes() -> usize {
     let mut addr = bottom();
     // SAFETY: reads of RAM between the statics and the stack top, all mapped and aligned.
-    #[allow(unsafe_code)]
+    #[expect(unsafe_code, reason = "reading the paint back reads the RAM directly")]
     while addr < top() && unsafe { read_volatile(addr as *const u32) } == PAINT {
         addr += 4;
     }
@@ -102,14 +109,18 @@ pub fn report(
     );
     hprintln!("final_q_nb {} {} {} {}", q.w, q.i, q.j, q.k);
     debug::exit(debug::EXIT_SUCCESS);
-    #[allow(clippy::empty_loop)]
-    loop {}
+    // `debug::exit` ends the QEMU run; this only satisfies `-> !`.
+    loop {
+        cortex_m::asm::wfi();
+    }
 }
 
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo) -> ! {
     hprintln!("panic: {}", info);
     debug::exit(debug::EXIT_FAILURE);
-    #[allow(clippy::empty_loop)]
-    loop {}
+    // `debug::exit` ends the QEMU run; this only satisfies `-> !`.
+    loop {
+        cortex_m::asm::wfi();
+    }
 }
