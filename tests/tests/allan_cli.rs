@@ -1,6 +1,7 @@
 //! `reckon allan` end to end on simulated traces and small files: the JSON on stdout, the
 //! files it writes, the table, and its errors.
 
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use fusion_core::allan::{Statistic, phase::freq_to_phase_in_place, taus::TauSet};
@@ -131,8 +132,8 @@ fn json_on_stdout_is_one_object_with_every_series_and_its_noise() {
 }
 
 /// A 2 000-sample trace at 200 Hz from a fixed formula: the NBS14 generator (nᵢ₊₁ =
-/// 16807·nᵢ mod 2³¹−1) from two seeds, `u` and `v` in [0, 1); gyro_y is white noise plus a
-/// rate ramp, accel_z white noise plus a random walk (the running sum of `v`'s steps).
+/// 16807·nᵢ mod 2³¹−1) from two seeds, `u` and `v` in [0, 1); `gyro_y` is white noise plus
+/// a rate ramp, `accel_z` white noise plus a random walk (the running sum of `v`'s steps).
 fn formula_trace(path: &Path) {
     let next = |n: &mut u64| {
         *n = *n * 16_807 % 2_147_483_647;
@@ -148,14 +149,16 @@ fn formula_trace(path: &Path) {
         walk += 1e-4 * (v - 0.5);
         let gyro_y = 1e-3 * (u - 0.5) + 1e-6 * i as f64;
         let accel_z = 9.8 + 1e-2 * (u - 0.5) + walk;
-        text += &format!(
-            "{},{:.12},{gyro_y:.12},{:.12},{:.12},{:.12},{accel_z:.12}\n",
+        writeln!(
+            text,
+            "{},{:.12},{gyro_y:.12},{:.12},{:.12},{:.12},{accel_z:.12}",
             i * 5_000_000,
             1e-3 * (v - 0.5),
             -1e-3 * (u - 0.5),
             1e-2 * (v - 0.5),
             -1e-2 * (v - 0.5),
-        );
+        )
+        .unwrap();
     }
     std::fs::write(path, text).unwrap();
 }
