@@ -39,7 +39,8 @@
 //! 5. A region that is missing sets a [`Quality`] flag. `N` then falls back to the highest
 //!    −1/2 line touching the curve (max σ√τ before the minimum) and `K` to `None`;
 //!    [`NoiseFit::random_walk_bound`] is always the strongest random walk the curve allows,
-//!    min σ·√(3/τ), which filters that need a number can use.
+//!    min σ·√(3/τ) over the points with at least [`MIN_FLOOR_EDF`] degrees of freedom, which
+//!    filters that need a number can use.
 
 use libm::{exp, log, sqrt};
 
@@ -166,7 +167,8 @@ pub struct NoiseFit {
     pub random_walk: Option<f64>,
     /// τ range (s) of the random-walk fit.
     pub random_walk_tau_s: Option<(f64, f64)>,
-    /// The largest random walk consistent with the curve, min σ·√(3/τ), u/√s.
+    /// The largest random walk consistent with the curve, min σ·√(3/τ) over the points with
+    /// at least [`MIN_FLOOR_EDF`] degrees of freedom (over all if none has), u/√s.
     pub random_walk_bound: f64,
     /// What was not found.
     pub quality: Quality,
@@ -267,11 +269,19 @@ pub fn fit(curve: &[FitPoint]) -> Option<NoiseFit> {
         quality |= Quality::NO_RANDOM_WALK_REGION;
         (None, None)
     };
-    let random_walk_bound = curve
-        .iter()
-        .filter(|p| valid(p))
-        .map(|p| p.dev * sqrt(3.0 / p.tau_s))
-        .fold(f64::INFINITY, f64::min);
+    // Over the reliable points only, as the floor: a last τ with EDF ≈ 1 that dipped by
+    // chance would otherwise set a bound well below the fitted K.
+    let bound_over = |ok: &dyn Fn(&FitPoint) -> bool| {
+        curve
+            .iter()
+            .filter(|p| ok(p))
+            .map(|p| p.dev * sqrt(3.0 / p.tau_s))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut random_walk_bound = bound_over(&|p| valid(p) && p.edf >= MIN_FLOOR_EDF);
+    if random_walk_bound == f64::INFINITY {
+        random_walk_bound = bound_over(&valid);
+    }
 
     Some(NoiseFit {
         white_noise,
@@ -521,6 +531,19 @@ mod tests {
         assert!(fit.random_walk_bound <= k_fit * 1.001 && fit.random_walk_bound >= k);
         assert!(fit.white_to_flat_tau_s() > 1.0);
         assert!(fit.flat_to_random_walk_tau_s().unwrap() > fit.white_to_flat_tau_s());
+    }
+
+    #[test]
+    fn a_last_tau_with_one_degree_of_freedom_does_not_set_the_random_walk_bound() {
+        let (n, b, k) = (1e-4, 2e-5, 2e-7);
+        let mut curve = ideal(n, b, k);
+        // The last point dipped to 40 % by chance, as one with EDF 1 can.
+        let last = curve.len() - 1;
+        curve[last].dev *= 0.4;
+        curve[last].edf = 1.0;
+        // The bound stays above the true K (the curve's reliable points all are).
+        let fit = fit(&curve).unwrap();
+        assert!(fit.random_walk_bound >= k, "{fit:?}");
     }
 
     #[test]
