@@ -117,8 +117,9 @@ pub struct NoiseJson {
     /// τ range (s) of the +1/2 fit.
     #[serde(default)]
     pub random_walk_fit_tau_s: Option<[f64; 2]>,
-    /// The strongest random walk the curve allows (min σ·√(3/τ) over the points with EDF ≥ 10): an upper bound on `K`
-    /// for filters that need a number when `random_walk` is `null`.
+    /// The strongest random walk the curve allows (min σ·√(3/τ) over the points with
+    /// EDF ≥ 10): an upper bound on `K` for filters that need a number when `random_walk` is
+    /// `null`.
     #[serde(default)]
     pub random_walk_bound: f64,
     /// Where the fitted lines cross.
