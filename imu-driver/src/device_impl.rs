@@ -74,8 +74,9 @@ impl<I2C> Icm20948<I2C> {
             * (1.0 + TIMEBASE_FRACTION_PER_LSB * f32::from(self.timebase_correction))
     }
 
-    /// The corrected sample period, s: sample `i` of the FIFO was taken `i` periods after
-    /// the first one.
+    /// The corrected sample period, s: FIFO sample `i` was taken `i` periods after sample
+    /// 0, the first one the chip took after [`enable_fifo`](Self::enable_fifo) returned
+    /// (within one period of it; see [`Sample::index`]).
     pub fn sample_period_s(&self) -> f64 {
         1.0 / f64::from(self.odr_hz())
     }
@@ -164,13 +165,22 @@ where
     ///
     /// # Errors
     /// [`Error::InvalidConfig`] before any I/O if `config` does not
-    /// [`validate`](Config::validate); [`Error::UnexpectedDeviceId`] if the chip is not an
+    /// [`validate`](Config::validate); [`Error::NotFound`] if nothing acknowledges the
+    /// address; [`Error::UnexpectedDeviceId`] if the chip is not an
     /// ICM-20948; the magnetometer errors of
     /// [`set_magnetometer_mode`](Self::set_magnetometer_mode); [`Error::I2c`] on a bus
     /// error.
     pub fn init<D: DelayNs>(&mut self, delay: &mut D, config: &Config) -> Result<(), Error<E>> {
         config.validate().map_err(Error::InvalidConfig)?;
-        let id = self.read_reg(Register::WHO_AM_I)?;
+        let id = self.read_reg(Register::WHO_AM_I).map_err(|e| match e {
+            Error::I2c(error) if crate::fifo::address_nack::<I2C>(&error) => {
+                Error::NotFound {
+                    address: self.address,
+                    error,
+                }
+            }
+            e => e,
+        })?;
         if id != DEVICE_ID {
             return Err(Error::UnexpectedDeviceId(id));
         }

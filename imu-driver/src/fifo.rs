@@ -11,7 +11,7 @@ use embedded_hal::i2c::{Error as _, ErrorKind, I2c, NoAcknowledgeSource};
 
 use crate::register_address::{BitFlags, Register};
 use crate::sample::Sample;
-use crate::types::ConfigError;
+use crate::types::{ConfigError, SamplesLost};
 use crate::{Error, FifoState, Icm20948};
 
 /// FIFO size, bytes (DS-000189 §4.16; the datasheet adds that the size "will vary
@@ -20,7 +20,7 @@ use crate::{Error, FifoState, Icm20948};
 pub const FIFO_SIZE_BYTES: usize = 512;
 
 /// The chip did not acknowledge its address: nothing was transferred.
-fn address_nack<I: I2c>(e: &I::Error) -> bool {
+pub(crate) fn address_nack<I: I2c>(e: &I::Error) -> bool {
     e.kind() == ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address)
 }
 
@@ -37,10 +37,13 @@ pub struct FifoRead {
     /// The FIFO had filled up: samples after these packets were lost and the FIFO was
     /// reset.
     pub overflow: bool,
-    /// Samples lost after these packets (0 unless `overflow`). Without the time since the
-    /// previous read this is a lower bound (the whole packets that did not fit the buffer,
-    /// plus one); with it, the number the sensor produced in that time minus those
-    /// delivered. The next packet's index accounts for them.
+    /// Samples lost, which the indices skip. After an overflow they were lost after these
+    /// packets (the next read's first index is that much later); after a
+    /// [resynchronisation](Self::resynchronised), which delivers no packets, before
+    /// `first_index`. Without the time since the previous read this is a lower bound (the
+    /// whole packets that did not fit the buffer, plus one, for an overflow; what was left
+    /// pending, perhaps 0, for a resynchronisation); with it, the number the sensor
+    /// produced in that time minus those delivered.
     pub lost_samples: u32,
     /// Whole packets left in the FIFO because the buffer was full (no overflow).
     pub pending_packets: usize,
@@ -51,15 +54,26 @@ pub struct FifoRead {
 }
 
 impl FifoRead {
-    /// [`Error::FifoOverflow`] if samples were lost, for callers that treat that as an error
-    /// (the packets read are still in the buffer).
+    /// An error if samples were lost (an overflow or a resynchronisation), for callers that
+    /// treat that as one; the packets read are still in the buffer either way.
+    ///
+    /// ```
+    /// # fn main() -> Result<(), Box<dyn std::error::Error>> {
+    /// let read = imu_driver::FifoRead { packets: 42, overflow: true, lost_samples: 3, ..Default::default() };
+    /// let err = read.check().unwrap_err();
+    /// assert_eq!(err.to_string(), "the ICM-20948 FIFO overflowed: about 3 samples lost after the packets read");
+    /// imu_driver::FifoRead::default().check()?; // nothing lost
+    /// # Ok(())
+    /// # }
+    /// ```
     ///
     /// # Errors
-    /// [`Error::FifoOverflow`] when `overflow` is set.
-    pub fn check<E>(&self) -> Result<(), Error<E>> {
-        if self.overflow {
-            Err(Error::FifoOverflow {
+    /// [`SamplesLost`] when `overflow` or `resynchronised` is set.
+    pub fn check(&self) -> Result<(), SamplesLost> {
+        if self.overflow || self.resynchronised {
+            Err(SamplesLost {
                 lost_samples: self.lost_samples,
+                resynchronised: self.resynchronised,
             })
         } else {
             Ok(())
@@ -74,7 +88,9 @@ where
     /// Starts the FIFO with the configured contents (accel + gyro, and the temperature
     /// and magnetometer bytes if [`Config::fifo`](crate::Config::fifo) asks for them):
     /// selects them in `FIFO_EN_1`/`FIFO_EN_2`, resets the FIFO, clears a stale overflow
-    /// flag, then sets `USER_CTRL.FIFO_EN`. Sample indices restart at 0.
+    /// flag, then sets `USER_CTRL.FIFO_EN`. Sample indices restart at 0: sample 0 is the
+    /// first the chip takes after this returns, within one sample period (on a host clock,
+    /// take the time just after this call as sample 0's, to within one period).
     ///
     /// # Errors
     /// [`Error::InvalidConfig`] if the configuration has no FIFO; [`Error::I2c`] on a bus

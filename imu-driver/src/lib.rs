@@ -109,7 +109,7 @@ pub use crate::fifo::{FIFO_SIZE_BYTES, FifoRead};
 pub use crate::health::Health;
 pub use crate::magnetometer::AUX_POLL_INTERVAL_US;
 pub use crate::sample::{Decoder, FifoLayout, MagSample, Sample};
-pub use crate::types::{Address, ConfigError, Error};
+pub use crate::types::{Address, ConfigError, Error, SamplesLost};
 
 use crate::register_address::Bank;
 

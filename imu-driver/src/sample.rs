@@ -10,8 +10,12 @@ use crate::register_address::MagBits;
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Sample {
     /// Sample number. From the FIFO: the sensor's own sample count since
-    /// [`enable_fifo`](crate::Icm20948::enable_fifo), lost samples included, so
-    /// `index / odr_hz` is the sample's time on the sensor's clock. From
+    /// [`enable_fifo`](crate::Icm20948::enable_fifo) (or the last
+    /// [`reset_fifo`](crate::Icm20948::reset_fifo) or range change), lost samples included,
+    /// so sample `index` was taken `index` ×
+    /// [`sample_period_s`](crate::Icm20948::sample_period_s) after sample 0, on the sensor's
+    /// clock. Sample 0 is the first one the chip takes after that call returned, within
+    /// one sample period of it. From
     /// [`read_sample`](crate::Icm20948::read_sample): how many polled reads came before
     /// (the sensor's clock is not involved).
     pub index: u64,

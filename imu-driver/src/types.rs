@@ -30,10 +30,14 @@ pub enum Error<E> {
     /// The magnetometer reported a magnetic sensor overflow (ST2.HOFL): that reading is
     /// invalid.
     MagnetometerOverflow,
-    /// The FIFO filled up and samples were lost (see [`FifoRead::check`](crate::FifoRead::check)).
-    FifoOverflow {
-        /// How many samples were lost (an estimate; see [`FifoRead::lost_samples`](crate::FifoRead::lost_samples)).
-        lost_samples: u32,
+    /// Nothing acknowledged the device address when [`init`](crate::Icm20948::init) first
+    /// talked to the chip (`NoAcknowledge(Address)`): it is absent, unpowered, or at the
+    /// other address (its AD0 pin picks `0x68` or `0x69`).
+    NotFound {
+        /// The 7-bit address tried.
+        address: u8,
+        /// The bus implementation's error.
+        error: E,
     },
     /// The configuration or an argument cannot be applied.
     InvalidConfig(ConfigError),
@@ -68,16 +72,54 @@ impl<E: fmt::Debug> fmt::Display for Error<E> {
             Error::MagnetometerOverflow => {
                 f.write_str("magnetometer overflow (AK09916 ST2.HOFL): the reading is invalid")
             }
-            Error::FifoOverflow { lost_samples } => write!(
-                f,
-                "the ICM-20948 FIFO overflowed: about {lost_samples} samples lost"
-            ),
+            Error::NotFound { address, error } => {
+                write!(f, "nothing acknowledged I2C address 0x{address:02X} ({error:?}): ")?;
+                match *address {
+                    0x68 => f.write_str("if the ICM-20948's AD0 pin is high, it is at 0x69 (Address::Alternative)"),
+                    0x69 => f.write_str("the ICM-20948 is at 0x68 (Address::Default) if its AD0 pin is low, as on the Sense HAT (B)"),
+                    _ => f.write_str("the ICM-20948 answers at 0x68 (Address::Default) or 0x69 (Address::Alternative)"),
+                }
+            }
             Error::InvalidConfig(e) => write!(f, "invalid ICM-20948 configuration: {e}"),
         }
     }
 }
 
 impl<E: fmt::Debug> core::error::Error for Error<E> {}
+
+/// Samples the FIFO lost, as an error: from [`FifoRead::check`](crate::FifoRead::check).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct SamplesLost {
+    /// How many (an estimate; see [`FifoRead::lost_samples`](crate::FifoRead::lost_samples)).
+    pub lost_samples: u32,
+    /// `false`: the FIFO overflowed, and the samples after the read's packets were lost;
+    /// `true`: a read failed part-way, the FIFO was reset, and the samples before the
+    /// read's `first_index` were lost.
+    pub resynchronised: bool,
+}
+
+impl fmt::Display for SamplesLost {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let n = self.lost_samples;
+        match (self.resynchronised, n) {
+            (true, 0) => f.write_str(
+                "a FIFO read failed part-way, so the ICM-20948 FIFO was reset: samples lost \
+                 (how many is unknown without the time since the previous read)",
+            ),
+            (true, _) => write!(
+                f,
+                "a FIFO read failed part-way, so the ICM-20948 FIFO was reset: about {n} samples lost"
+            ),
+            (false, _) => write!(
+                f,
+                "the ICM-20948 FIFO overflowed: about {n} samples lost after the packets read"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for SamplesLost {}
 
 /// Why a configuration (or an argument) was rejected.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -102,7 +102,7 @@ fn wrong_device_id_is_named_and_nothing_is_reset() {
 }
 
 #[test]
-fn nack_on_the_first_access_is_a_bus_error() {
+fn nack_on_the_first_access_names_the_address_and_the_other_one() {
     let nack = ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address);
     let mut dev = Icm20948::new(
         I2cMock::new(&[I2cTrans::write(DEV_ADDR, vec![REG_BANK_SEL, 0]).with_error(nack)]),
@@ -111,7 +111,19 @@ fn nack_on_the_first_access_is_a_bus_error() {
     let err = dev
         .init(&mut NoopDelay::new(), &Config::default())
         .unwrap_err();
-    assert_eq!(err, Error::I2c(nack));
+    assert_eq!(
+        err,
+        Error::NotFound {
+            address: 0x68,
+            error: nack
+        }
+    );
+    let msg = err.to_string();
+    assert!(
+        msg.starts_with("nothing acknowledged I2C address 0x68 (NoAcknowledge(Address))")
+            && msg.contains("0x69 (Address::Alternative)"),
+        "{msg}"
+    );
     destroy_i2c(dev);
 }
 

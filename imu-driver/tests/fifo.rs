@@ -5,7 +5,9 @@ use common::*;
 
 use embedded_hal::i2c::ErrorKind;
 use embedded_hal_mock::eh1::i2c::{Mock as I2cMock, Transaction as I2cTrans};
-use imu_driver::{Config, ConfigError, Error, FifoContents, Icm20948, MagMode, Sample};
+use imu_driver::{
+    Config, ConfigError, Error, FifoContents, Icm20948, MagMode, Sample, SamplesLost,
+};
 
 /// `enable_fifo` for accel + gyro with the magnetometer master on (`USER_CTRL.I2C_MST_EN`).
 fn enable_default() -> Vec<I2cTrans> {
@@ -173,7 +175,7 @@ fn a_full_fifo_without_the_overflow_flag_is_not_an_overflow() {
         (read.packets, read.overflow, read.lost_samples),
         (42, false, 0)
     );
-    read.check::<ErrorKind>().unwrap();
+    read.check().unwrap();
     destroy_i2c(dev);
 }
 
@@ -200,8 +202,11 @@ fn overflow_delivers_the_stored_packets_resets_and_counts_the_loss() {
     assert!(read.overflow);
     assert_eq!(read.lost_samples, 26);
     assert_eq!(
-        read.check::<ErrorKind>(),
-        Err(Error::FifoOverflow { lost_samples: 26 })
+        read.check(),
+        Err(SamplesLost {
+            lost_samples: 26,
+            resynchronised: false
+        })
     );
     assert_eq!(out[41].accel_raw, [246, 247, 248]);
     // After the reset the FIFO restarts on a packet boundary; indices skip the lost ones.
@@ -312,6 +317,16 @@ fn a_failed_burst_resets_the_fifo_before_the_next_read_and_counts_what_it_held()
         (read.packets, read.lost_samples, read.first_index),
         (0, 27, 27)
     );
+    // Samples were lost before `first_index`: `check` says so, as for an overflow.
+    let lost = read.check().unwrap_err();
+    assert_eq!(
+        lost,
+        SamplesLost {
+            lost_samples: 27,
+            resynchronised: true
+        }
+    );
+    assert!(lost.to_string().contains("reset: about 27 samples lost"), "{lost}");
     let read = dev.read_fifo(&mut buf, Some(0.005)).unwrap();
     assert!(!read.resynchronised);
     assert_eq!((read.packets, read.first_index), (1, 27));

@@ -64,13 +64,16 @@ fn sim_alternative_address_and_an_empty_one() {
     assert!(dev.read_sample().unwrap().accel_mps2[2] > 9.7);
     let h = dev.destroy();
 
-    let mut dev = Icm20948::new(h, Address::Default);
+    let mut dev = Icm20948::new(h.at_address(0x68), Address::Alternative);
+    let err = dev.init(&mut delay, &Config::default()).unwrap_err();
     assert_eq!(
-        dev.init(&mut delay, &Config::default()),
-        Err(Error::I2c(ErrorKind::NoAcknowledge(
-            NoAcknowledgeSource::Address
-        )))
+        err,
+        Error::NotFound {
+            address: 0x69,
+            error: ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address)
+        }
     );
+    assert!(err.to_string().contains("0x68 (Address::Default)"), "{err}");
 }
 
 #[test]
@@ -118,11 +121,13 @@ fn sim_a_nack_burst_during_init_is_reported_and_a_retry_succeeds() {
     ));
     let mut delay = h.delay();
     let mut dev = Icm20948::new(h, Address::Default);
+    // A NACK on the first access looks like an absent chip.
     assert_eq!(
         dev.init(&mut delay, &Config::default()),
-        Err(Error::I2c(ErrorKind::NoAcknowledge(
-            NoAcknowledgeSource::Address
-        )))
+        Err(Error::NotFound {
+            address: 0x68,
+            error: ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address)
+        })
     );
     // The fault plan's second NACK hits the retry's first transaction.
     assert!(dev.init(&mut delay, &Config::default()).is_err());

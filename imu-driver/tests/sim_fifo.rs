@@ -145,7 +145,7 @@ fn sim_fifo_overflow_without_a_time_reports_a_lower_bound() {
     let read = dev.read_fifo(&mut buf, None).unwrap();
     let dropped = rig.bus.borrow().fifo_samples().1;
     assert!(read.overflow && read.lost_samples >= 1 && u64::from(read.lost_samples) <= dropped);
-    assert!(read.check::<()>().is_err());
+    assert!(read.check().is_err());
 }
 
 #[test]

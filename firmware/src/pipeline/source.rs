@@ -271,7 +271,7 @@ where
     for wait_us in RETRY_BACKOFF_US {
         match result {
             // Bus errors are worth another try; a wrong id or a bad configuration is not.
-            Err(Error::I2c(_) | Error::MagnetometerTimeout) => {
+            Err(Error::I2c(_) | Error::NotFound { .. } | Error::MagnetometerTimeout) => {
                 *retries += 1;
                 delay.delay_us(wait_us);
                 result = op(dev, delay);
@@ -358,7 +358,9 @@ where
             Error::UnexpectedDeviceId(id) => {
                 nowhere(format!("read WHO_AM_I 0x{id:02X} (expected 0xEA)"))
             }
-            Error::I2c(e) => nowhere(format!("nothing answered ({e:?})")),
+            Error::I2c(e) | Error::NotFound { error: e, .. } => {
+                nowhere(format!("nothing answered ({e:?})"))
+            }
             other => OpenError(format!("ICM-20948 at 0x{address:02x} on {bus}: {other}")),
         })?;
         let mut source = Self {
