@@ -59,6 +59,46 @@
 //! assert!(!ahrs.flags().accel_ignored && !ahrs.flags().mag_ignored);
 //! assert!(ahrs.linear_accel_nav_mps2().norm() < 1e-3);
 //! ```
+//!
+//! # Seed the gyro bias from a still start
+//!
+//! The bias estimate learns slowly (time constant `k_p / k_i` ≈ 25 s with the defaults), and
+//! the ICM-20948's zero-rate offset reaches ±5 °/s. Until it has been learned, the
+//! accelerometer holds roll and pitch about `bias / k_p` off (2.4 °/s of offset: about 4°),
+//! and without a magnetometer nothing corrects the bias about the vertical, so yaw drifts at
+//! its full rate. If the board starts still, measure the bias there and hand it over with
+//! [`Ahrs::set_gyro_bias_rad_s`], as the `reckon` firmware does: the mean rate over the first
+//! seconds ([`StartBias`](crate::gyro_integration::StartBias)), or the bias the zero-velocity
+//! detector learns once it has seen the board still
+//! ([`Zupt::gyro_bias_rad_s`](crate::zupt::Zupt::gyro_bias_rad_s) after
+//! [`Zupt::learned`](crate::zupt::Zupt::learned)), which also tells a still start from a
+//! moving one.
+//!
+//! ```
+//! use fusion_core::ahrs::{Ahrs, AhrsSettings};
+//! use fusion_core::gyro_integration::StartBias;
+//! use nalgebra::Vector3;
+//!
+//! // A still, level board at 225 Hz; the gyro reads its offset (2.4 °/s on x, 1 °/s on z).
+//! let offset_rad_s = Vector3::new(2.4_f32.to_radians(), 0.0, 1.0_f32.to_radians());
+//! let accel = Vector3::new(0.0, 0.0, 9.80665);
+//! let mut plain = Ahrs::new(AhrsSettings::default());
+//! let mut seeded = Ahrs::new(AhrsSettings::default());
+//! let mut start = StartBias::new(1.0); // the first second
+//! for k in 0..5 * 225 {
+//!     let t_ns = k * 1_000_000_000 / 225;
+//!     let gyro = offset_rad_s;
+//!     if !start.done() {
+//!         seeded.set_gyro_bias_rad_s(start.update(t_ns, &gyro));
+//!     }
+//!     plain.update(gyro, accel, None, 1.0 / 225.0);
+//!     seeded.update(gyro, accel, None, 1.0 / 225.0);
+//! }
+//! let [roll, _, yaw] = plain.euler().to_degrees();
+//! assert!(roll.abs() > 3.0 && yaw.abs() > 4.0); // 5 s after the start
+//! let [roll, _, yaw] = seeded.euler().to_degrees();
+//! assert!(roll.abs() < 0.01 && yaw.abs() < 0.01);
+//! ```
 
 #![expect(
     clippy::inline_always,
@@ -207,6 +247,11 @@ impl Rejection {
 }
 
 /// The quaternion AHRS. See the [module docs](self).
+///
+/// It learns the gyro bias itself, but slowly (about 25 s with the defaults): with a real
+/// part's offset, seed it from a still start with [`set_gyro_bias_rad_s`](Self::set_gyro_bias_rad_s)
+/// (see [Seed the gyro bias](self#seed-the-gyro-bias-from-a-still-start)), or roll and pitch
+/// are degrees off for the first tens of seconds and 6-axis yaw drifts at the offset's rate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ahrs {
     settings: AhrsSettings,
