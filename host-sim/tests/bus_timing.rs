@@ -29,6 +29,7 @@ fn wire_time_counts_bits_and_conditions() {
 #[test]
 fn logged_transactions_carry_their_wire_time_and_advance_the_clock() {
     let mut h = ideal();
+    h.set_logging(true);
     h.set_bus_timing(Some(BusTiming::fast_mode().advancing()));
     let t0 = h.clock().now_ns();
     let _ = rd(&mut h, WHO_AM_I, 1);

@@ -30,9 +30,23 @@ fn reset_values_and_who_am_i() {
     assert_eq!(rd(&mut h, 0x00, 0x18), vec![0; 0x18]);
 }
 
+/// A long run must not grow without bound: the detailed log is off unless asked for; the
+/// counters are always kept.
+#[test]
+fn the_detailed_log_is_off_by_default_and_the_counters_are_kept() {
+    let mut h = ideal();
+    assert_eq!(rd1(&mut h, WHO_AM_I), 0xEA);
+    assert!(h.log().is_empty(), "{:?}", h.log());
+    assert_eq!(h.stats().transactions, 1);
+    h.set_logging(true);
+    assert_eq!(rd1(&mut h, WHO_AM_I), 0xEA);
+    assert_eq!((h.transactions().count(), h.stats().transactions), (1, 2));
+}
+
 #[test]
 fn wrong_address_is_not_acknowledged_and_logged() {
     let mut h = ideal();
+    h.set_logging(true);
     let nack = ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address);
     assert_eq!(h.write(0x69, &[0x00]), Err(nack));
     assert_eq!(h.write(0x29, &[0x0F]), Err(nack)); // nothing there
@@ -100,6 +114,7 @@ fn auto_increment_repeated_start_and_merged_writes() {
 #[test]
 fn bank_switches_are_tracked_and_logged() {
     let mut h = ideal();
+    h.set_logging(true);
     bank(&mut h, 2);
     assert_eq!(h.bank(), 2);
     assert_eq!(rd1(&mut h, GYRO_CONFIG_1), 0x01);
@@ -299,6 +314,7 @@ fn fifo_overflow_stream_overwrites_oldest_snapshot_drops_newest() {
 #[test]
 fn device_reset_restores_registers_and_nacks_during_start_up() {
     let mut h = ideal();
+    h.set_logging(true);
     wake(&mut h);
     bank(&mut h, 2);
     wr(&mut h, GYRO_CONFIG_1, 0x0B);

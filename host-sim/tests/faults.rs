@@ -18,6 +18,7 @@ fn who(h: &mut host_sim::device::SenseHat) -> Result<u8, ErrorKind> {
 #[test]
 fn nack_burst_by_transaction_count() {
     let mut h = ideal();
+    h.set_logging(true);
     h.set_faults(FaultPlan::new().with(
         Trigger::AtTransaction(2),
         Fault::NackBurst { transactions: 3 },

@@ -33,6 +33,7 @@ fn wire_bytes(rig: &Rig) -> (usize, usize) {
 #[test]
 fn sim_a_fifo_read_of_n_packets_is_8_plus_12n_bytes_on_the_wire() {
     let rig = Rig::new(hat("stationary", &SensorErrors::ideal(), 10.0, 20));
+    rig.bus.borrow_mut().set_logging(true);
     let mut dev = rig.device(&Config::default());
     dev.enable_fifo().unwrap();
     let mut buf = [0; 512];

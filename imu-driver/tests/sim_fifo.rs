@@ -226,6 +226,7 @@ fn sim_fifo_with_temperature_and_magnetometer_bytes() {
 #[test]
 fn sim_fifo_in_smbus_sized_bursts() {
     let rig = Rig::new(hat("stationary", &SensorErrors::ideal(), 10.0, 11));
+    rig.bus.borrow_mut().set_logging(true);
     let mut dev = rig.device(&Config::default());
     dev.set_max_burst_len(32);
     dev.enable_fifo().unwrap();

@@ -178,7 +178,7 @@ impl SenseHat {
             clock,
             address: ICM_ADDRESS,
             log: Vec::new(),
-            logging: true,
+            logging: false,
             stats: BusStats::default(),
             faults: FaultPlan::new(),
             nacks_left: 0,
@@ -221,12 +221,15 @@ impl SenseHat {
         self.timing = timing;
     }
 
-    /// Turns the detailed log on or off (the counters are always kept).
+    /// Turns the detailed log ([`log`](Self::log)) on or off; it is off by default. The
+    /// counters ([`stats`](Self::stats)) are always kept. The log keeps every event until
+    /// [`clear_log`](Self::clear_log): polling at 225 Hz logs about 225 events per second
+    /// (some 190 B each), so clear it now and then on a long run.
     pub fn set_logging(&mut self, on: bool) {
         self.logging = on;
     }
 
-    /// The detailed log.
+    /// The detailed log: empty unless [`set_logging`](Self::set_logging) turned it on.
     #[must_use]
     pub fn log(&self) -> &[Event] {
         &self.log
@@ -237,7 +240,8 @@ impl SenseHat {
         self.log.clear();
     }
 
-    /// The transactions in the log.
+    /// The transactions in the log (none unless [`set_logging`](Self::set_logging) turned
+    /// it on).
     pub fn transactions(&self) -> impl Iterator<Item = &Event> {
         self.log
             .iter()
