@@ -142,7 +142,9 @@ pub struct AhrsSettings {
     /// disables rejection altogether. Default 5.
     pub rejection_timeout_s: f32,
     /// Magnetic declination, degrees, positive when magnetic north is east of true north.
-    /// With it the attitude's y axis is true north. Default 0.
+    /// With it the attitude's y axis is true north; at 0 the heading is magnetic. Default 0.
+    /// host-sim's default field has 13° (`host_sim::errors::EarthField::DEFAULT_DECLINATION_DEG`):
+    /// pass that to compare with its true-north truth.
     pub declination_deg: f32,
     /// Gravity used to remove it from the accelerometer, m/s². Default 9.80665.
     pub gravity_mps2: f32,

@@ -138,6 +138,24 @@ pub struct EarthField {
 }
 
 impl EarthField {
+    /// The default field's total intensity, µT.
+    pub const DEFAULT_TOTAL_UT: f64 = 48.0;
+    /// The default field's inclination, degrees below horizontal.
+    pub const DEFAULT_INCLINATION_DEG: f64 = 61.0;
+    /// The default field's declination, degrees east of true north. The simulated board's
+    /// truth is against true north, so a heading from its magnetometer is this much off
+    /// unless the filter is told: pass it as `fusion_core::ahrs::AhrsSettings::declination_deg`
+    /// (which defaults to 0), or read it from any field with
+    /// [`declination_deg`](Self::declination_deg).
+    pub const DEFAULT_DECLINATION_DEG: f64 = 13.0;
+
+    /// The declination, degrees east of true north (the angle of the horizontal field from
+    /// ENU north, towards east).
+    #[must_use]
+    pub fn declination_deg(&self) -> f64 {
+        self.enu_ut[0].atan2(self.enu_ut[1]).to_degrees()
+    }
+
     /// A field from total intensity (µT), inclination (deg, positive down) and declination
     /// (deg, positive east of true north).
     #[must_use]
@@ -153,9 +171,15 @@ impl EarthField {
 
 impl Default for EarthField {
     /// About the field at Stanford, CA (where the lab's course runs): 48 µT total,
-    /// inclination 61° down, declination 13° east (rounded from a world magnetic model).
+    /// inclination 61° down, declination 13° east (rounded from a world magnetic model; the
+    /// `DEFAULT_*` constants). The declination is not 0: see
+    /// [`DEFAULT_DECLINATION_DEG`](Self::DEFAULT_DECLINATION_DEG).
     fn default() -> Self {
-        Self::from_angles(48.0, 61.0, 13.0)
+        Self::from_angles(
+            Self::DEFAULT_TOTAL_UT,
+            Self::DEFAULT_INCLINATION_DEG,
+            Self::DEFAULT_DECLINATION_DEG,
+        )
     }
 }
 
@@ -365,6 +389,13 @@ mod tests {
         assert!(f[0].abs() < 1e-12);
         assert!((f[1] - 25.0).abs() < 1e-9);
         assert!((f[2] + 43.30127).abs() < 1e-4);
+    }
+
+    #[test]
+    fn the_default_field_says_its_declination() {
+        let d = EarthField::default().declination_deg();
+        assert!((d - 13.0).abs() < 1e-9, "{d}");
+        assert!((EarthField::from_angles(50.0, 60.0, -3.5).declination_deg() + 3.5).abs() < 1e-9);
     }
 
     const WN: [f64; 6] = [1e-4, 2e-4, 3e-4, 4e-4, 5e-4, 6e-4];
