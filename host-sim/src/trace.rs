@@ -848,8 +848,12 @@ fn join<T>(value: Option<T>, key: &str, extra: &mut Map<String, Value>) -> Optio
 /// [`GroundTruth`] as the file has it.
 #[derive(Serialize, Deserialize)]
 struct RawGroundTruth {
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    path: Option<String>,
+    #[serde(
+        default,
+        deserialize_with = "stated",
+        skip_serializing_if = "Option::is_none"
+    )]
+    path: Option<Stated<String>>,
     #[serde(
         default,
         deserialize_with = "stated",
@@ -874,8 +878,12 @@ struct RawGroundTruth {
         skip_serializing_if = "Option::is_none"
     )]
     tilt_deg: Option<Stated<f64>>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    confidence: Option<String>,
+    #[serde(
+        default,
+        deserialize_with = "stated",
+        skip_serializing_if = "Option::is_none"
+    )]
+    confidence: Option<Stated<String>>,
     #[serde(flatten)]
     extra: Map<String, Value>,
 }
@@ -883,10 +891,11 @@ struct RawGroundTruth {
 /// What is known of where the board went during a trace.
 ///
 /// Real recordings state their ground truth in words as often as in numbers. A typed field
-/// stated in words (e.g. `"distance_m": "unknown (half a table length)"`) reads as `None`
-/// and its words stay in `extra` under the field's own name, so they are written back
-/// unchanged and a reader can tell "not stated" from "stated in words". Everything else is
-/// kept in `extra` too.
+/// stated in words or as another type (e.g. `"distance_m": "unknown (half a table
+/// length)"`) reads as `None` and its value stays in `extra` under the field's own name, so
+/// it is written back unchanged and a reader can tell "not stated" from "stated otherwise";
+/// [`Sidecar::warnings`] names it unless it is `null` or words starting with `unknown`.
+/// Everything else is kept in `extra` too.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(from = "RawGroundTruth", into = "RawGroundTruth")]
 pub struct GroundTruth {
@@ -903,7 +912,7 @@ pub struct GroundTruth {
     pub tilt_deg: Option<f64>,
     /// How sure the source is (`documented`, `file_name`, `simulated`, ...).
     pub confidence: Option<String>,
-    /// Everything else the sidecar says about the truth, and typed fields stated in words.
+    /// Everything else the sidecar says about the truth, and typed fields stated otherwise.
     pub extra: Map<String, Value>,
 }
 
@@ -911,12 +920,12 @@ impl From<RawGroundTruth> for GroundTruth {
     fn from(r: RawGroundTruth) -> Self {
         let mut extra = r.extra;
         Self {
-            path: r.path,
+            path: split(r.path, "path", &mut extra),
             distance_m: split(r.distance_m, "distance_m", &mut extra),
             returns_to_start: split(r.returns_to_start, "returns_to_start", &mut extra),
             distance_travelled_m: split(r.distance_travelled_m, "distance_travelled_m", &mut extra),
             tilt_deg: split(r.tilt_deg, "tilt_deg", &mut extra),
-            confidence: r.confidence,
+            confidence: split(r.confidence, "confidence", &mut extra),
             extra,
         }
     }
@@ -926,12 +935,12 @@ impl From<GroundTruth> for RawGroundTruth {
     fn from(g: GroundTruth) -> Self {
         let mut extra = g.extra;
         Self {
-            path: g.path,
+            path: join(g.path, "path", &mut extra),
             distance_m: join(g.distance_m, "distance_m", &mut extra),
             returns_to_start: join(g.returns_to_start, "returns_to_start", &mut extra),
             distance_travelled_m: join(g.distance_travelled_m, "distance_travelled_m", &mut extra),
             tilt_deg: join(g.tilt_deg, "tilt_deg", &mut extra),
-            confidence: g.confidence,
+            confidence: join(g.confidence, "confidence", &mut extra),
             extra,
         }
     }
@@ -940,10 +949,18 @@ impl From<GroundTruth> for RawGroundTruth {
 /// [`Sidecar`] as the file has it.
 #[derive(Serialize, Deserialize)]
 struct RawSidecar {
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    name: Option<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    scenario: Option<String>,
+    #[serde(
+        default,
+        deserialize_with = "stated",
+        skip_serializing_if = "Option::is_none"
+    )]
+    name: Option<Stated<String>>,
+    #[serde(
+        default,
+        deserialize_with = "stated",
+        skip_serializing_if = "Option::is_none"
+    )]
+    scenario: Option<Stated<String>>,
     #[serde(
         default,
         deserialize_with = "stated",
@@ -956,8 +973,12 @@ struct RawSidecar {
         skip_serializing_if = "Option::is_none"
     )]
     gravity_restored: Option<Stated<bool>>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    ground_truth: Option<GroundTruth>,
+    #[serde(
+        default,
+        deserialize_with = "stated",
+        skip_serializing_if = "Option::is_none"
+    )]
+    ground_truth: Option<Stated<GroundTruth>>,
     #[serde(flatten)]
     extra: Map<String, Value>,
 }
@@ -965,8 +986,10 @@ struct RawSidecar {
 /// The JSON sidecar `<name>.json` beside a trace.
 ///
 /// Only the fields the tools act on are typed; every other field (provenance, statistics,
-/// notes) is kept in `extra` and written back unchanged. A typed field stated in words reads
-/// as `None` and keeps its words in `extra`, as in [`GroundTruth`].
+/// notes) is kept in `extra` and written back unchanged. A typed field stated in words or as
+/// another type (`"rate_hz": "fast"`, `"name": 5`) reads as `None`, keeps its value in
+/// `extra`, and is named by [`warnings`](Self::warnings), as in [`GroundTruth`]: the file
+/// still loads.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(from = "RawSidecar", into = "RawSidecar")]
 pub struct Sidecar {
@@ -981,7 +1004,7 @@ pub struct Sidecar {
     pub gravity_restored: Option<bool>,
     /// Where the board went.
     pub ground_truth: Option<GroundTruth>,
-    /// Everything else, and typed fields stated in words.
+    /// Everything else, and typed fields stated otherwise.
     pub extra: Map<String, Value>,
 }
 
@@ -989,11 +1012,11 @@ impl From<RawSidecar> for Sidecar {
     fn from(r: RawSidecar) -> Self {
         let mut extra = r.extra;
         Self {
-            name: r.name,
-            scenario: r.scenario,
+            name: split(r.name, "name", &mut extra),
+            scenario: split(r.scenario, "scenario", &mut extra),
             rate_hz: split(r.rate_hz, "rate_hz", &mut extra),
             gravity_restored: split(r.gravity_restored, "gravity_restored", &mut extra),
-            ground_truth: r.ground_truth,
+            ground_truth: split(r.ground_truth, "ground_truth", &mut extra),
             extra,
         }
     }
@@ -1003,48 +1026,70 @@ impl From<Sidecar> for RawSidecar {
     fn from(s: Sidecar) -> Self {
         let mut extra = s.extra;
         Self {
-            name: s.name,
-            scenario: s.scenario,
+            name: join(s.name, "name", &mut extra),
+            scenario: join(s.scenario, "scenario", &mut extra),
             rate_hz: join(s.rate_hz, "rate_hz", &mut extra),
             gravity_restored: join(s.gravity_restored, "gravity_restored", &mut extra),
-            ground_truth: s.ground_truth,
+            ground_truth: join(s.ground_truth, "ground_truth", &mut extra),
             extra,
         }
     }
 }
 
-/// A warning for words where a yes/no is expected, other than the `unknown ...` real
-/// sidecars use for a truth nobody recorded.
-fn word_boolean(label: &str, typed: Option<bool>, words: Option<&Value>) -> Option<String> {
-    let words = words.filter(|_| typed.is_none())?;
-    let unknown = words.as_str().is_some_and(|w| w.starts_with("unknown"));
-    (!unknown).then(|| format!("`{label}` is {words}, not true or false; read as unknown"))
+/// A warning for a typed field stated otherwise (`words`, kept in `extra`), unless that is
+/// `null` or the `unknown ...` real sidecars use for a truth nobody recorded.
+fn stated_otherwise(
+    label: &str,
+    expected: &str,
+    typed: bool,
+    words: Option<&Value>,
+) -> Option<String> {
+    let words = words.filter(|_| !typed)?;
+    let unknown = words.is_null() || words.as_str().is_some_and(|w| w.starts_with("unknown"));
+    (!unknown).then(|| format!("`{label}` is {words}, not {expected}; read as unknown"))
 }
 
 impl Sidecar {
-    /// What a command should warn about: a yes/no field (`gravity_restored`,
-    /// `ground_truth.returns_to_start`) stated in words other than `unknown ...`, which the
+    /// What a command should warn about: a typed field stated as something else than its
+    /// type (words, a number for a name, ...) other than `null` or `unknown ...`, which the
     /// tools read as unknown. One line per field, naming it.
     #[must_use]
     pub fn warnings(&self) -> Vec<String> {
-        let gt = self.ground_truth.as_ref();
-        [
-            word_boolean(
-                "gravity_restored",
-                self.gravity_restored,
-                self.extra.get("gravity_restored"),
-            ),
-            gt.and_then(|g| {
-                word_boolean(
-                    "ground_truth.returns_to_start",
-                    g.returns_to_start,
-                    g.extra.get("returns_to_start"),
-                )
-            }),
+        let (number, yes_no, string) = ("a number", "true or false", "a string");
+        let mut out: Vec<String> = [
+            ("name", string, self.name.is_some()),
+            ("scenario", string, self.scenario.is_some()),
+            ("rate_hz", number, self.rate_hz.is_some()),
+            ("gravity_restored", yes_no, self.gravity_restored.is_some()),
+            ("ground_truth", "an object", self.ground_truth.is_some()),
         ]
         .into_iter()
-        .flatten()
-        .collect()
+        .filter_map(|(key, expected, typed)| {
+            stated_otherwise(key, expected, typed, self.extra.get(key))
+        })
+        .collect();
+        if let Some(g) = &self.ground_truth {
+            out.extend(
+                [
+                    ("path", string, g.path.is_some()),
+                    ("distance_m", number, g.distance_m.is_some()),
+                    ("returns_to_start", yes_no, g.returns_to_start.is_some()),
+                    (
+                        "distance_travelled_m",
+                        number,
+                        g.distance_travelled_m.is_some(),
+                    ),
+                    ("tilt_deg", number, g.tilt_deg.is_some()),
+                    ("confidence", string, g.confidence.is_some()),
+                ]
+                .into_iter()
+                .filter_map(|(key, expected, typed)| {
+                    let label = format!("ground_truth.{key}");
+                    stated_otherwise(&label, expected, typed, g.extra.get(key))
+                }),
+            );
+        }
+        out
     }
 
     /// Reads a sidecar file.
@@ -1386,6 +1431,38 @@ mod tests {
         assert_eq!(v, serde_json::from_str::<Value>(json).unwrap());
         let unknown: Sidecar = serde_json::from_str(r#"{"gravity_restored": "unknown"}"#).unwrap();
         assert!(unknown.warnings().is_empty());
+    }
+
+    /// Every typed field follows the same rule: a value of another type is kept verbatim and
+    /// named in a warning, and the file still loads (a `"name": 5` was a hard error, a
+    /// `"rate_hz": "fast"` went unreported).
+    #[test]
+    fn any_typed_field_of_another_type_is_kept_and_warned_about() {
+        let json = r#"{"name": 5, "rate_hz": "fast", "scenario": null,
+            "ground_truth": {"path": ["a"], "tilt_deg": "unknown", "confidence": 2}}"#;
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.json");
+        std::fs::write(&p, json).unwrap();
+        let s = Sidecar::read(&p).unwrap();
+        assert_eq!((s.name.as_deref(), s.rate_hz), (None, None));
+        assert_eq!(s.extra["rate_hz"], "fast");
+        assert_eq!(
+            s.warnings(),
+            [
+                "`name` is 5, not a string; read as unknown",
+                "`rate_hz` is \"fast\", not a number; read as unknown",
+                "`ground_truth.path` is [\"a\"], not a string; read as unknown",
+                "`ground_truth.confidence` is 2, not a string; read as unknown",
+            ]
+        );
+        let v = serde_json::to_value(&s).unwrap();
+        assert_eq!(v, serde_json::from_str::<Value>(json).unwrap());
+
+        let s: Sidecar = serde_json::from_str(r#"{"ground_truth": "not recorded"}"#).unwrap();
+        assert_eq!(
+            s.warnings(),
+            ["`ground_truth` is \"not recorded\", not an object; read as unknown"]
+        );
     }
 
     #[test]

@@ -173,12 +173,10 @@ where
     pub fn init<D: DelayNs>(&mut self, delay: &mut D, config: &Config) -> Result<(), Error<E>> {
         config.validate().map_err(Error::InvalidConfig)?;
         let id = self.read_reg(Register::WHO_AM_I).map_err(|e| match e {
-            Error::I2c(error) if crate::fifo::address_nack::<I2C>(&error) => {
-                Error::NotFound {
-                    address: self.address,
-                    error,
-                }
-            }
+            Error::I2c(error) if crate::fifo::address_nack::<I2C>(&error) => Error::NotFound {
+                address: self.address,
+                error,
+            },
             e => e,
         })?;
         if id != DEVICE_ID {

@@ -326,7 +326,10 @@ fn a_failed_burst_resets_the_fifo_before_the_next_read_and_counts_what_it_held()
             resynchronised: true
         }
     );
-    assert!(lost.to_string().contains("reset: about 27 samples lost"), "{lost}");
+    assert!(
+        lost.to_string().contains("reset: about 27 samples lost"),
+        "{lost}"
+    );
     let read = dev.read_fifo(&mut buf, Some(0.005)).unwrap();
     assert!(!read.resynchronised);
     assert_eq!((read.packets, read.first_index), (1, 27));
