@@ -47,6 +47,7 @@ impl core::error::Error for EstimatorError {}
 /// What the estimator did with a sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub enum Status {
     /// Waiting for a still start (the estimate stays at the origin).
     #[default]

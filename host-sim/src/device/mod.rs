@@ -82,6 +82,7 @@ pub enum LoggedOp {
 
 /// Everything that happened on the bus, in order.
 #[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Event {
     /// One `I2c::transaction`.
     Transaction {
