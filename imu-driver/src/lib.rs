@@ -4,16 +4,20 @@
 //!
 //! This crate allows you to:
 //! - Bring the chip up with one typed [`Config`]: soft reset, wake, `WHO_AM_I` check,
-//!   full scales, low-pass filters, sample-rate dividers, magnetometer, FIFO, INT1.
+//!   full scales, low-pass filters, sample-rate dividers, magnetometer, FIFO, INT1; a chip
+//!   that does not answer is [`Error::NotFound`], naming the address to try instead.
 //!   See [`Icm20948::init`].
 //! - Read a sample (accel, gyro, temperature, magnetometer) in one bus transaction, in raw
 //!   counts and in m/s², rad/s, °C and µT, with saturation flags. See
 //!   [`Icm20948::read_sample`].
 //! - Capture every sample through the FIFO, read in bursts of whole packets, decoded
 //!   without allocation, with overflow detection, resynchronisation and lost-sample
-//!   counts. See [`Icm20948::enable_fifo`], [`Icm20948::read_fifo`] and [`Decoder`].
+//!   counts, or an error if you want one ([`FifoRead::check`]). See
+//!   [`Icm20948::enable_fifo`], [`Icm20948::read_fifo`] and [`Decoder`].
 //! - Timestamp samples from the sensor's own clock, corrected by the part's
-//!   `TIMEBASE_CORRECTION_PLL`. See [`Icm20948::odr_hz`] and [`Sample::index`].
+//!   `TIMEBASE_CORRECTION_PLL`, counted from the first sample after
+//!   [`enable_fifo`](Icm20948::enable_fifo). See [`Icm20948::sample_period_s`] and
+//!   [`Sample::index`].
 //! - Read the magnetometer, with its data-ready and overflow flags, mapped into the body
 //!   frame. See [`MagSample`] and [`Icm20948::set_magnetometer_mode`].
 //! - Wait on the INT1 pin or poll data-ready. See [`Icm20948::set_interrupt`] and
@@ -54,6 +58,10 @@
 //! [`read_sample`](Icm20948::read_sample) and [`read_fifo`](Icm20948::read_fifo) cost no
 //! bank switch (after a call that used another bank, the first of them costs one).
 //!
+//! ## Features
+//!
+//! `defmt` (off by default) derives `defmt::Format` on the public types.
+//!
 //! ## Usage
 //!
 //! Bring-up, a polled read and a FIFO capture, here on host-sim's simulated Sense HAT (B)
@@ -79,9 +87,11 @@
 //! let mut samples = [Sample::default(); 42];
 //! clock.advance_ns(100_000_000); // 100 ms: about 22 samples at 225 Hz
 //! let read = imu.read_fifo_samples(&mut buf, &mut samples, Some(0.1))?;
+//! read.check()?; // an error if samples were lost (the packets read are still there)
 //! assert!(read.packets >= 21 && read.lost_samples == 0);
 //! for s in &samples[..read.packets] {
-//!     let t_s = s.index as f64 * imu.sample_period_s(); // on the sensor's own clock
+//!     // On the sensor's own clock, from sample 0: the first after `enable_fifo` returned.
+//!     let t_s = s.index as f64 * imu.sample_period_s();
 //!     assert!(t_s < 0.1);
 //! }
 //! # Ok::<(), Box<dyn std::error::Error>>(())
