@@ -145,7 +145,7 @@ fn sim_fifo_overflow_without_a_time_reports_a_lower_bound() {
     let read = dev.read_fifo(&mut buf, None).unwrap();
     let dropped = rig.bus.borrow().fifo_samples().1;
     assert!(read.overflow && read.lost_samples >= 1 && u64::from(read.lost_samples) <= dropped);
-    assert!(read.check::<()>().is_err());
+    assert!(read.check().is_err());
 }
 
 #[test]
@@ -226,6 +226,7 @@ fn sim_fifo_with_temperature_and_magnetometer_bytes() {
 #[test]
 fn sim_fifo_in_smbus_sized_bursts() {
     let rig = Rig::new(hat("stationary", &SensorErrors::ideal(), 10.0, 11));
+    rig.bus.borrow_mut().set_logging(true);
     let mut dev = rig.device(&Config::default());
     dev.set_max_burst_len(32);
     dev.enable_fifo().unwrap();

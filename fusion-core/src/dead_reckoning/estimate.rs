@@ -73,6 +73,7 @@ pub(crate) fn elapsed_ns(previous_ns: i64, t_ns: i64) -> Result<u64, EstimatorEr
 /// What the estimator did with a sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub enum Status {
     /// Waiting for a still start (the estimate stays at the origin).
     #[default]
