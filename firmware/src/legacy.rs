@@ -758,6 +758,15 @@ mod tests {
         convert(text.as_bytes(), Path::new("in.txt"), format, opts)
     }
 
+    /// The error converting the vendor demo's printout `text` at 10 Hz.
+    fn vendor_demo_error(text: &str) -> ConvertError {
+        let opts = Options {
+            rate_hz: Some(10.0),
+            ..Options::default()
+        };
+        run(text, LegacyFormat::VendorDemo, &opts).err().unwrap()
+    }
+
     #[test]
     fn rejects_values_no_chip_can_output() {
         let e = run(
@@ -791,16 +800,7 @@ mod tests {
         assert!(msg.starts_with("in.txt:2: gyro z: 40"), "{msg}");
         assert!(msg.contains("beyond ±4000 deg/s"), "{msg}");
 
-        let e = run(
-            "Accel: X = 0 , Y = 0 , Z = 1\nGyro: X = 0 , Y = 5000 , Z = 0\n",
-            LegacyFormat::VendorDemo,
-            &Options {
-                rate_hz: Some(10.0),
-                ..Options::default()
-            },
-        )
-        .err()
-        .unwrap();
+        let e = vendor_demo_error("Accel: X = 0 , Y = 0 , Z = 1\nGyro: X = 0 , Y = 5000 , Z = 0\n");
         assert!(e.to_string().starts_with("in.txt:2: gyro y: 5000"), "{e}");
 
         let e = run(
@@ -814,32 +814,18 @@ mod tests {
             e.to_string(),
             "in.txt:3: column `ax`: 100000000000000000000 is not a raw count (an int16, -32768..=32767)"
         );
-        let e = run(
+        let e = vendor_demo_error(
             "Acceleration: X = 1 , Y = 2 , Z = 16384\nGyroscope: X = 1 , Y = -32769 , Z = 0\n",
-            LegacyFormat::VendorDemo,
-            &Options {
-                rate_hz: Some(10.0),
-                ..Options::default()
-            },
-        )
-        .err()
-        .unwrap();
+        );
         assert!(
             e.to_string()
                 .starts_with("in.txt:2: Gyroscope Y: -32769 is not a raw count"),
             "{e}"
         );
         // Accelerometer counts are int16 too.
-        let e = run(
+        let e = vendor_demo_error(
             "Acceleration: X = 40000 , Y = 2 , Z = 16384\nGyroscope: X = 1 , Y = 2 , Z = 0\n",
-            LegacyFormat::VendorDemo,
-            &Options {
-                rate_hz: Some(10.0),
-                ..Options::default()
-            },
-        )
-        .err()
-        .unwrap();
+        );
         assert!(
             e.to_string()
                 .starts_with("in.txt:1: Acceleration X: 40000 is not a raw count"),
