@@ -517,6 +517,11 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     }
 
     /// Starts navigating; refuses (unchanged) with settings the filters cannot start from.
+    ///
+    /// Not inlined: it runs at start-up and after a gap, and inlined into `update` its three
+    /// filters under construction stayed in every sample's stack frame (+1.2 KiB on the
+    /// Cortex-M4F, `bash bench/footprint.sh`).
+    #[inline(never)]
     fn start(&mut self, gyro_rad_s: [f32; 3], accel_mps2: [f32; 3]) -> Result<(), EstimatorError> {
         self.settings.check()?;
         let p0 = Matrix3::from_diagonal(&Vector3::new(
