@@ -758,24 +758,22 @@ mod tests {
         convert(text.as_bytes(), Path::new("in.txt"), format, opts)
     }
 
-    /// The error converting the vendor demo's printout `text` at 10 Hz.
-    fn vendor_demo_error(text: &str) -> ConvertError {
+    /// The error converting `text` in `format` (at `rate_hz`, for inputs without time).
+    fn convert_error(text: &str, format: LegacyFormat, rate_hz: Option<f64>) -> ConvertError {
         let opts = Options {
-            rate_hz: Some(10.0),
+            rate_hz,
             ..Options::default()
         };
-        run(text, LegacyFormat::VendorDemo, &opts).err().unwrap()
+        run(text, format, &opts).err().unwrap()
     }
 
     #[test]
     fn rejects_values_no_chip_can_output() {
-        let e = run(
+        let e = convert_error(
             "time: 0\na: (0, 0, 1)\ng: (0, 0, 0)\ntime: 1\na: (1e308, 0, 1)\ng: (0, 0, 0)\n",
             LegacyFormat::LegacyText,
-            &Options::default(),
-        )
-        .err()
-        .unwrap();
+            None,
+        );
         assert_eq!(
             e.line,
             Some(5),
@@ -786,36 +784,35 @@ mod tests {
                 .starts_with("accel x: the value (too large to convert) is beyond ±32 g"),
             "{e}"
         );
-        let e = run(
+        let e = convert_error(
             "a: (0, 0, 1)\ng: (0, 0, 4001)\n",
             LegacyFormat::LegacyText,
-            &Options {
-                rate_hz: Some(10.0),
-                ..Options::default()
-            },
-        )
-        .err()
-        .unwrap();
+            Some(10.0),
+        );
         let msg = e.to_string();
         assert!(msg.starts_with("in.txt:2: gyro z: 40"), "{msg}");
         assert!(msg.contains("beyond ±4000 deg/s"), "{msg}");
 
-        let e = vendor_demo_error("Accel: X = 0 , Y = 0 , Z = 1\nGyro: X = 0 , Y = 5000 , Z = 0\n");
+        let e = convert_error(
+            "Accel: X = 0 , Y = 0 , Z = 1\nGyro: X = 0 , Y = 5000 , Z = 0\n",
+            LegacyFormat::VendorDemo,
+            Some(10.0),
+        );
         assert!(e.to_string().starts_with("in.txt:2: gyro y: 5000"), "{e}");
 
-        let e = run(
+        let e = convert_error(
             ",t,ax,ay,az,gx,gy,gz\n0,0.0,1,2,16384,4,5,6\n1,0.01,99999999999999999999,2,3,4,5,6\n",
             LegacyFormat::RawCsv,
-            &Options::default(),
-        )
-        .err()
-        .unwrap();
+            None,
+        );
         assert_eq!(
             e.to_string(),
             "in.txt:3: column `ax`: 100000000000000000000 is not a raw count (an int16, -32768..=32767)"
         );
-        let e = vendor_demo_error(
+        let e = convert_error(
             "Acceleration: X = 1 , Y = 2 , Z = 16384\nGyroscope: X = 1 , Y = -32769 , Z = 0\n",
+            LegacyFormat::VendorDemo,
+            Some(10.0),
         );
         assert!(
             e.to_string()
@@ -823,8 +820,10 @@ mod tests {
             "{e}"
         );
         // Accelerometer counts are int16 too.
-        let e = vendor_demo_error(
+        let e = convert_error(
             "Acceleration: X = 40000 , Y = 2 , Z = 16384\nGyroscope: X = 1 , Y = 2 , Z = 0\n",
+            LegacyFormat::VendorDemo,
+            Some(10.0),
         );
         assert!(
             e.to_string()
