@@ -431,28 +431,11 @@ impl<R: Read> TraceReader<R> {
                 found: record.len(),
             }));
         }
-        let t_text = &record[0];
-        let t_ns: i64 = t_text.parse().map_err(|_| {
-            err(TraceErrorKind::NotANumber {
-                column: BASE_COLUMNS[0],
-                value: t_text.to_owned(),
-            })
-        })?;
-        if t_ns < 0 {
-            return Err(err(TraceErrorKind::NegativeTime(t_ns)));
-        }
+        let t_ns = time_field(&record[0], BASE_COLUMNS[0]).map_err(err)?;
         let mut values = [0.0_f64; 11];
         for (i, text) in record.iter().enumerate().skip(1) {
             let column = column_name(self.columns, i);
-            let v: f64 = text.parse().map_err(|_| {
-                err(TraceErrorKind::NotANumber {
-                    column,
-                    value: text.to_owned(),
-                })
-            })?;
-            if !v.is_finite() {
-                return Err(err(TraceErrorKind::NotFinite { column }));
-            }
+            let v = number_field(text, column).map_err(err)?;
             let limit = match i {
                 1..4 => GYRO_LIMIT_RAD_S,
                 4..7 => ACCEL_LIMIT_MPS2,
@@ -786,28 +769,10 @@ pub fn read_truth(path: impl AsRef<Path>) -> Result<Vec<TruthSample>, TraceError
                 found: record.len(),
             }));
         }
-        let t_ns: i64 = record[0].parse().map_err(|_| {
-            err(TraceErrorKind::NotANumber {
-                column: TRUTH_COLUMNS[0],
-                value: record[0].into(),
-            })
-        })?;
-        if t_ns < 0 {
-            return Err(err(TraceErrorKind::NegativeTime(t_ns)));
-        }
+        let t_ns = time_field(&record[0], TRUTH_COLUMNS[0]).map_err(err)?;
         let mut v = [0.0_f64; 16];
         for (i, slot) in v.iter_mut().enumerate() {
-            let text = &record[i + 1];
-            let column = TRUTH_COLUMNS[i + 1];
-            *slot = text.parse().map_err(|_| {
-                err(TraceErrorKind::NotANumber {
-                    column,
-                    value: text.into(),
-                })
-            })?;
-            if !slot.is_finite() {
-                return Err(err(TraceErrorKind::NotFinite { column }));
-            }
+            *slot = number_field(&record[i + 1], TRUTH_COLUMNS[i + 1]).map_err(err)?;
         }
         if let Some(previous_ns) = previous_ns
             && t_ns < previous_ns
@@ -825,6 +790,30 @@ pub fn read_truth(path: impl AsRef<Path>) -> Result<Vec<TruthSample>, TraceError
         });
     }
     Ok(out)
+}
+
+/// A row's timestamp field (`column`), ns: an integer, never negative.
+fn time_field(text: &str, column: &'static str) -> Result<i64, TraceErrorKind> {
+    let t_ns: i64 = text.parse().map_err(|_| TraceErrorKind::NotANumber {
+        column,
+        value: text.to_owned(),
+    })?;
+    if t_ns < 0 {
+        return Err(TraceErrorKind::NegativeTime(t_ns));
+    }
+    Ok(t_ns)
+}
+
+/// A row's value field (`column`): a finite number.
+fn number_field(text: &str, column: &'static str) -> Result<f64, TraceErrorKind> {
+    let v: f64 = text.parse().map_err(|_| TraceErrorKind::NotANumber {
+        column,
+        value: text.to_owned(),
+    })?;
+    if !v.is_finite() {
+        return Err(TraceErrorKind::NotFinite { column });
+    }
+    Ok(v)
 }
 
 /// A sidecar value as the file states it: the typed value, or anything else (words such as
