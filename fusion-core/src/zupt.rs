@@ -251,6 +251,15 @@ impl<const W: usize> Zupt<W> {
         self.gyro_bias.into()
     }
 
+    /// Before the bias is learned, while the window is steady: its mean rate, rad/s, body
+    /// frame, which is what the bias will be learned as if the window stays steady. A filter
+    /// started at once can subtract it rather than integrate the whole bias meanwhile.
+    /// `None` once the bias is learned, or while the window is not steady.
+    #[must_use]
+    pub fn provisional_gyro_bias_rad_s(&self) -> Option<[f32; 3]> {
+        (!self.learned && self.steady_since_ns.is_some()).then(|| self.mean_w().into())
+    }
+
     /// How many times the gyro bias was learned again after a change (see
     /// [`ZuptSettings::relearn_after_s`]).
     #[must_use]
@@ -506,6 +515,28 @@ mod tests {
             }
         }
         still
+    }
+
+    #[test]
+    fn the_provisional_bias_is_the_steady_windows_rate_until_learned() {
+        let mut z: Zupt = Zupt::new(ZuptSettings::default());
+        let still = |_, k| ([0.04 + 0.002 * noise(k), -0.03, 0.0], [0.0, 0.0, 9.81]);
+        feed(&mut z, 225.0, 0.3, still);
+        assert!(!z.learned());
+        let b = z.provisional_gyro_bias_rad_s().expect("a steady window");
+        assert!(
+            (b[0] - 0.04).abs() < 1e-3 && (b[1] + 0.03).abs() < 1e-6,
+            "{b:?}"
+        );
+        // Shaken: not steady, so no provisional bias.
+        feed(&mut z, 225.0, 0.1, |_, k| {
+            ([0.5 * noise(k), 0.0, 0.0], [0.0, 0.0, 9.81])
+        });
+        assert_eq!(z.provisional_gyro_bias_rad_s(), None);
+        // Learned: the learned bias takes over.
+        feed(&mut z, 225.0, 1.0, still);
+        assert!(z.learned());
+        assert_eq!(z.provisional_gyro_bias_rad_s(), None);
     }
 
     #[test]

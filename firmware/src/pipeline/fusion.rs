@@ -172,7 +172,7 @@ impl Fusion {
             .settings
             .mag
             .and_then(|m| s.mag_ut.map(|v| m.corrected_ut(v)));
-        let flags = self.ahrs.update(gyro, accel, mag, dt_s);
+        let flags = self.ahrs.update(self.ahrs_rate(gyro), accel, mag, dt_s);
         let nav = self.dr.update(s.t_ns, gyro.into(), accel.into());
         // The first still period measures the gyro bias (up to ±5 °/s on this part) far
         // better than the AHRS learns it: hand it over with the levelled attitude, and keep
@@ -243,6 +243,19 @@ impl Fusion {
         if r.gyro_saturated {
             self.events |= Flags::GYRO_SATURATED;
         }
+    }
+
+    /// The rate the AHRS is given, rad/s. Until the first still period hands it the gyro
+    /// bias (in `update`) it would integrate all of it (2.4 °/s on the simulated part: 1.3°
+    /// of tilt by the hand-over at 0.5 s). While the detector's window is steady, its mean
+    /// rate is what the bias will be learned as: the AHRS is given the rate less that.
+    fn ahrs_rate(&self, gyro_rad_s: Vector3<f32>) -> Vector3<f32> {
+        let provisional = if self.seeded {
+            None
+        } else {
+            self.dr.zupt().provisional_gyro_bias_rad_s()
+        };
+        provisional.map_or(gyro_rad_s, |b| gyro_rad_s - Vector3::from(b))
     }
 
     /// A rotation about ENU z by `yaw_rad`.
@@ -433,6 +446,20 @@ mod tests {
         );
         assert!(last.flags.contains(Flags::SIMULATED));
         assert_eq!(f.refused(), 0);
+    }
+
+    #[test]
+    fn a_biased_gyro_does_not_tilt_the_output_before_the_bias_is_handed_over() {
+        // Still and flat from the start with 2.4 °/s of gyro offset about x and 1.7 about y.
+        // The bias is handed over after 0.5 s still; before the provisional bias, the AHRS
+        // integrated all of it meanwhile and tilted by 1.3° by then.
+        let mut f = fusion();
+        let mut worst_deg = 0.0_f32;
+        for i in 0..225 {
+            f.update(&reading(i, [0.042, -0.03, 0.0], FLAT));
+            worst_deg = worst_deg.max(f.take().tilt_deg);
+        }
+        assert!(worst_deg < 0.1, "tilt up to {worst_deg}°");
     }
 
     #[test]
