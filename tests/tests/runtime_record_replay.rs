@@ -72,6 +72,19 @@ fn runtime_record_then_replay_reproduces_the_truth() {
     assert!(side.extra["device"]["config"]["accel_range"].is_string());
     let gt = side.ground_truth.as_ref().unwrap();
     assert_eq!(gt.returns_to_start, Some(true));
+    // The simulated part, as `reckon sim` states it: the one seed 2 draws.
+    assert_eq!(side.extra["truth_csv"], "tab.truth.csv");
+    assert_eq!(side.extra["seed"], 2);
+    assert_eq!(side.extra["noise_profile"], "datasheet");
+    let scenario =
+        host_sim::scenario::build("there-and-back", &host_sim::scenario::Options::default())
+            .unwrap();
+    let errors = host_sim::errors::SensorErrors::datasheet();
+    let hat = host_sim::device::SenseHat::new(scenario.trajectory, &errors, 2);
+    assert_eq!(
+        side.extra["simulated_part"],
+        serde_json::to_value(hat.sensor().part()).unwrap()
+    );
 
     // Replay: the default estimator, and the lab's seed preset for comparison.
     let r = replay::replay(

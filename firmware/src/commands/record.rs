@@ -31,7 +31,8 @@ Examples:
 Writes NAME.csv (canonical trace, flushed to disk every second: a kill or power loss loses
 at most the last second) and NAME.json (device settings, ODR and corrected ODR, PLL
 correction, temperature, software, host, start time, note, ground truth). A simulated
-recording also gets NAME.truth.csv. An existing trace is never overwritten unless --force.
+recording also gets NAME.truth.csv, and its sidecar the seed, noise profile and the part's
+drawn errors. An existing trace is never overwritten unless --force.
 
 The progress line shows the sensor time, what is left, samples, lost samples, die temperature
 and, for a stationary capture, the white noise measured so far (ARW per gyro axis, VRW per
@@ -396,10 +397,15 @@ pub fn run(args: &RecordArgs, config: &Config) -> anyhow::Result<()> {
         truth,
     );
     if scenario.is_some() {
+        // Beside the sidecar, so named relative to it.
+        let truth_name = paths.truth.file_name().unwrap_or_default();
         sidecar.extra.insert(
             "truth_csv".into(),
-            Value::String(paths.truth.display().to_string()),
+            Value::String(truth_name.to_string_lossy().into_owned()),
         );
+    }
+    if let Some(simulation) = source.simulation() {
+        sidecar.extra.extend(simulation);
     }
     let progress = progress_bar(args.duration, &paths.csv.display().to_string());
     let summary = record(

@@ -262,6 +262,7 @@ pub struct SimSource {
     inner: FifoSource<SharedHat, SimDelay, SimClock>,
     hat: HatHandle,
     scenario: Scenario,
+    seed: u64,
     /// (index, true time s) of the newest samples read.
     true_times: std::collections::VecDeque<(u64, f64)>,
 }
@@ -318,6 +319,21 @@ impl ImuSource for SimSource {
 
     fn scenario(&self) -> Option<(&str, &GroundTruth)> {
         Some((&self.scenario.name, &self.scenario.truth))
+    }
+
+    fn simulation(&self) -> Option<serde_json::Map<String, serde_json::Value>> {
+        let hat = self.hat.lock().ok()?;
+        let mut m = serde_json::Map::new();
+        m.insert("seed".into(), self.seed.into());
+        m.insert(
+            "noise_profile".into(),
+            SensorErrors::datasheet().name.into(),
+        );
+        m.insert(
+            "simulated_part".into(),
+            serde_json::to_value(hat.sensor().part()).ok()?,
+        );
+        Some(m)
     }
 }
 
@@ -397,6 +413,7 @@ pub fn open_sim_with_faults(
         inner,
         hat,
         scenario: built,
+        seed,
         true_times: std::collections::VecDeque::with_capacity(TRUE_TIMES_KEPT),
     })
 }

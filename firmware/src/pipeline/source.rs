@@ -172,6 +172,13 @@ pub trait ImuSource {
     fn scenario(&self) -> Option<(&str, &host_sim::trace::GroundTruth)> {
         None
     }
+
+    /// For a simulator, what `reckon sim`'s sidecar states about the simulated part: its
+    /// `seed`, `noise_profile` and the errors drawn for it (`simulated_part`), so a
+    /// recording's estimates can be checked against them.
+    fn simulation(&self) -> Option<serde_json::Map<String, Value>> {
+        None
+    }
 }
 
 /// The device could not be opened.
