@@ -28,7 +28,8 @@
 
 use std::f64::consts::PI;
 use std::fmt;
-use std::path::Path;
+use std::io;
+use std::path::{Path, PathBuf};
 
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -110,15 +111,35 @@ impl Speed {
 }
 
 impl std::str::FromStr for Speed {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownSpeed;
+    fn from_str(s: &str) -> Result<Self, UnknownSpeed> {
         match s {
             "slow" => Ok(Self::Slow),
             "fast" => Ok(Self::Fast),
-            _ => Err(format!("unknown speed {s:?}: expected `slow` or `fast`")),
+            _ => Err(UnknownSpeed { name: s.to_owned() }),
         }
     }
 }
+
+/// A speed name other than `slow` and `fast` ([`Speed`]'s `FromStr`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct UnknownSpeed {
+    /// The name given.
+    pub name: String,
+}
+
+impl fmt::Display for UnknownSpeed {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "unknown speed {:?}: expected `slow` or `fast`",
+            self.name
+        )
+    }
+}
+
+impl std::error::Error for UnknownSpeed {}
 
 /// The longest simulation, s (24 h): eight times the longest the project runs (a 3-hour
 /// Allan capture). A simulation holds every sample in memory before writing, so a longer
@@ -227,16 +248,105 @@ pub struct Scenario {
 }
 
 /// Why a scenario could not be built.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ScenarioError(pub String);
+///
+/// The messages name no flag of a binary: a command that takes the duration from a flag
+/// says so itself.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    /// [`Options::duration_s`] is negative or not finite, s.
+    InvalidDuration(f64),
+    /// [`Options::duration_s`] is longer than [`MAX_DURATION_S`], s.
+    DurationTooLong(f64),
+    /// The scenario lasts longer than [`Options::duration_s`].
+    LongerThanDuration {
+        /// The scenario's name.
+        name: String,
+        /// How long it lasts, s.
+        lasts_s: f64,
+        /// The duration asked for, s.
+        duration_s: f64,
+    },
+    /// The name is not a named scenario, and no segment file of that name can be read.
+    UnknownName {
+        /// The name, read as a path.
+        path: PathBuf,
+        /// Why the file cannot be read.
+        error: io::Error,
+    },
+    /// A segment file has a bad line.
+    Segments {
+        /// The segment file.
+        path: PathBuf,
+        /// The line and what is wrong with it.
+        error: SegmentError,
+    },
+}
 
 impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+        match self {
+            Self::InvalidDuration(d) => write!(f, "duration {d} must be >= 0 s"),
+            Self::DurationTooLong(d) => write!(
+                f,
+                "duration {d:e} s is longer than a simulation may last ({MAX_DURATION_S} s = 24 h)"
+            ),
+            Self::LongerThanDuration {
+                name,
+                lasts_s,
+                duration_s,
+            } => write!(
+                f,
+                "scenario {name} lasts {lasts_s:.1} s, longer than the {duration_s} s duration \
+                 asked for"
+            ),
+            Self::UnknownName { path, error } => {
+                let names: Vec<&str> = list()
+                    .iter()
+                    .map(|i| i.name)
+                    .filter(|n| *n != "FILE")
+                    .collect();
+                write!(
+                    f,
+                    "{}: not a named scenario ({}) and not a readable segment file: {error}",
+                    path.display(),
+                    names.join(", ")
+                )
+            }
+            Self::Segments { path, error } => {
+                write!(f, "{}:{}: {}", path.display(), error.line, error.message)
+            }
+        }
     }
 }
 
+/// The message already carries the I/O or segment error's text, so there is no separate
+/// `source()`: `{:#}` chains (anyhow) would print it twice.
 impl std::error::Error for ScenarioError {}
+
+/// A bad line of a segment file ([`parse_segments`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct SegmentError {
+    /// The 1-based line (the last one for a file without segments).
+    pub line: usize,
+    /// What is wrong with it, e.g. `hold duration (s): "x" is not a number`.
+    pub message: String,
+}
+
+impl SegmentError {
+    fn new(line: usize, message: String) -> Self {
+        Self { line, message }
+    }
+}
+
+impl fmt::Display for SegmentError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "line {}: {}", self.line, self.message)
+    }
+}
+
+impl std::error::Error for SegmentError {}
 
 fn truth(path: &str, distance_m: Option<f64>, t: &Trajectory) -> GroundTruth {
     let end = t.state(t.duration_s());
@@ -254,10 +364,11 @@ fn truth(path: &str, distance_m: Option<f64>, t: &Trajectory) -> GroundTruth {
 
 fn pad(b: TrajectoryBuilder, opts: &Options, name: &str) -> Result<Trajectory, ScenarioError> {
     match opts.duration_s {
-        Some(d) if d + 1e-9 < b.duration_s() => Err(ScenarioError(format!(
-            "scenario {name} lasts {:.1} s, longer than --duration {d} s",
-            b.duration_s()
-        ))),
+        Some(d) if d + 1e-9 < b.duration_s() => Err(ScenarioError::LongerThanDuration {
+            name: name.to_owned(),
+            lasts_s: b.duration_s(),
+            duration_s: d,
+        }),
         Some(d) => {
             let rest = d - b.duration_s();
             Ok(b.hold(rest).build())
@@ -276,14 +387,12 @@ pub fn build(name: &str, opts: &Options) -> Result<Scenario, ScenarioError> {
     if let Some(d) = opts.duration_s
         && !(d.is_finite() && d >= 0.0)
     {
-        return Err(ScenarioError(format!("--duration {d} must be >= 0 s")));
+        return Err(ScenarioError::InvalidDuration(d));
     }
     if let Some(d) = opts.duration_s
         && d > MAX_DURATION_S
     {
-        return Err(ScenarioError(format!(
-            "--duration {d:e} s is longer than a simulation may last ({MAX_DURATION_S} s = 24 h)"
-        )));
+        return Err(ScenarioError::DurationTooLong(d));
     }
     let hold = opts.hold_s.unwrap_or(2.0);
     let (v, vr) = opts.speed.translation();
@@ -419,20 +528,14 @@ fn six_position(mut b: TrajectoryBuilder, opts: &Options) -> Result<Trajectory, 
 }
 
 fn from_file(path: &Path, opts: &Options) -> Result<Scenario, ScenarioError> {
-    let text = crate::trace::read_text(path).map_err(|e| {
-        let names: Vec<&str> = list()
-            .iter()
-            .map(|i| i.name)
-            .filter(|n| *n != "FILE")
-            .collect();
-        ScenarioError(format!(
-            "{}: not a named scenario ({}) and not a readable segment file: {e}",
-            path.display(),
-            names.join(", ")
-        ))
+    let text = crate::trace::read_text(path).map_err(|error| ScenarioError::UnknownName {
+        path: path.to_path_buf(),
+        error,
     })?;
-    let b = parse_segments(&text)
-        .map_err(|(line, msg)| ScenarioError(format!("{}:{line}: {msg}", path.display())))?;
+    let b = parse_segments(&text).map_err(|error| ScenarioError::Segments {
+        path: path.to_path_buf(),
+        error,
+    })?;
     let name = path
         .file_stem()
         .map_or_else(|| "segments".into(), |s| s.to_string_lossy().into_owned());
@@ -453,7 +556,7 @@ fn euler_deg(r: f64, p: f64, y: f64) -> UnitQuaternion<f64> {
 ///
 /// # Errors
 /// A line that is not `start`, `hold`, `move` or `rotate` with the right numbers.
-pub fn parse_segments(text: &str) -> Result<TrajectoryBuilder, (usize, String)> {
+pub fn parse_segments(text: &str) -> Result<TrajectoryBuilder, SegmentError> {
     let mut b = Trajectory::builder();
     let mut any = false;
     for (i, raw) in text.lines().enumerate() {
@@ -463,11 +566,11 @@ pub fn parse_segments(text: &str) -> Result<TrajectoryBuilder, (usize, String)> 
             continue;
         }
         let words: Vec<&str> = line.split_whitespace().collect();
-        let err = |m: String| (line_no, m);
-        let num = |w: Option<&&str>, what: &str| -> Result<f64, (usize, String)> {
+        let err = |m: String| SegmentError::new(line_no, m);
+        let num = |w: Option<&&str>, what: &str| -> Result<f64, SegmentError> {
             parse_num(w.copied(), what).map_err(err)
         };
-        let three = |at: usize, what: &str| -> Result<[f64; 3], (usize, String)> {
+        let three = |at: usize, what: &str| -> Result<[f64; 3], SegmentError> {
             Ok([
                 num(words.get(at), what)?,
                 num(words.get(at + 1), what)?,
@@ -514,7 +617,10 @@ pub fn parse_segments(text: &str) -> Result<TrajectoryBuilder, (usize, String)> 
         any = true;
     }
     if b.duration_s() <= 0.0 {
-        return Err((text.lines().count().max(1), "no segments".into()));
+        return Err(SegmentError::new(
+            text.lines().count().max(1),
+            "no segments".into(),
+        ));
     }
     Ok(b)
 }
@@ -525,12 +631,12 @@ fn parse_motion(
     b: TrajectoryBuilder,
     words: &[&str],
     line_no: usize,
-) -> Result<TrajectoryBuilder, (usize, String)> {
-    let err = |m: String| (line_no, m);
-    let num = |at: usize, what: &str| -> Result<f64, (usize, String)> {
+) -> Result<TrajectoryBuilder, SegmentError> {
+    let err = |m: String| SegmentError::new(line_no, m);
+    let num = |at: usize, what: &str| -> Result<f64, SegmentError> {
         parse_num(words.get(at).copied(), what).map_err(err)
     };
-    let three = |at: usize, what: &str| -> Result<[f64; 3], (usize, String)> {
+    let three = |at: usize, what: &str| -> Result<[f64; 3], SegmentError> {
         Ok([num(at, what)?, num(at + 1, what)?, num(at + 2, what)?])
     };
     let mut target_p = b.position_m();
@@ -797,7 +903,10 @@ mod tests {
             ..Options::default()
         };
         let e = build("square", &o).unwrap_err();
-        assert!(e.0.contains("longer than --duration 3"), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "scenario square lasts 38.4 s, longer than the 3 s duration asked for"
+        );
         assert_eq!(
             build("stationary", &o).unwrap().trajectory.duration_s(),
             3.0
@@ -818,57 +927,122 @@ mod tests {
         assert_eq!(t.state(0.0).position_m, Vector3::new(1.0, 2.0, 0.0));
 
         let e = parse_segments("hold 1\nmove 1 0 in 3\n").unwrap_err();
-        assert_eq!(e.0, 2);
+        assert_eq!(e.line, 2);
         assert!(
-            e.1.contains("not a number") || e.1.contains("missing"),
-            "{}",
-            e.1
+            e.message.contains("not a number") || e.message.contains("missing"),
+            "{e}"
         );
         let e = parse_segments("hold 1\n\njump 3\n").unwrap_err();
         assert_eq!(
             e,
-            (
+            SegmentError::new(
                 3,
                 "unknown segment \"jump\": expected start, hold, move or rotate".into()
             )
         );
         let e = parse_segments("move 1 0 0\n").unwrap_err();
-        assert!(e.1.contains("missing `in SECONDS`"));
+        assert!(e.message.contains("missing `in SECONDS`"));
 
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("walk.txt");
         std::fs::write(&p, "hold 1\nhold x\n").unwrap();
         let e = build(p.to_str().unwrap(), &Options::default()).unwrap_err();
         assert!(
-            e.0.ends_with("walk.txt:2: hold duration (s): \"x\" is not a number"),
+            e.to_string()
+                .ends_with("walk.txt:2: hold duration (s): \"x\" is not a number"),
             "{e}"
         );
         std::fs::write(&p, "\u{feff}hold 1\n").unwrap();
         assert!(build(p.to_str().unwrap(), &Options::default()).is_ok());
         let e = build("no-such-scenario", &Options::default()).unwrap_err();
-        assert!(e.0.contains("not a named scenario"), "{e}");
+        assert!(e.to_string().contains("not a named scenario"), "{e}");
+    }
+
+    /// Comments and blank lines count: the number is the line an editor shows.
+    #[test]
+    fn a_bad_segment_line_is_named_by_its_number_and_says_what_is_wrong() {
+        let text = "# a walk\nhold 1\n\nmove 1 0 0 in 2 ramp 3   # too long a ramp\nhold 1\n";
+        let e = parse_segments(text).unwrap_err();
+        assert_eq!(e.line, 4, "{e}");
+        assert!(
+            e.message.contains("ramp 3 s") && e.message.contains("(0, 1]"),
+            "{e}"
+        );
+        assert_eq!(e.to_string(), format!("line 4: {}", e.message));
+
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("walk.txt");
+        std::fs::write(&p, text).unwrap();
+        let e = build(p.to_str().unwrap(), &Options::default()).unwrap_err();
+        let ScenarioError::Segments { path, error } = &e else {
+            panic!("{e:?}");
+        };
+        assert_eq!((path.as_path(), error.line), (p.as_path(), 4));
+        assert_eq!(
+            e.to_string(),
+            format!("{}:4: ramp 3 s must be in (0, 1] s", p.display())
+        );
+    }
+
+    /// A library error names no flag of the binary (`reckon sim` adds `--duration` itself).
+    #[test]
+    fn option_and_speed_errors_are_typed_and_name_no_flag() {
+        let opts = |d| Options {
+            duration_s: Some(d),
+            ..Options::default()
+        };
+        let e = build("stationary", &opts(-1.0)).unwrap_err();
+        assert!(
+            matches!(e, ScenarioError::InvalidDuration(d) if d == -1.0),
+            "{e:?}"
+        );
+        let e = build("stationary", &opts(1e5)).unwrap_err();
+        assert!(
+            matches!(e, ScenarioError::DurationTooLong(d) if d == 1e5),
+            "{e:?}"
+        );
+        let e = build("square", &opts(3.0)).unwrap_err();
+        assert!(
+            matches!(&e, ScenarioError::LongerThanDuration { name, duration_s, .. }
+                if name == "square" && *duration_s == 3.0),
+            "{e:?}"
+        );
+        for d in [-1.0, 1e5, 3.0] {
+            let msg = build("square", &opts(d)).unwrap_err().to_string();
+            assert!(msg.contains("duration") && !msg.contains("--"), "{msg}");
+        }
+        let e = "medium".parse::<Speed>().unwrap_err();
+        assert_eq!(e.name, "medium");
+        assert_eq!(
+            e.to_string(),
+            "unknown speed \"medium\": expected `slow` or `fast`"
+        );
+        assert_eq!("fast".parse::<Speed>(), Ok(Speed::Fast));
     }
 
     #[test]
     fn a_simulation_may_last_up_to_a_day() {
         let e = parse_segments("hold 3600\n# a day and more\nhold 1e308\n").unwrap_err();
-        assert_eq!(e.0, 3);
+        assert_eq!(e.line, 3);
         assert!(
-            e.1.contains("longer than a simulation may last (86400 s = 24 h)"),
-            "{}",
-            e.1
+            e.message
+                .contains("longer than a simulation may last (86400 s = 24 h)"),
+            "{e}"
         );
         let e = parse_segments("move 1 0 0 in 1e7\n").unwrap_err();
-        assert_eq!(e.0, 1, "{}", e.1);
+        assert_eq!(e.line, 1, "{e}");
         assert!(parse_segments("hold 86400\n").is_ok());
         let opts = |d| Options {
             duration_s: Some(d),
             ..Options::default()
         };
         let e = build("stationary", &opts(1e308)).unwrap_err();
-        assert!(e.0.starts_with("--duration 1e308 s is longer than"), "{e}");
+        assert!(
+            e.to_string().starts_with("duration 1e308 s is longer than"),
+            "{e}"
+        );
         let e = build("there-and-back", &opts(86_401.0)).unwrap_err();
-        assert!(e.0.contains("24 h"), "{e}");
+        assert!(e.to_string().contains("24 h"), "{e}");
     }
 
     #[test]
@@ -898,7 +1072,7 @@ mod tests {
             ("move 1 0 0 in 2 wobble 3 4 1 0\n", "wobble axis"),
         ] {
             let e = parse_segments(line).unwrap_err();
-            assert!(e.0 == 1 && e.1.contains(says), "{line}: {e:?}");
+            assert!(e.line == 1 && e.message.contains(says), "{line}: {e:?}");
         }
     }
 }

@@ -91,6 +91,20 @@ fn sim_command_refuses_names_that_are_not_file_names() {
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
 
+/// The simulator library names no flag; the command names `--duration`.
+#[test]
+fn sim_command_names_the_duration_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = args("square", dir.path());
+    a.duration = Some(3.0);
+    let e = simulate(&a).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "scenario square lasts 20.5 s, longer than --duration 3 s"
+    );
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
 #[test]
 fn sim_command_refuses_a_simulation_longer_than_a_day() {
     let dir = tempfile::tempdir().unwrap();

@@ -22,7 +22,7 @@ use host_sim::config::ChipConfig;
 use host_sim::device::SenseHat;
 use host_sim::errors::SensorErrors;
 use host_sim::quick::{Provenance, mag_to_body_ut, sidecar, temp_to_c, to_si, write_trace};
-use host_sim::scenario::{self, Options, Speed};
+use host_sim::scenario::{self, Options, ScenarioError, Speed};
 use host_sim::trace::{Columns, ImuSample, TruthSample};
 use imu_driver::{Address, Config, FIFO_SIZE_BYTES, FifoContents, Icm20948, Sample};
 use serde_json::json;
@@ -237,6 +237,26 @@ fn claim_name(out: &Path, name: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `scenario::build`'s error, naming `--duration` when the duration is what is wrong (the
+/// library names no flag).
+fn name_the_duration_flag(e: ScenarioError) -> anyhow::Error {
+    match e {
+        ScenarioError::InvalidDuration(d) => anyhow::anyhow!("--duration {d} must be >= 0 s"),
+        ScenarioError::DurationTooLong(d) => anyhow::anyhow!(
+            "--duration {d:e} s is longer than a simulation may last ({} s = 24 h)",
+            scenario::MAX_DURATION_S
+        ),
+        ScenarioError::LongerThanDuration {
+            name,
+            lasts_s,
+            duration_s,
+        } => anyhow::anyhow!(
+            "scenario {name} lasts {lasts_s:.1} s, longer than --duration {duration_s} s"
+        ),
+        e => e.into(),
+    }
+}
+
 /// Simulates and writes the trace; returns what was written.
 ///
 /// # Errors
@@ -254,7 +274,7 @@ pub fn simulate(args: &SimArgs) -> anyhow::Result<SimSummary> {
         distance_m: args.distance_m,
         hold_s: None,
     };
-    let scenario = scenario::build(name, &opts)?;
+    let scenario = scenario::build(name, &opts).map_err(name_the_duration_flag)?;
     let errors = SensorErrors::from_profile(&args.noise)
         .with_context(|| format!("--noise {}", args.noise))?;
     let columns = Columns {
