@@ -798,39 +798,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         let bias = self.zupt.gyro_bias_rad_s();
         let w = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
         let f_c = self.corrected(accel_mps2);
-        let (quiet, matched) = self.matches_gravity(f_c);
-        let quiet = quiet && !moving;
-        self.matched_for_s = if matched && !moving {
-            self.matched_for_s + dt_s
-        } else {
-            0.0
-        };
-        // The orientation found wrong: after a gyro bias change (going back to the last rest
-        // position if the board has been still since), or after a steady disagreement.
-        let relevel_to = if self.zupt.bias_relearned() == self.relearned_seen {
-            if zupt.still && !moving && !quiet {
-                self.disagrees_steadily(t_ns).then_some(None)
-            } else {
-                self.disagreement = None;
-                None
-            }
-        } else {
-            // The detector found its gyro bias wrong over a steady stretch: the board was
-            // still, and the orientation turned by the old bias meanwhile.
-            self.relearned_seen = self.zupt.bias_relearned();
-            self.attitude.unturn(self.zupt.relearn_angle_rad());
-            self.body_bias.forget_anchor();
-            // Still since the last zero-velocity update if the stretch reaches back to it
-            // (within the detector's window): the position has not changed since.
-            let span_ns =
-                ((self.zupt.relearn_span_s() + 2.0 * self.settings.zupt.window_s) * 1e9) as u64;
-            Some(
-                self.last_rest
-                    .filter(|&(since_ns, _)| elapsed_ns(since_ns, t_ns).unwrap_or(0) <= span_ns)
-                    .map(|(_, p)| p),
-            )
-        };
-        if let Some(rest_m) = relevel_to {
+        let quiet = self.track_gravity(f_c, moving, dt_s);
+        if let Some(rest_m) = self.relevel_target(t_ns, zupt.still && !moving, quiet) {
             self.w_prev = w;
             return self.relevel(t_ns, f_c, rest_m);
         }
@@ -847,42 +816,10 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         } else {
             f_c
         };
-        let f_b = Vector3::from(f_c);
-        // Only a levelling step corrects the attitude beyond the gyro.
-        let q_gyro = unaccelerated.then(|| {
-            self.attitude.q_nb() * UnitQuaternion::from_scaled_axis(Vector3::from(w_mid) * dt_s)
-        });
-        self.attitude.update(w_mid, f_c, dt_s, unaccelerated);
-        let a_nav = self.nav_accel(f_c);
-        // Whatever the attitude corrected on its own (levelling) moved gravity's leak out of
-        // the acceleration; move it out of the bias estimate too, so the two never fight.
-        let handoff = q_gyro.map_or_else(Vector3::zeros, |q| {
-            a_nav - (q * f_b - Vector3::new(0.0, 0.0, self.gravity_mps2))
-        });
-        let u = (a_nav + self.a_nav_prev) * 0.5;
-        let f = transition(dt_s);
-        let b = Vector3::new(0.5 * dt_s * dt_s, dt_s, 0.0);
-        let n_a = self.settings.accel_density();
-        if unaccelerated {
-            self.mark_levelled();
-        }
-        self.turned_rad += Vector3::from(w) * dt_s;
+        let (a_nav, handoff) = self.turn_attitude(w, w_mid, f_c, dt_s, unaccelerated);
         let k_b = self.bias_walk(w, dw.norm(), dt_s, unaccelerated);
-        // Q = N_a²·(white-acceleration part) + K²·(bias-walk part), the parts shared by the
-        // three axes (process_noise::position_velocity_bias, split).
-        let q_accel = process_noise::white_noise_acceleration(dt_s, n_a);
-        let q_walk = process_noise::position_velocity_bias(dt_s, 0.0, 1.0);
         let mut axes = self.axes;
-        for (i, kf) in axes.iter_mut().enumerate() {
-            if unaccelerated {
-                let mut x = *kf.state();
-                x[2] += handoff[i];
-                kf.set_state(x)?;
-            }
-            let mut q = q_walk * (k_b[i] * k_b[i]);
-            q.fixed_view_mut::<2, 2>(0, 0).add_assign(&q_accel);
-            kf.predict_with_input(&f, &b, &Vector1::new(u[i]), &q)?;
-        }
+        self.predict(&mut axes, a_nav, handoff, k_b, dt_s)?;
         let zero_velocity = if unaccelerated {
             self.gate_zero_velocity(&mut axes, dt_s, true)?
         } else {
@@ -904,6 +841,122 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         }
         self.a_nav_prev = a_nav;
         self.estimate = self.navigation_estimate(t_ns, zero_velocity, unaccelerated);
+        Ok(())
+    }
+
+    /// Whether the specific force `f_c` matches gravity quietly (never while `moving`);
+    /// adds `dt_s` to the time it has matched gravity closely, or starts that count again.
+    fn track_gravity(&mut self, f_c: [f32; 3], moving: bool, dt_s: f32) -> bool {
+        let (quiet, matched) = self.matches_gravity(f_c);
+        self.matched_for_s = if matched && !moving {
+            self.matched_for_s + dt_s
+        } else {
+            0.0
+        };
+        quiet && !moving
+    }
+
+    /// The orientation found wrong: after a gyro bias change (going back to the last rest
+    /// position `p` if the board has been still since, `Some(Some(p))`), or after a steady
+    /// disagreement while `still` and not `quiet` (`Some(None)`: relevel where it is).
+    /// `None`: it stands.
+    ///
+    /// Inlined: left out of line at opt-level "s", it took `Attitude::unturn` in with it
+    /// (+344 bytes of flash on the Cortex-M4F, `bash bench/footprint.sh`).
+    #[expect(
+        clippy::option_option,
+        reason = "three cases: it stands, relevel in place, relevel back to a rest position"
+    )]
+    #[inline]
+    fn relevel_target(
+        &mut self,
+        t_ns: i64,
+        still: bool,
+        quiet: bool,
+    ) -> Option<Option<Vector3<f32>>> {
+        if self.zupt.bias_relearned() == self.relearned_seen {
+            if still && !quiet {
+                self.disagrees_steadily(t_ns).then_some(None)
+            } else {
+                self.disagreement = None;
+                None
+            }
+        } else {
+            // The detector found its gyro bias wrong over a steady stretch: the board was
+            // still, and the orientation turned by the old bias meanwhile.
+            self.relearned_seen = self.zupt.bias_relearned();
+            self.attitude.unturn(self.zupt.relearn_angle_rad());
+            self.body_bias.forget_anchor();
+            // Still since the last zero-velocity update if the stretch reaches back to it
+            // (within the detector's window): the position has not changed since.
+            let span_ns =
+                ((self.zupt.relearn_span_s() + 2.0 * self.settings.zupt.window_s) * 1e9) as u64;
+            Some(
+                self.last_rest
+                    .filter(|&(since_ns, _)| elapsed_ns(since_ns, t_ns).unwrap_or(0) <= span_ns)
+                    .map(|(_, p)| p),
+            )
+        }
+    }
+
+    /// Turns the attitude by the mean rate `w_mid` over `dt_s`, levelling it on `f_c` (m/s²)
+    /// when `unaccelerated`, and adds the turn by `w` to the one since the last levelling.
+    /// Gives the ENU acceleration, m/s², and, after levelling, what the levelling moved out
+    /// of it (m/s²), which the bias estimate must give up too.
+    fn turn_attitude(
+        &mut self,
+        w: [f32; 3],
+        w_mid: [f32; 3],
+        f_c: [f32; 3],
+        dt_s: f32,
+        unaccelerated: bool,
+    ) -> (Vector3<f32>, Option<Vector3<f32>>) {
+        let f_b = Vector3::from(f_c);
+        // Only a levelling step corrects the attitude beyond the gyro.
+        let q_gyro = unaccelerated.then(|| {
+            self.attitude.q_nb() * UnitQuaternion::from_scaled_axis(Vector3::from(w_mid) * dt_s)
+        });
+        self.attitude.update(w_mid, f_c, dt_s, unaccelerated);
+        let a_nav = self.nav_accel(f_c);
+        // Whatever the attitude corrected on its own (levelling) moved gravity's leak out of
+        // the acceleration; move it out of the bias estimate too, so the two never fight.
+        let handoff = q_gyro.map(|q| a_nav - (q * f_b - Vector3::new(0.0, 0.0, self.gravity_mps2)));
+        if unaccelerated {
+            self.mark_levelled();
+        }
+        self.turned_rad += Vector3::from(w) * dt_s;
+        (a_nav, handoff)
+    }
+
+    /// Predicts the three axes over `dt_s`, driven by the interval's mean ENU acceleration
+    /// ending at `a_nav` (m/s²), with bias random-walk densities `k_b`; a levelling's
+    /// `handoff` (m/s²) moves into the bias estimates first.
+    fn predict(
+        &self,
+        axes: &mut [KalmanFilter<f32, 3>; 3],
+        a_nav: Vector3<f32>,
+        handoff: Option<Vector3<f32>>,
+        k_b: [f32; 3],
+        dt_s: f32,
+    ) -> Result<(), EstimatorError> {
+        let u = (a_nav + self.a_nav_prev) * 0.5;
+        let f = transition(dt_s);
+        let b = Vector3::new(0.5 * dt_s * dt_s, dt_s, 0.0);
+        let n_a = self.settings.accel_density();
+        // Q = N_a²·(white-acceleration part) + K²·(bias-walk part), the parts shared by the
+        // three axes (process_noise::position_velocity_bias, split).
+        let q_accel = process_noise::white_noise_acceleration(dt_s, n_a);
+        let q_walk = process_noise::position_velocity_bias(dt_s, 0.0, 1.0);
+        for (i, kf) in axes.iter_mut().enumerate() {
+            if let Some(handoff) = handoff {
+                let mut x = *kf.state();
+                x[2] += handoff[i];
+                kf.set_state(x)?;
+            }
+            let mut q = q_walk * (k_b[i] * k_b[i]);
+            q.fixed_view_mut::<2, 2>(0, 0).add_assign(&q_accel);
+            kf.predict_with_input(&f, &b, &Vector1::new(u[i]), &q)?;
+        }
         Ok(())
     }
 
