@@ -2,10 +2,12 @@
 //! dead-reckoning estimator for position, velocity and the stationary flag, fed sample by
 //! sample; and the decimation of their output to the chosen rate.
 
-use fusion_core::ahrs::{Ahrs, AhrsSettings};
+use fusion_core::ahrs::{Ahrs, AhrsFlags, AhrsSettings};
 use fusion_core::calibration::AccelCalibration;
 use fusion_core::convention::Euler;
-use fusion_core::dead_reckoning::{Attitude, DeadReckoning, DeadReckoningSettings, Status};
+use fusion_core::dead_reckoning::{
+    Attitude, DeadReckoning, DeadReckoningSettings, Estimate as NavEstimate, EstimatorError, Status,
+};
 use fusion_core::mag_calibration::MagCalibration;
 use fusion_core::noise::ImuNoise;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -136,6 +138,27 @@ impl Fusion {
     /// the output carries on from the last position and heading
     /// ([`Flags::ESTIMATOR_RESTARTED`]).
     pub fn update(&mut self, r: &Reading) {
+        if !self.note_reading(r) {
+            return;
+        }
+        let s = &r.sample;
+        let dt_s = self.time_step_s(s.t_ns);
+        let gyro = Vector3::from(s.gyro_rad_s.map(|v| v as f32));
+        let accel = Vector3::from(s.accel_mps2.map(|v| v as f32));
+        let accel = self.settings.accel.map_or(accel, |c| c.apply(&accel));
+        let mag = self
+            .settings
+            .mag
+            .and_then(|m| s.mag_ut.map(|v| m.corrected_ut(v)));
+        let flags = self.ahrs.update(self.ahrs_rate(gyro), accel, mag, dt_s);
+        let nav = self.dr.update(s.t_ns, gyro.into(), accel.into());
+        self.hand_over_gyro_bias(s.t_ns);
+        self.set_latest(s.t_ns, flags, nav, mag.is_some());
+    }
+
+    /// Notes what `r` is marked with: samples lost before it, the magnetometer lost, a
+    /// saturated axis. `false` when `r` is left out (stuck or implausible).
+    fn note_reading(&mut self, r: &Reading) -> bool {
         if r.gap_before > 0 {
             self.events |= Flags::SAMPLES_LOST;
             self.interrupted = true;
@@ -151,32 +174,40 @@ impl Fusion {
                 Flags::IMPLAUSIBLE_SAMPLE
             };
             self.interrupted = true;
-            return;
+            return false;
         }
+        if r.accel_saturated {
+            self.events |= Flags::ACCEL_SATURATED;
+        }
+        if r.gyro_saturated {
+            self.events |= Flags::GYRO_SATURATED;
+        }
+        true
+    }
+
+    /// The time from the previous sample to the one at `t_ns`, s (0 for the first), after
+    /// starting the estimators again if the samples were interrupted for longer than
+    /// [`BRIDGE_MAX_S`].
+    fn time_step_s(&mut self, t_ns: i64) -> f32 {
         if std::mem::take(&mut self.interrupted)
             && self
                 .last_t_ns
-                .is_some_and(|t| (r.sample.t_ns - t) as f64 * 1e-9 > BRIDGE_MAX_S)
+                .is_some_and(|t| (t_ns - t) as f64 * 1e-9 > BRIDGE_MAX_S)
         {
             self.restart();
         }
-        let s = &r.sample;
         let dt_s = self
             .last_t_ns
-            .map_or(0.0, |t| (s.t_ns - t).max(0) as f32 * 1e-9);
-        self.last_t_ns = Some(s.t_ns);
-        let gyro = Vector3::from(s.gyro_rad_s.map(|v| v as f32));
-        let accel = Vector3::from(s.accel_mps2.map(|v| v as f32));
-        let accel = self.settings.accel.map_or(accel, |c| c.apply(&accel));
-        let mag = self
-            .settings
-            .mag
-            .and_then(|m| s.mag_ut.map(|v| m.corrected_ut(v)));
-        let flags = self.ahrs.update(self.ahrs_rate(gyro), accel, mag, dt_s);
-        let nav = self.dr.update(s.t_ns, gyro.into(), accel.into());
-        // The first still period measures the gyro bias (up to ±5 °/s on this part) far
-        // better than the AHRS learns it: hand it over with the levelled attitude, and keep
-        // handing it over while still (below).
+            .map_or(0.0, |t| (t_ns - t).max(0) as f32 * 1e-9);
+        self.last_t_ns = Some(t_ns);
+        dt_s
+    }
+
+    /// The first still period measures the gyro bias (up to ±5 °/s on this part) far better
+    /// than the AHRS learns it: hands it over with the levelled attitude, again whenever the
+    /// detector learns it anew, and keeps handing it over while still (`t_ns`: the sample's
+    /// time).
+    fn hand_over_gyro_bias(&mut self, t_ns: i64) {
         let zupt = self.dr.zupt();
         if zupt.bias_relearned() != self.bias_relearned {
             // The gyro offset moved while still; the AHRS learns its own bias too slowly to
@@ -188,7 +219,7 @@ impl Fusion {
             Attitude::unturn(&mut self.ahrs, zupt.relearn_angle_rad());
             tracing::warn!(
                 "the gyro's zero-rate output moved while still (t = {:.3} s): learned again",
-                s.t_ns as f64 * 1e-9
+                t_ns as f64 * 1e-9
             );
         }
         if !self.seeded && zupt.learned() {
@@ -209,12 +240,24 @@ impl Fusion {
             self.ahrs
                 .set_gyro_bias_rad_s(Vector3::from(zupt.gyro_bias_rad_s()));
         }
+    }
+
+    /// The newest estimate, in the output frame: the attitude from the AHRS (`flags`: its
+    /// update's), position, velocity and the stationary flag from the dead reckoning's `nav`
+    /// for the sample at `t_ns`; `mag_given`: the AHRS was given a field.
+    fn set_latest(
+        &mut self,
+        t_ns: i64,
+        flags: AhrsFlags,
+        nav: Result<NavEstimate, EstimatorError>,
+        mag_given: bool,
+    ) {
         let q = Self::turned(self.attitude_yaw_rad) * self.ahrs.quaternion();
         let euler = Euler::from_quaternion(&q).to_degrees();
         let turn = Self::turned(self.nav_yaw_rad);
         let origin = Vector3::from(self.origin_m);
         let e = &mut self.latest;
-        e.t_ns = u64::try_from(s.t_ns).unwrap_or(0);
+        e.t_ns = u64::try_from(t_ns).unwrap_or(0);
         e.q_nb = [q.w, q.i, q.j, q.k];
         [e.roll_deg, e.pitch_deg, e.yaw_deg] = euler;
         e.tilt_deg = fusion_core::tilt::tilt_of_attitude_rad(&q).to_degrees();
@@ -230,23 +273,17 @@ impl Fusion {
             }
             Err(err) => {
                 self.refused += 1;
-                tracing::debug!("dead reckoning refused the sample at {} ns: {err}", s.t_ns);
+                tracing::debug!("dead reckoning refused the sample at {t_ns} ns: {err}");
                 e.flags.set(Flags::INITIALISING, flags.initialising);
             }
         }
         e.flags.set(Flags::SIMULATED, self.settings.simulated);
         e.flags
-            .set(Flags::MAG_IN_USE, mag.is_some() && !flags.heading_unknown);
-        if r.accel_saturated {
-            self.events |= Flags::ACCEL_SATURATED;
-        }
-        if r.gyro_saturated {
-            self.events |= Flags::GYRO_SATURATED;
-        }
+            .set(Flags::MAG_IN_USE, mag_given && !flags.heading_unknown);
     }
 
     /// The rate the AHRS is given, rad/s. Until the first still period hands it the gyro
-    /// bias (in `update`) it would integrate all of it (2.4 °/s on the simulated part: 1.3°
+    /// bias (`hand_over_gyro_bias`) it would integrate all of it (2.4 °/s on the simulated part: 1.3°
     /// of tilt by the hand-over at 0.5 s). While the detector's window is steady, its mean
     /// rate is what the bias will be learned as: the AHRS is given the rate less that.
     fn ahrs_rate(&self, gyro_rad_s: Vector3<f32>) -> Vector3<f32> {
