@@ -426,6 +426,99 @@ impl SenseHat {
         Ok(())
     }
 
+    /// Counts a transaction and brings the simulation up to its start: the chip runs up to
+    /// now, a vanished magnetometer comes back when due, and the faults due are applied
+    /// (some advance the clock). Gives the transaction's start time, ns.
+    fn begin_transaction(&mut self) -> u64 {
+        let index = self.stats.transactions;
+        self.stats.transactions += 1;
+        let mut now_ns = self.clock.now_ns();
+        self.icm.catch_up(now_ns as f64 * 1e-9);
+        if let Some(back) = self.mag_back_ns
+            && now_ns >= back
+        {
+            self.icm.ak.present = true;
+            self.mag_back_ns = None;
+        }
+        for fault in self.faults.due(index, now_ns) {
+            self.record(Event::Fault {
+                t_ns: now_ns,
+                fault,
+            });
+            self.apply_fault(fault, now_ns);
+            self.drain_notes(now_ns);
+            now_ns = self.clock.now_ns();
+        }
+        now_ns
+    }
+
+    /// The error an injected NACK burst or bus error gives this transaction instead of
+    /// running it, if one is pending (NACKs first).
+    fn injected_error(&mut self) -> Option<ErrorKind> {
+        if self.nacks_left > 0 {
+            self.nacks_left -= 1;
+            Some(ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address))
+        } else if self.bus_errors_left > 0 {
+            self.bus_errors_left -= 1;
+            Some(ErrorKind::Bus)
+        } else {
+            None
+        }
+    }
+
+    /// Adds a successful transaction's bytes to the counters.
+    fn count_bytes(&mut self, operations: &[Operation<'_>]) {
+        for op in operations {
+            match op {
+                Operation::Write(b) => self.stats.bytes_written += b.len() as u64,
+                Operation::Read(b) => self.stats.bytes_read += b.len() as u64,
+            }
+        }
+    }
+
+    /// The transaction's time on the wire, ns (0 without bus timing); the clock advances by
+    /// it if the timing says so.
+    fn wire_time_ns(&self, operations: &[Operation<'_>], ok: bool) -> u64 {
+        let Some(t) = self.timing else {
+            return 0;
+        };
+        // A NACKed address ends the transaction after its first byte.
+        let ns = if ok {
+            t.wire_time_ns(&segment_sizes(operations))
+        } else {
+            t.wire_time_ns(&[0])
+        };
+        if t.advance_clock {
+            self.clock.advance_ns(ns);
+        }
+        ns
+    }
+
+    /// Logs a transaction with its data as it stands after it.
+    fn log_transaction(
+        &mut self,
+        address: u8,
+        operations: &[Operation<'_>],
+        result: Result<(), ErrorKind>,
+        t_ns: u64,
+        wire_ns: u64,
+    ) {
+        let ops = operations
+            .iter()
+            .map(|o| match o {
+                Operation::Write(b) => LoggedOp::Write(b.to_vec()),
+                Operation::Read(b) => LoggedOp::Read(b.to_vec()),
+            })
+            .collect();
+        self.log.push(Event::Transaction {
+            t_ns,
+            address,
+            ops,
+            result,
+            wire_ns,
+        });
+    }
+
     /// The transaction proper, after faults; `Err` for an absent device.
     fn execute(
         &mut self,
@@ -489,6 +582,28 @@ impl SenseHat {
     }
 }
 
+/// The bytes of each segment (adjacent operations of the same kind, under one START/SR and
+/// address), for the wire time.
+fn segment_sizes(operations: &[Operation<'_>]) -> Vec<usize> {
+    let mut segments: Vec<usize> = Vec::new();
+    let mut last_write = None;
+    for op in operations {
+        let (write, n) = match op {
+            Operation::Write(b) => (true, b.len()),
+            Operation::Read(b) => (false, b.len()),
+        };
+        if last_write == Some(write) {
+            if let Some(s) = segments.last_mut() {
+                *s += n;
+            }
+        } else {
+            segments.push(n);
+        }
+        last_write = Some(write);
+    }
+    segments
+}
+
 /// A run of adjacent writes (concatenated) or one read buffer.
 enum Segment<'a> {
     Write(Vec<u8>),
@@ -524,96 +639,25 @@ impl I2c for SenseHat {
         address: u8,
         operations: &mut [Operation<'_>],
     ) -> Result<(), ErrorKind> {
-        let index = self.stats.transactions;
-        self.stats.transactions += 1;
-        let mut now_ns = self.clock.now_ns();
-        self.icm.catch_up(now_ns as f64 * 1e-9);
-        if let Some(back) = self.mag_back_ns
-            && now_ns >= back
-        {
-            self.icm.ak.present = true;
-            self.mag_back_ns = None;
-        }
-        for fault in self.faults.due(index, now_ns) {
-            self.record(Event::Fault {
-                t_ns: now_ns,
-                fault,
-            });
-            self.apply_fault(fault, now_ns);
-            self.drain_notes(now_ns);
-            now_ns = self.clock.now_ns();
-        }
-        let result = if self.nacks_left > 0 {
-            self.nacks_left -= 1;
-            Err(ErrorKind::NoAcknowledge(NoAcknowledgeSource::Address))
-        } else if self.bus_errors_left > 0 {
-            self.bus_errors_left -= 1;
-            Err(ErrorKind::Bus)
-        } else {
-            self.execute(address, operations, now_ns)
+        let now_ns = self.begin_transaction();
+        let result = match self.injected_error() {
+            Some(error) => Err(error),
+            None => self.execute(address, operations, now_ns),
         };
         self.drain_notes(now_ns);
         if result.is_ok() && self.flips_left > 0 {
             self.flip_a_bit(operations);
         }
-        // Segment sizes for the wire time, and the counters.
-        let mut segments: Vec<usize> = Vec::new();
-        let mut last_write = None;
-        for op in operations.iter() {
-            let (write, n) = match op {
-                Operation::Write(b) => (true, b.len()),
-                Operation::Read(b) => (false, b.len()),
-            };
-            if result.is_ok() {
-                if write {
-                    self.stats.bytes_written += n as u64;
-                } else {
-                    self.stats.bytes_read += n as u64;
-                }
-            }
-            if last_write == Some(write) {
-                if let Some(s) = segments.last_mut() {
-                    *s += n;
-                }
-            } else {
-                segments.push(n);
-            }
-            last_write = Some(write);
+        if result.is_ok() {
+            self.count_bytes(operations);
         }
-        let wire_ns = match self.timing {
-            Some(t) => {
-                // A NACKed address ends the transaction after its first byte.
-                let ns = if result.is_ok() {
-                    t.wire_time_ns(&segments)
-                } else {
-                    t.wire_time_ns(&[0])
-                };
-                if t.advance_clock {
-                    self.clock.advance_ns(ns);
-                }
-                ns
-            }
-            None => 0,
-        };
+        let wire_ns = self.wire_time_ns(operations, result.is_ok());
         self.stats.wire_ns += wire_ns;
         if result.is_err() {
             self.stats.errors += 1;
         }
         if self.logging {
-            let ops = operations
-                .iter()
-                .map(|o| match o {
-                    Operation::Write(b) => LoggedOp::Write(b.to_vec()),
-                    Operation::Read(b) => LoggedOp::Read(b.to_vec()),
-                })
-                .collect();
-            self.log.push(Event::Transaction {
-                t_ns: now_ns,
-                address,
-                ops,
-                result,
-                wire_ns,
-            });
+            self.log_transaction(address, operations, result, now_ns, wire_ns);
         }
         result
     }
