@@ -38,7 +38,8 @@ if [ -z "$qemu" ] && [ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null; then
     qemu=$(command -v qemu-system-arm || true)
 fi
 
-bin_dir=target/thumbv7em-none-eabihf
+# Where cargo puts the ELF: CARGO_TARGET_DIR if set (relative to embedded/, as cargo takes it).
+bin_dir=${CARGO_TARGET_DIR:-target}/thumbv7em-none-eabihf
 declare -A sec stack stack_setup stack_loop heap
 
 section() { # elf name -> bytes
