@@ -230,9 +230,10 @@ pub fn convert(
         AccelUnit::G => G_MPS2,
         AccelUnit::Mps2 => 1.0,
     };
+    let mut warnings = Vec::new();
     let (rows, units) = match format {
         LegacyFormat::LegacyText => (
-            parse_legacy_text(&lines, accel_scale),
+            parse_legacy_text(&lines, accel_scale, &mut warnings),
             [
                 ("time", "s".to_owned()),
                 ("accel", unit_name(opts.accel_unit).to_owned()),
@@ -249,7 +250,6 @@ pub fn convert(
             format!("no samples found (is it really {}?)", format.name()),
         ));
     }
-    let mut warnings = Vec::new();
     let has_time = rows[0].t_s.is_some();
     let timestamps = if has_time {
         if opts.rate_hz.is_some() {
@@ -449,8 +449,9 @@ struct Scales {
     gyro_lsb_per_dps: f64,
 }
 
-/// `time:` (optional) / `a:` / `g:` blocks.
-fn parse_legacy_text(lines: &[String], accel_scale: f64) -> Parsed {
+/// `time:` (optional) / `a:` / `g:` blocks. A last block without its `g:` line (a recorder
+/// stopped mid-sample) is dropped with a warning; the samples before it are complete.
+fn parse_legacy_text(lines: &[String], accel_scale: f64, warnings: &mut Vec<String>) -> Parsed {
     let mut rows = Vec::new();
     let mut time: Option<(usize, f64)> = None;
     let mut accel: Option<(usize, [f64; 3])> = None;
@@ -518,8 +519,22 @@ fn parse_legacy_text(lines: &[String], accel_scale: f64) -> Parsed {
             }
         }
     }
-    if let Some((an, _)) = accel {
-        return Err((an, "sample has an `a:` line but no `g:` line".to_owned()));
+    let start = time.map(|(n, _)| n).or(accel.map(|(n, _)| n));
+    if let Some(start) = start {
+        let dropped = lines[start - 1..]
+            .iter()
+            .filter(|l| !l.trim().is_empty())
+            .count();
+        let has = if accel.is_some() {
+            "`a:` but no `g:`"
+        } else {
+            "no `a:` or `g:`"
+        };
+        warnings.push(format!(
+            "line {start}: the last sample is incomplete ({has} line; the recording stopped \
+             mid-sample): dropped its {dropped} line{}",
+            if dropped == 1 { "" } else { "s" }
+        ));
     }
     Ok(rows)
 }

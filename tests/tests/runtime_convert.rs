@@ -201,3 +201,50 @@ fn runtime_convert_reads_files_that_start_with_a_byte_order_mark() {
         1
     );
 }
+
+/// A recorder stopped mid-sample leaves a last block without its `g:` line: the complete
+/// samples are kept, and the warning (also in the sidecar) says where the dropped block
+/// starts and how many lines it had.
+#[test]
+fn runtime_convert_a_last_incomplete_block_is_dropped_with_a_warning() {
+    use reckon::legacy::{AccelUnit, LegacyFormat, Options, convert};
+    let two = "time: 0\na: (0, 0, 1)\ng: (0, 0, 0)\n\ntime: 0.01\na: (0, 0, 1)\ng: (0, 0, 0)\n";
+    let opts = Options {
+        rate_hz: None,
+        accel_fs_g: 2,
+        gyro_fs_dps: 1000,
+        accel_unit: AccelUnit::G,
+        restore_gravity: false,
+    };
+    let path = std::path::Path::new("walk.txt");
+    for (tail, warning) in [
+        (
+            "time: 0.02\n",
+            "line 9: the last sample is incomplete (no `a:` or `g:` line; the recording \
+             stopped mid-sample): dropped its 1 line",
+        ),
+        (
+            "time: 0.02\n\na: (0, 0, 1)\n",
+            "line 9: the last sample is incomplete (`a:` but no `g:` line; the recording \
+             stopped mid-sample): dropped its 2 lines",
+        ),
+    ] {
+        let text = format!("{two}\n{tail}");
+        let c = convert(text.as_bytes(), path, LegacyFormat::LegacyText, &opts).unwrap();
+        assert_eq!(c.samples.len(), 2, "{tail:?}");
+        assert_eq!(c.warnings, [warning], "{tail:?}");
+    }
+    let c = convert(two.as_bytes(), path, LegacyFormat::LegacyText, &opts).unwrap();
+    assert!(c.warnings.is_empty(), "{:?}", c.warnings);
+    // Through the command, the warning is kept in the sidecar.
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("walk.txt");
+    std::fs::write(&input, format!("{two}time: 0.02\n")).unwrap();
+    let out = dir.path().join("walk");
+    reckon(&["convert", input.to_str().unwrap(), out.to_str().unwrap()]).unwrap();
+    let sidecar = std::fs::read_to_string(dir.path().join("walk.json")).unwrap();
+    assert!(
+        sidecar.contains("line 8: the last sample is incomplete"),
+        "{sidecar}"
+    );
+}
