@@ -107,14 +107,14 @@ pub fn open_serial(
         .open()
 }
 
-fn is_not_a_tty(e: &serialport::Error) -> bool {
+/// ENOTTY: the file opened is not a terminal (glibc calls it "Inappropriate ioctl for
+/// device", the `nix` crate under serialport "Not a typewriter").
+pub(crate) fn is_not_a_tty(e: &serialport::Error) -> bool {
+    let text = e.description.to_ascii_lowercase();
     matches!(
         e.kind,
         serialport::ErrorKind::Io(io::ErrorKind::Other) | serialport::ErrorKind::Unknown
-    ) && e
-        .description
-        .to_ascii_lowercase()
-        .contains("inappropriate ioctl")
+    ) && (text.contains("inappropriate ioctl") || text.contains("not a typewriter"))
 }
 
 /// A serial-port error with the hint a Pi user needs.

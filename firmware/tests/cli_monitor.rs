@@ -132,3 +132,23 @@ fn jsonl_bad_lines_are_named_and_a_bom_loses_nothing() {
     assert!(e.contains("further ones are only counted"), "{e}");
     assert!(e.contains("8 undecodable chunks"), "{e}");
 }
+
+/// `--serial` on a regular file or on a character device that is no terminal names it as
+/// not a serial port (not the C library's "Not a typewriter") and says how to read a file.
+#[test]
+fn serial_on_a_file_says_it_is_not_a_serial_port() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("frames.bin");
+    std::fs::write(&file, b"\x00\x01").unwrap();
+    for port in [file.to_str().unwrap(), "/dev/null"] {
+        let o = monitor(&["--serial", port], b"");
+        assert!(!o.status.success());
+        let e = stderr(&o);
+        assert!(
+            e.contains(&format!("--serial {port}: {port} is not a serial port"))
+                && e.contains("reckon monitor --stdin <")
+                && !e.contains("typewriter"),
+            "{e}"
+        );
+    }
+}

@@ -1,6 +1,7 @@
 //! `reckon monitor`: on the host: decode and show the stream from `reckon run`, optionally recording it.
 
 use std::io::{IsTerminal, Write};
+use std::os::unix::fs::FileTypeExt as _;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -431,6 +432,27 @@ pub fn status_line(e: Option<&Estimate>, s: &DecoderStats) -> String {
     )
 }
 
+/// Opens `--serial PORT`; a file that is not a terminal (a saved stream, /dev/null) is
+/// named as not a serial port, with how to decode a saved stream.
+fn open_port(port: &str, baud: u32) -> anyhow::Result<Box<dyn serialport::SerialPort>> {
+    let not_a_port = || {
+        anyhow::anyhow!(
+            "--serial {port}: {port} is not a serial port; to decode a saved stream, \
+             read it from standard input: reckon monitor --stdin < {port}"
+        )
+    };
+    if std::fs::metadata(port).is_ok_and(|m| !m.file_type().is_char_device()) {
+        return Err(not_a_port());
+    }
+    open_serial(port, baud).map_err(|e| {
+        if crate::io::is_not_a_tty(&e) {
+            not_a_port()
+        } else {
+            serial_error(port, &e)
+        }
+    })
+}
+
 /// Runs `reckon monitor`.
 ///
 /// # Errors
@@ -440,7 +462,7 @@ pub fn run(args: &MonitorArgs) -> anyhow::Result<()> {
     let stop = StopFlag::from_signals()?;
     if let Some(port) = &args.serial {
         // Fail now, before any file is created, if the port is not there.
-        drop(open_serial(port, args.baud).map_err(|e| serial_error(port, &e))?);
+        drop(open_port(port, args.baud)?);
     }
     let source = args.serial.clone().unwrap_or_else(|| "stdin".to_owned());
 
