@@ -49,6 +49,13 @@ pub const SOFT_IRON_SINGULAR_VALUES: std::ops::RangeInclusive<f32> = 0.2..=5.0;
 
 /// Arguments of `reckon calibrate`.
 #[derive(Debug, Clone, clap::Args)]
+#[command(after_help = "\
+Examples:
+  reckon calibrate mag sweep.csv         # writes sweep.magcal.json; run --mag-cal uses it
+  reckon calibrate accel six.csv         # writes six.accelcal.json; run --accel-cal uses it
+  reckon calibrate accel --live --trace six.csv   # guided pose by pose on the device now
+
+`reckon calibrate mag --help` and `reckon calibrate accel --help` say how to record each.")]
 pub struct CalibrateArgs {
     /// What to calibrate.
     #[command(subcommand)]

@@ -32,6 +32,18 @@ const READ_INTERVAL_MS: u64 = 50;
 
 /// Arguments of `reckon sim`.
 #[derive(Debug, Clone, clap::Args)]
+#[command(after_help = "\
+Examples:
+  reckon sim --list                                  # the scenarios
+  reckon sim there-and-back --speed fast --seed 7 --out traces/
+  reckon sim square --distance-m 1 --out traces/     # a 1 m square instead of 6 ft
+  reckon sim stationary --duration 30m --noise ideal --out traces/ --name still
+  reckon sim my-walk.txt --noise allan.json --out traces/   # a segment file
+  reckon replay traces/there-and-back.csv            # then score the estimators on it
+
+Writes NAME.csv (the trace, as `reckon record` writes it), NAME.truth.csv (the true state at
+every sample) and NAME.json (the sidecar: scenario, seed, noise profile, the part's drawn
+errors).")]
 pub struct SimArgs {
     /// Scenario name (see `--list`) or a segment file.
     #[arg(required_unless_present = "list")]
