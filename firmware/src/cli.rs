@@ -125,6 +125,21 @@ pub fn parse_duration(text: &str) -> Result<Duration, String> {
     Duration::try_from_secs_f64(seconds).map_err(|e| format!("{text:?}: {e}"))
 }
 
+/// [`parse_duration`], refusing zero: for `record`, where it would write an empty trace.
+///
+/// # Errors
+/// The text is not a duration, or is zero.
+pub fn parse_positive_duration(text: &str) -> Result<Duration, String> {
+    let d = parse_duration(text)?;
+    if d.is_zero() {
+        return Err(format!(
+            "{text:?} records nothing: give a positive duration, or leave --duration out \
+             to record until Ctrl-C"
+        ));
+    }
+    Ok(d)
+}
+
 /// Logs go to stderr, filtered by `RUST_LOG` (default `warn`); colours only on a terminal, so
 /// a log file or journald gets plain text.
 fn init_logging() {
@@ -150,6 +165,13 @@ mod tests {
         assert_eq!(parse_duration("2m"), Ok(Duration::from_secs(120)));
         assert_eq!(parse_duration("1h"), Ok(Duration::from_secs(3600)));
         assert!(parse_duration("fast").is_err());
+        assert_eq!(parse_duration("0s"), Ok(Duration::ZERO));
+        assert!(
+            parse_positive_duration("0s")
+                .unwrap_err()
+                .contains("records nothing")
+        );
+        assert_eq!(parse_positive_duration("1ms"), Ok(Duration::from_millis(1)));
         assert!(
             parse_duration("3 days")
                 .unwrap_err()

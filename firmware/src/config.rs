@@ -1,7 +1,9 @@
 //! The TOML config file (`--config FILE` or `$RECKON_CONFIG`): settings for `run`, `tilt`
 //! and `record`, so a systemd unit can start `reckon run` without a long command line.
 //! Flags on the command line override it. A file named is read and checked (syntax, keys,
-//! types, ranges) whatever the command, so a broken one never goes unnoticed.
+//! types, ranges) whatever the command, so a broken one never goes unnoticed. A relative
+//! path in it is from the folder of the file (so a config and its calibrations can move
+//! together); one given by a flag is from the working directory.
 //!
 //! ```toml
 //! [device]
@@ -41,6 +43,9 @@ pub struct Config {
     /// Output of `reckon run`.
     #[serde(default)]
     pub run: RunConfig,
+    /// The file this was read from, for errors about its values.
+    #[serde(skip)]
+    pub file: Option<PathBuf>,
 }
 
 /// `[device]`.
@@ -70,15 +75,15 @@ pub struct RunConfig {
     /// Estimates per second, Hz.
     pub rate_hz: Option<f64>,
     /// A magnetometer calibration from `reckon calibrate mag` (JSON): heading from the
-    /// corrected magnetometer. A relative path is from the working directory.
+    /// corrected magnetometer.
     pub mag_cal: Option<PathBuf>,
     /// An accelerometer calibration from `reckon calibrate accel` (JSON): every sample
-    /// corrected before the estimators. A relative path is from the working directory.
+    /// corrected before the estimators.
     pub accel_cal: Option<PathBuf>,
     /// Magnetic declination, degrees east of true north, when the magnetometer is used.
     pub declination_deg: Option<f32>,
     /// A `reckon allan --json` result of this sensor at rest: dead reckoning's Q and R from
-    /// its noise instead of the datasheet's. A relative path is from the working directory.
+    /// its noise instead of the datasheet's.
     pub noise: Option<PathBuf>,
 }
 
@@ -117,13 +122,60 @@ impl Config {
             }
             None => anyhow::anyhow!("{}: {what}", path.display()),
         };
-        let config: Self = toml::from_str(text).map_err(|e| at(e.span(), e.message()))?;
+        let at_key = |e: &toml::de::Error| {
+            let message = match e.span().and_then(|s| value_key(text, s.start)) {
+                Some(key) => format!("{key}: {}", e.message()),
+                None => e.message().to_owned(),
+            };
+            at(e.span(), &message)
+        };
+        let mut config: Self = toml::from_str(text).map_err(|e| at_key(&e))?;
         // The same text again, keeping where each number is, to check its range.
         let numbers: Numbers = toml::from_str(text).map_err(|e| at(e.span(), e.message()))?;
         numbers
             .check(text)
             .map_err(|(span, what)| at(Some(span), &what))?;
+        let folder = path.parent().unwrap_or(Path::new(""));
+        let beside = |p: &mut Option<PathBuf>| {
+            if let Some(p) = p.as_mut().filter(|p| p.is_relative()) {
+                *p = folder.join(&*p);
+            }
+        };
+        beside(&mut config.device.i2c);
+        beside(&mut config.run.mag_cal);
+        beside(&mut config.run.accel_cal);
+        beside(&mut config.run.noise);
+        if let Some(out) = config.run.out.as_mut()
+            && out != "-"
+            && Path::new(out).is_relative()
+        {
+            *out = folder.join(&*out).to_string_lossy().into_owned();
+        }
+        config.file = Some(path.to_path_buf());
         Ok(config)
+    }
+
+    /// Reads the file a flag names, or else the one this config's `key` (e.g.
+    /// `run.mag_cal`) names, `value`; an error about the config's file names the config
+    /// file and the key.
+    ///
+    /// # Errors
+    /// What `read` reports.
+    pub fn read_path<T>(
+        &self,
+        flag: Option<&Path>,
+        value: Option<&Path>,
+        key: &str,
+        read: impl FnOnce(&Path) -> anyhow::Result<T>,
+    ) -> anyhow::Result<Option<T>> {
+        match (flag, value) {
+            (Some(p), _) => read(p).map(Some),
+            (None, Some(p)) => read(p).map(Some).with_context(|| {
+                let file = self.file.as_deref().unwrap_or(Path::new("the config file"));
+                format!("{}: {key}", file.display())
+            }),
+            (None, None) => Ok(None),
+        }
     }
 
     /// The config named by `--config`/`$RECKON_CONFIG`, or the empty config.
@@ -206,6 +258,22 @@ impl Numbers {
     }
 }
 
+/// `table.key` of the value at byte `offset` (`None` if the offset is not in a value), for
+/// the errors that only quote the value.
+fn value_key(text: &str, offset: usize) -> Option<String> {
+    let before = text.get(..offset)?;
+    let line = &before[before.rfind('\n').map_or(0, |i| i + 1)..];
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim().trim_matches('"');
+    let table = before
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(['[', ']']).trim());
+    Some(table.map_or_else(|| key.to_owned(), |t| format!("{t}.{key}")))
+}
+
 /// 1-based line and column of a byte offset.
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
@@ -241,7 +309,10 @@ mod tests {
         );
         assert_eq!(
             Config::parse("", Path::new("e.toml")).unwrap(),
-            Config::default()
+            Config {
+                file: Some("e.toml".into()),
+                ..Config::default()
+            }
         );
     }
 
@@ -271,7 +342,51 @@ mod tests {
         let e = Config::parse("[run]\nformat = \"xml\"\n", Path::new("r.toml"))
             .unwrap_err()
             .to_string();
-        assert!(e.starts_with("r.toml:2:"), "{e}");
+        assert!(
+            e.starts_with("r.toml:2:10: run.format: unknown variant"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_value_of_the_wrong_type_names_its_key() {
+        let e = Config::parse(
+            "# settings\n[device]\naddress = 0x68\n\n[run]\nbaud = \"fast\"\n",
+            Path::new("ty.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert_eq!(
+            e,
+            "ty.toml:6:8: run.baud: invalid type: string \"fast\", expected u32"
+        );
+        let e = Config::parse("[device]\naddress = true\n", Path::new("ty.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("ty.toml:2:11: device.address: invalid type"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn relative_paths_are_from_the_config_file_s_folder() {
+        let text = "[device]\ni2c = \"/dev/i2c-1\"\n[run]\nmag_cal = \"../cal/m.json\"\n\
+                    accel_cal = \"a.json\"\nnoise = \"/abs/n.json\"\nout = \"est.csv\"\n";
+        let c = Config::parse(text, Path::new("/etc/reckon/r.toml")).unwrap();
+        assert_eq!(c.device.i2c.as_deref(), Some(Path::new("/dev/i2c-1")));
+        assert_eq!(
+            c.run.mag_cal.as_deref(),
+            Some(Path::new("/etc/reckon/../cal/m.json"))
+        );
+        assert_eq!(
+            c.run.accel_cal.as_deref(),
+            Some(Path::new("/etc/reckon/a.json"))
+        );
+        assert_eq!(c.run.noise.as_deref(), Some(Path::new("/abs/n.json")));
+        assert_eq!(c.run.out.as_deref(), Some("/etc/reckon/est.csv"));
+        let stdout = Config::parse("[run]\nout = \"-\"\n", Path::new("conf/r.toml")).unwrap();
+        assert_eq!(stdout.run.out.as_deref(), Some("-"));
     }
 
     #[test]

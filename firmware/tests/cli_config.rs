@@ -105,3 +105,50 @@ fn a_value_out_of_range_in_the_file_names_the_file_and_key_not_a_flag() {
         stderr(&o)
     );
 }
+
+/// A relative path in the config file is from the file's folder, whatever the working
+/// directory; a path that cannot be read names the config file and the key.
+#[test]
+fn relative_paths_in_the_file_are_from_its_folder_and_errors_name_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(dir.path().join("conf")).unwrap();
+    std::fs::create_dir_all(dir.path().join("cal")).unwrap();
+    std::fs::create_dir_all(dir.path().join("elsewhere")).unwrap();
+    std::fs::write(
+        dir.path().join("cal/m.json"),
+        "{\"hard_iron_ut\": [0, 0, 0], \"soft_iron\": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], \
+         \"field_ut\": 48}",
+    )
+    .unwrap();
+    let config = dir.path().join("conf/r.toml");
+    let run = |mag_cal: &str| {
+        std::fs::write(&config, format!("[run]\nmag_cal = \"{mag_cal}\"\n")).unwrap();
+        Command::new(env!("CARGO_BIN_EXE_reckon"))
+            .args(["--config", config.to_str().unwrap(), "run"])
+            .args([
+                "--sim",
+                "stationary",
+                "--duration",
+                "0.2s",
+                "--format",
+                "csv",
+            ])
+            .env_remove("RECKON_CONFIG")
+            .current_dir(dir.path().join("elsewhere"))
+            .output()
+            .unwrap()
+    };
+    let o = run("../cal/m.json");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run("../cal/missing.json");
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains(&format!(
+            "{}: run.mag_cal: cannot read the magnetometer calibration {}",
+            config.display(),
+            dir.path().join("conf/../cal/missing.json").display()
+        )),
+        "{e}"
+    );
+}

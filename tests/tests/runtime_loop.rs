@@ -112,3 +112,48 @@ fn runtime_loop_every_scenario_through_the_driver() {
         }
     }
 }
+
+/// `run` and `record` open a scenario with `--sim` and no `--duration` to end at its end:
+/// the last sample delivered is the last one the chip took within the scenario (as
+/// `reckon sim` writes), after which the loop stops by itself.
+#[test]
+fn without_a_duration_a_scenario_ends_at_its_end() {
+    use reckon::pipeline::device::{DeviceArgs, Pace};
+    use reckon::pipeline::{Flow, StopReason, drive};
+    let device = DeviceArgs {
+        sim: Some("there-and-back".into()),
+        seed: 5,
+        pace: Pace::Fast,
+        ..DeviceArgs::default()
+    };
+    let mut src = device
+        .open_to_end(&reckon::config::Config::default(), false, None)
+        .unwrap();
+    let end_s = host_sim::scenario::build("there-and-back", &Default::default())
+        .unwrap()
+        .trajectory
+        .duration_s();
+    let period_s = 1.0 / src.info().odr_hz;
+    let mut last_true_s = 0.0;
+    let summary = drive(src.as_mut(), &StopFlag::new(), None, |batch, source| {
+        for r in batch.readings {
+            last_true_s = source.true_time_s(r).unwrap();
+        }
+        // Without the end this would hold still for ever: give up well past it.
+        Ok(if last_true_s > end_s + 5.0 {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        })
+    })
+    .unwrap();
+    assert_eq!(summary.reason, StopReason::SourceEnded);
+    assert!(
+        last_true_s <= end_s && last_true_s > end_s - 1.5 * period_s,
+        "last sample at {last_true_s} s, the scenario ends at {end_s} s"
+    );
+    assert!(
+        summary.to_string().ends_with("; end of the scenario"),
+        "{summary}"
+    );
+}

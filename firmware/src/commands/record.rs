@@ -45,11 +45,12 @@ pub struct RecordArgs {
     /// Where the samples come from.
     #[command(flatten)]
     pub device: DeviceArgs,
-    /// The trace to write: NAME.csv and NAME.json.
+    /// The trace to write: NAME.csv and NAME.json (NAME's folder is created if missing).
     #[arg(long, value_name = "NAME")]
     pub out: PathBuf,
-    /// Stop after this much sensor time (e.g. 30s, 10m); default: until Ctrl-C.
-    #[arg(long, value_parser = crate::cli::parse_duration)]
+    /// Stop after this much sensor time (e.g. 30s, 10m); a scenario shorter than that holds
+    /// still at its end. Default: until Ctrl-C, or with --sim the scenario's end.
+    #[arg(long, value_parser = crate::cli::parse_positive_duration)]
     pub duration: Option<Duration>,
     /// What was done during the recording, kept in the sidecar.
     #[arg(long)]
@@ -114,7 +115,24 @@ pub struct RecordSummary {
 pub fn read_truth_json(path: &Path) -> anyhow::Result<GroundTruth> {
     let text = host_sim::trace::read_text(path)
         .with_context(|| format!("cannot read {}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}:{}: {e}", path.display(), e.line()))
+    let at = |e: &serde_json::Error| anyhow::anyhow!("{}:{}: {e}", path.display(), e.line());
+    let value: Value = serde_json::from_str(&text).map_err(|e| at(&e))?;
+    if !value.is_object() {
+        let found = match value {
+            Value::Array(_) => "an array",
+            Value::String(_) => "a string",
+            Value::Number(_) => "a number",
+            Value::Bool(_) => "a boolean",
+            _ => "null",
+        };
+        anyhow::bail!(
+            "{}: --truth expects a JSON object of what is known of the motion, e.g. \
+             {{\"path\": \"there_and_back\", \"distance_m\": 1.8288, \"returns_to_start\": true}}, \
+             not {found}",
+            path.display()
+        );
+    }
+    serde_json::from_str(&text).map_err(|e| at(&e))
 }
 
 /// The CSV and the truth file reach the disk at least this often; the sidecar is rewritten
@@ -379,10 +397,16 @@ pub fn initial_sidecar(
 /// The trace exists (without --force), the device is missing, or writing fails.
 pub fn run(args: &RecordArgs, config: &Config) -> anyhow::Result<()> {
     let paths = TracePaths::new(&args.out);
-    paths.claim(args.force)?;
     let truth = args.truth.as_deref().map(read_truth_json).transpose()?;
+    paths.claim(args.force)?;
     let stop = StopFlag::from_signals()?;
-    let mut source = args.device.open(config, false, args.duration)?;
+    let mut source = args.device.open_to_end(config, false, args.duration)?;
+    // As `reckon sim --out` does; only once the device is there, so a failed start leaves
+    // no empty folder behind.
+    if let Some(folder) = paths.csv.parent().filter(|f| !f.as_os_str().is_empty()) {
+        std::fs::create_dir_all(folder)
+            .with_context(|| format!("cannot create the folder {}", folder.display()))?;
+    }
     let info = source.info().clone();
     // A simulated scenario states its own ground truth; --truth overrides it.
     let (scenario, truth) = match source.scenario() {
@@ -441,6 +465,11 @@ pub fn run(args: &RecordArgs, config: &Config) -> anyhow::Result<()> {
         );
     }
     sidecar.write_atomic(&paths.sidecar)?;
+    if let Some(line) =
+        crate::commands::run::ended_line("record", &summary.loop_summary, source.as_ref())
+    {
+        eprintln!("{line}");
+    }
     eprintln!(
         "reckon record: {} + {}: {}",
         paths.csv.display(),

@@ -38,8 +38,8 @@ The accelerometer likewise, from six still poses (each body axis up, then down):
   reckon calibrate accel six.csv               # writes six.accelcal.json
   reckon run --accel-cal six.accelcal.json
 
-Ctrl-C or SIGTERM stops cleanly and prints a summary (samples, lost, duplicated) on stderr.
-A simulated run is paced in real time unless --duration is given and the output is a file
+Ctrl-C or SIGTERM stops cleanly and prints a summary (samples, lost, duplicated) on stderr;
+a simulated run without --duration stops so at the end of its scenario. A simulated run is paced in real time unless --duration is given and the output is a file
 or pipe (or --pace fast).")]
 #[expect(
     clippy::doc_markdown,
@@ -61,7 +61,8 @@ pub struct RunArgs {
     /// Estimates per second, Hz [config: run.rate_hz; default 100].
     #[arg(long, value_name = "HZ")]
     pub rate: Option<f64>,
-    /// Stop after this much sensor time (e.g. 30s, 5m); default: until Ctrl-C.
+    /// Stop after this much sensor time (e.g. 30s, 5m); a scenario shorter than that holds
+    /// still at its end. Default: until Ctrl-C, or with --sim the scenario's end.
     #[arg(long, value_parser = crate::cli::parse_duration)]
     pub duration: Option<Duration>,
     /// Use the magnetometer for heading, as read. Calibrate it first (--mag-cal): the
@@ -126,10 +127,14 @@ impl RunArgs {
             rate_hz: self.rate.or(config.run.rate_hz).unwrap_or(100.0),
             mag: self.mag_settings(config)?,
             accel: accel_calibration(self.accel_cal.as_ref(), config)?,
-            noise: match self.noise.as_ref().or(config.run.noise.as_ref()) {
-                Some(path) => crate::allan::AllanJson::read_imu_noise(path)?,
-                None => ImuNoise::DATASHEET,
-            },
+            noise: config
+                .read_path(
+                    self.noise.as_deref(),
+                    config.run.noise.as_deref(),
+                    "run.noise",
+                    crate::allan::AllanJson::read_imu_noise,
+                )?
+                .unwrap_or(ImuNoise::DATASHEET),
         };
         if !(s.rate_hz.is_finite() && s.rate_hz > 0.0) {
             anyhow::bail!("--rate must be a positive number of Hz, not {}", s.rate_hz);
@@ -139,7 +144,7 @@ impl RunArgs {
 
     /// `--mag`, `--mag-cal` (over `run.mag_cal`) and `--declination`; reads the calibration.
     fn mag_settings(&self, config: &Config) -> anyhow::Result<Option<MagSettings>> {
-        let cal_path = self.mag_cal.as_ref().or(config.run.mag_cal.as_ref());
+        let cal_path = self.mag_cal.as_deref().or(config.run.mag_cal.as_deref());
         let declination_deg = self.declination.or(config.run.declination_deg);
         if !(self.mag || cal_path.is_some()) {
             if self.declination.is_some() {
@@ -153,7 +158,12 @@ impl RunArgs {
         if !(declination_deg.is_finite() && declination_deg.abs() <= 180.0) {
             anyhow::bail!("--declination must be within ±180°, not {declination_deg}");
         }
-        let calibration = cal_path.map(|p| load_calibration(p)).transpose()?;
+        let calibration = config.read_path(
+            self.mag_cal.as_deref(),
+            config.run.mag_cal.as_deref(),
+            "run.mag_cal",
+            load_calibration,
+        )?;
         Ok(Some(MagSettings {
             calibration,
             declination_deg,
@@ -276,7 +286,7 @@ pub fn run(args: &RunArgs, config: &Config) -> anyhow::Result<()> {
         eprintln!("reckon: warning: {w}");
     }
     let stop = StopFlag::from_signals()?;
-    let mut source = args.device.open(config, watched, args.duration)?;
+    let mut source = args.device.open_to_end(config, watched, args.duration)?;
     let info = source.info().clone();
     let writer = open_output(&s.out, s.baud, args.force)?;
     tracing::info!(
@@ -300,6 +310,9 @@ pub fn run(args: &RunArgs, config: &Config) -> anyhow::Result<()> {
         args.duration,
         &stop,
     )?;
+    if let Some(line) = ended_line("run", &summary.loop_summary, source.as_ref()) {
+        eprintln!("{line}");
+    }
     let restarts = match summary.restarts {
         0 => String::new(),
         n => format!(" ({n} estimator restarts after long gaps)"),
@@ -309,6 +322,24 @@ pub fn run(args: &RunArgs, config: &Config) -> anyhow::Result<()> {
         info.description, summary.estimates, summary.loop_summary
     );
     Ok(())
+}
+
+/// The line that says a simulated run stopped because its scenario ended (`None` if it
+/// stopped otherwise), for `command` (`run`, `record`).
+#[must_use]
+pub fn ended_line(
+    command: &str,
+    summary: &LoopSummary,
+    source: &dyn crate::pipeline::ImuSource,
+) -> Option<String> {
+    (summary.reason == crate::pipeline::StopReason::SourceEnded).then(|| {
+        let name = source.scenario().map_or("?", |(name, _)| name);
+        format!(
+            "reckon {command}: the scenario {name} ended after {:.2} s of sensor time \
+             (--duration runs longer, holding still at the end)",
+            summary.sensor_time_s
+        )
+    })
 }
 
 #[cfg(test)]

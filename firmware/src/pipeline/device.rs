@@ -190,7 +190,8 @@ impl DeviceArgs {
     }
 
     /// Opens the source these flags name. `watched`: the output goes to a terminal or
-    /// serial port (for [`Pace::Auto`]); `duration`: the run's length, if any.
+    /// serial port (for [`Pace::Auto`]); `duration`: the run's length, if any. A scenario
+    /// run longer than itself holds still at its end.
     ///
     /// # Errors
     /// The device or scenario cannot be opened.
@@ -199,6 +200,31 @@ impl DeviceArgs {
         config: &Config,
         watched: bool,
         duration: Option<std::time::Duration>,
+    ) -> anyhow::Result<Box<dyn ImuSource>> {
+        self.open_source(config, watched, duration, false)
+    }
+
+    /// [`DeviceArgs::open`], but without a `duration` a scenario ends at its end
+    /// ([`ImuSource::ended`]), as `reckon sim` does, instead of holding still for ever
+    /// (`run` and `record`).
+    ///
+    /// # Errors
+    /// As [`DeviceArgs::open`].
+    pub fn open_to_end(
+        &self,
+        config: &Config,
+        watched: bool,
+        duration: Option<std::time::Duration>,
+    ) -> anyhow::Result<Box<dyn ImuSource>> {
+        self.open_source(config, watched, duration, duration.is_none())
+    }
+
+    fn open_source(
+        &self,
+        config: &Config,
+        watched: bool,
+        duration: Option<std::time::Duration>,
+        to_end: bool,
     ) -> anyhow::Result<Box<dyn ImuSource>> {
         let settings = self.settings(config);
         if let Some(scenario) = &self.sim {
@@ -211,9 +237,12 @@ impl DeviceArgs {
             for (trigger, fault) in &self.faults {
                 faults.push(*trigger, *fault);
             }
-            return Ok(Box::new(open_sim_with_faults(
-                scenario, self.seed, &settings, realtime, duration, faults,
-            )?));
+            let mut source =
+                open_sim_with_faults(scenario, self.seed, &settings, realtime, duration, faults)?;
+            if to_end {
+                source.end_at_scenario_end();
+            }
+            return Ok(Box::new(source));
         }
         #[cfg(target_os = "linux")]
         {
@@ -265,6 +294,10 @@ pub struct SimSource {
     seed: u64,
     /// (index, true time s) of the newest samples read.
     true_times: std::collections::VecDeque<(u64, f64)>,
+    /// No sample taken after this true time is delivered, s.
+    end_s: Option<f64>,
+    /// A sample past `end_s` was read.
+    ended: bool,
 }
 
 /// How many of the newest samples [`SimSource`] knows the true time of (the loop hands them
@@ -276,6 +309,12 @@ impl SimSource {
     #[must_use]
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
+    }
+
+    /// Delivers no sample taken after the scenario's end, and then [`ImuSource::ended`]:
+    /// the scenario ends there, as in `reckon sim`.
+    pub fn end_at_scenario_end(&mut self) {
+        self.end_s = Some(self.scenario.trajectory.duration_s());
     }
 }
 
@@ -291,13 +330,22 @@ impl ImuSource for SimSource {
         // re-initialised chip numbers its samples from 0 again).
         if let Ok(hat) = self.hat.lock() {
             let base = self.inner.index_base();
-            for r in &out[first..] {
+            let mut past_end = None;
+            for (i, r) in out.iter().enumerate().skip(first) {
                 if let Some(t_s) = hat.fifo_sample_time_s(r.index - base) {
+                    if self.end_s.is_some_and(|end| t_s > end) {
+                        past_end = Some(i);
+                        break;
+                    }
                     if self.true_times.len() == TRUE_TIMES_KEPT {
                         self.true_times.pop_front();
                     }
                     self.true_times.push_back((r.index, t_s));
                 }
+            }
+            if let Some(i) = past_end {
+                out.truncate(i);
+                self.ended = true;
             }
         }
         report
@@ -319,6 +367,10 @@ impl ImuSource for SimSource {
 
     fn scenario(&self) -> Option<(&str, &GroundTruth)> {
         Some((&self.scenario.name, &self.scenario.truth))
+    }
+
+    fn ended(&self) -> bool {
+        self.ended
     }
 
     fn simulation(&self) -> Option<serde_json::Map<String, serde_json::Value>> {
@@ -415,5 +467,7 @@ pub fn open_sim_with_faults(
         scenario: built,
         seed,
         true_times: std::collections::VecDeque::with_capacity(TRUE_TIMES_KEPT),
+        end_s: None,
+        ended: false,
     })
 }

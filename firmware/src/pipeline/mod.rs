@@ -117,6 +117,8 @@ pub enum StopReason {
     Duration,
     /// The consumer asked to stop.
     Consumer,
+    /// The source ended: the simulated scenario reached its end ([`ImuSource::ended`]).
+    SourceEnded,
 }
 
 /// What the loop did.
@@ -210,7 +212,7 @@ pub fn drive(
         }
         let mut found = checks::Found::default();
         checks.push(&raw, &mut batch, &mut found);
-        let mut past_end = false;
+        let mut past_end = source.ended();
         if let Some(limit) = limit_ns
             && let Some(cut) = batch.iter().position(|r| r.sample.t_ns >= limit)
         {
@@ -244,7 +246,11 @@ pub fn drive(
             )?
         };
         if past_end {
-            break StopReason::Duration;
+            break if source.ended() {
+                StopReason::SourceEnded
+            } else {
+                StopReason::Duration
+            };
         }
         if stopping {
             break StopReason::Signal;
@@ -292,6 +298,7 @@ impl std::fmt::Display for LoopSummary {
                 StopReason::Signal => "stopped by signal",
                 StopReason::Duration => "duration reached",
                 StopReason::Consumer => "stopped",
+                StopReason::SourceEnded => "end of the scenario",
             }
         )
     }

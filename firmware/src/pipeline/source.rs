@@ -179,6 +179,12 @@ pub trait ImuSource {
     fn simulation(&self) -> Option<serde_json::Map<String, Value>> {
         None
     }
+
+    /// No more samples will come: a simulated scenario opened to end at its end has
+    /// delivered its last sample (a sensor never ends).
+    fn ended(&self) -> bool {
+        false
+    }
 }
 
 /// The device could not be opened.

@@ -324,9 +324,12 @@ pub fn accel_calibration(
     flag: Option<&PathBuf>,
     config: &Config,
 ) -> anyhow::Result<Option<AccelCalibration>> {
-    flag.or(config.run.accel_cal.as_ref())
-        .map(|p| load_accel_calibration(p))
-        .transpose()
+    config.read_path(
+        flag.map(PathBuf::as_path),
+        config.run.accel_cal.as_deref(),
+        "run.accel_cal",
+        load_accel_calibration,
+    )
 }
 
 /// `"+x up"`, ..., `"-z up"`.

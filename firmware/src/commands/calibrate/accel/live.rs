@@ -376,6 +376,7 @@ pub fn run(args: &AccelArgs, config: &Config, gravity_mps2: f64) -> anyhow::Resu
             StopReason::Signal => "stopped by Ctrl-C".to_owned(),
             StopReason::Duration => format!("--duration reached ({:.1} s)", summary.sensor_time_s),
             StopReason::Consumer => "ended".to_owned(),
+            StopReason::SourceEnded => "the scenario ended".to_owned(),
         };
         let kept = written.as_ref().map_or_else(
             || "nothing written".to_owned(),
