@@ -129,10 +129,11 @@ fn without_a_duration_a_scenario_ends_at_its_end() {
     let mut src = device
         .open_to_end(&reckon::config::Config::default(), false, None)
         .unwrap();
-    let end_s = host_sim::scenario::build("there-and-back", &Default::default())
-        .unwrap()
-        .trajectory
-        .duration_s();
+    let end_s =
+        host_sim::scenario::build("there-and-back", &host_sim::scenario::Options::default())
+            .unwrap()
+            .trajectory
+            .duration_s();
     let period_s = 1.0 / src.info().odr_hz;
     let mut last_true_s = 0.0;
     let summary = drive(src.as_mut(), &StopFlag::new(), None, |batch, source| {

@@ -203,7 +203,8 @@ pub struct RunSummary {
 }
 
 /// Runs the estimators over `source` and writes estimates to `out` until `stop`, the end of
-/// `duration` or a closed output. The library entry point of `reckon run`.
+/// `duration` or of the source (a scenario opened to end), or a closed output. The library
+/// entry point of `reckon run`.
 ///
 /// # Errors
 /// The device fails repeatedly, or writing fails (other than the reader going away).
