@@ -1,6 +1,7 @@
 //! Dead reckoning on the lab's real recordings (`$RECKON_SHARED_DIR/traces`).
 //!
-//! Runs the lab's `seed` preset (both `Q` variants) and the default estimator (forward, and
+//! Runs the lab's `seed` preset in 1-D along body x (both `Q` variants; `reckon replay --model
+//! seed --dims 1 [--seed-q text]`) and the default estimator (forward, and
 //! smoothed offline) on every trace whose geometry is known — there-and-back, repeated
 //! there-and-back, stationary — prints the table the README shows and checks the targets.
 //!
@@ -23,8 +24,8 @@ struct Row<'a> {
 }
 
 const LABELS: [&str; 4] = [
-    "seed (Q = 0.1·I)",
-    "seed (Q = I)",
+    "seed 1-D (Q = 0.1·I)",
+    "seed 1-D (Q = I)",
     "default",
     "default + RTS",
 ];

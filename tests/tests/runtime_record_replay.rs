@@ -4,9 +4,10 @@
 
 use std::path::Path;
 
+use fusion_core::seed::SeedQ;
 use host_sim::trace::{Sidecar, Trace, read_truth, truth_path};
 use reckon::commands::replay::{self, Model};
-use reckon_tests::reckon;
+use reckon_tests::{arg, reckon};
 
 #[test]
 #[expect(clippy::too_many_lines, reason = "one scenario, checked step by step")]
@@ -533,4 +534,170 @@ fn runtime_replay_scores_a_trip_the_same_whichever_way_it_starts() {
         // The truth is given in the estimate's frame: 1 m along x.
         assert!((e.3[0] - 1.0).abs() < 1e-6 && e.3[1].abs() < 1e-6, "{e:?}");
     }
+}
+
+#[test]
+fn runtime_replay_runs_the_seed_preset_with_either_lab_q() {
+    let dir = tempfile::tempdir().unwrap();
+    let trip = sim_trip(dir.path(), "trip");
+    let estimates = |name: &str, flags: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec!["replay", &trip, "--no-plots", "--out", arg(&out)];
+        args.extend(flags);
+        reckon(&args).unwrap();
+        final_position(&out.join("estimates.csv"))
+    };
+    let seed_1d = ["--model", "seed", "--dims", "1"];
+    let unflagged = estimates("none", &seed_1d);
+    let code = estimates("code", &[&seed_1d[..], &["--seed-q", "code"]].concat());
+    let text = estimates("text", &[&seed_1d[..], &["--seed-q", "text"]].concat());
+    assert_eq!(unflagged, code);
+    // What the flags ran is the README lab table's columns (`reckon_tests::lab::seed`).
+    let trace = Trace::load(&trip).unwrap();
+    for (q, got) in [(SeedQ::Code, code), (SeedQ::Text, text)] {
+        let r = replay::replay(&trace, None, &reckon_tests::lab::seed(q)).unwrap();
+        let last = r.estimates.last().unwrap().position_m;
+        for i in 0..3 {
+            assert!(
+                (got[i] - f64::from(last[i])).abs() < 1e-6,
+                "{q:?}: {got:?} {last:?}"
+            );
+        }
+    }
+    assert_ne!(code, text);
+
+    // The default estimator has no seed Q; nothing is written.
+    let out = dir.path().join("refused");
+    let e = reckon(&["replay", &trip, "--seed-q", "text", "--out", arg(&out)]).unwrap_err();
+    assert_eq!(
+        format!("{e:#}"),
+        "--seed-q sets the seed preset's Q (with --model seed); the default estimator's comes \
+         from the sensor's noise (--noise)"
+    );
+    assert!(!out.exists());
+}
+
+/// `path` replayed as a trace: the error.
+fn replay_error(path: &Path) -> String {
+    let out = path.with_extension("out");
+    let e = reckon(&["replay", arg(path), "--no-plots", "--out", arg(&out)]).unwrap_err();
+    format!("{e:#}")
+}
+
+#[test]
+fn runtime_replay_says_what_a_file_that_is_no_trace_is() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let trip = sim_trip(d, "trip");
+    reckon(&["replay", &trip, "--no-plots", "--out", arg(&d.join("r"))]).unwrap();
+
+    let msg = replay_error(&d.join("r/estimates.csv"));
+    assert!(
+        msg.ends_with(
+            "r/estimates.csv: an estimates file (the `seq,t_s,q_w,…` columns `reckon replay` and \
+             `reckon monitor --record` write), not a trace: replay the trace the estimates came \
+             from (its header starts `#timestamp [ns],w_RS_S_x [rad s^-1],…`)"
+        ),
+        "{msg}"
+    );
+    let trip_stem = d.join("trip");
+    let stem = trip_stem.display();
+    let hint = format!(
+        "; pass the trace CSV, {stem}.csv (replay reads {stem}.json and {stem}.truth.csv beside it)"
+    );
+    let msg = replay_error(&d.join("trip.json"));
+    assert!(
+        msg.contains("trip.json:1: expected a header starting with `#timestamp [ns]`, found \"{\""),
+        "{msg}"
+    );
+    assert!(msg.ends_with(&hint), "{msg}");
+    let msg = replay_error(&d.join("trip.truth.csv"));
+    assert!(msg.contains("trip.truth.csv:1: bad header"), "{msg}");
+    assert!(msg.ends_with(&hint), "{msg}");
+
+    for (name, text) in [("empty.csv", ""), ("blank.csv", "\n \n")] {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        assert_eq!(
+            replay_error(&p),
+            format!(
+                "{}: the file is empty; a trace CSV starts with the header \
+                 `#timestamp [ns],w_RS_S_x [rad s^-1],…`",
+                p.display()
+            )
+        );
+    }
+    // Another first line keeps the plain message.
+    let p = d.join("other.csv");
+    std::fs::write(&p, "time,gx\n0,1\n").unwrap();
+    let msg = replay_error(&p);
+    assert!(
+        msg.ends_with(":1: expected a header starting with `#timestamp [ns]`, found \"time,gx\""),
+        "{msg}"
+    );
+}
+
+#[test]
+fn runtime_replay_of_an_unfinished_recording_ignores_its_stated_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let trip = sim_trip(dir.path(), "trip");
+    let mut trace = Trace::load(&trip).unwrap();
+    let truth = read_truth(truth_path(Path::new(&trip))).unwrap();
+    // Cut off mid-move, as a killed recorder leaves it: on the way out.
+    let n = trace.samples.len() / 4;
+    trace.samples.truncate(n);
+    let truth = truth[..n].to_vec();
+    let options = replay::options(1, Model::Default, false);
+    let run = |trace: &Trace| {
+        let r = replay::replay(trace, Some(truth.clone()), &options).unwrap();
+        replay::json(&r)
+    };
+    let status = |trace: &mut Trace, s: &str| {
+        let side = trace.sidecar.as_mut().unwrap();
+        side.extra.insert("status".into(), s.into());
+    };
+
+    // Finished (or no status at all): the stated truth is compared, and the cut end has no
+    // stop after the move.
+    status(&mut trace, "complete");
+    let complete = run(&trace);
+    assert!(complete["stated_truth"].is_object(), "{complete}");
+    let no_stop = "no zero-velocity update after the board began to move";
+    let notes = |j: &serde_json::Value| -> Vec<String> {
+        j["notes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_str().unwrap().to_owned())
+            .collect()
+    };
+    assert!(
+        notes(&complete).iter().any(|n| n.starts_with(no_stop)),
+        "{complete}"
+    );
+
+    status(&mut trace, "recording");
+    let killed = run(&trace);
+    assert!(killed["stated_truth"].is_null(), "{killed}");
+    // The per-sample truth still is.
+    assert_eq!(killed["truth"], complete["truth"]);
+    let notes = notes(&killed);
+    let side = host_sim::trace::sidecar_path(Path::new(&trip));
+    assert_eq!(
+        notes[0],
+        format!(
+            "{}: status \"recording\": the recording did not finish (the recorder was stopped \
+             or killed) and may end mid-move, so the ground truth it states (distances, return \
+             to the start) is not compared; the truth file, if any, still is",
+            side.display()
+        )
+    );
+    assert!(!notes.iter().any(|n| n.starts_with(no_stop)), "{notes:?}");
+    // The text summary has no stated-truth lines either.
+    let r = replay::replay(&trace, None, &options).unwrap();
+    let lines = replay::summary(&r, Path::new(&trip));
+    assert!(
+        !lines.iter().any(|l| l.contains("stated truth")),
+        "{lines:#?}"
+    );
 }

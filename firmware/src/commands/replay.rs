@@ -6,8 +6,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use fusion_core::calibration::AccelCalibration;
 use fusion_core::dead_reckoning::Dims;
-use fusion_core::seed::SeedDims;
-use host_sim::trace::{GroundTruth, Trace, TruthSample, read_truth, sidecar_path, truth_path};
+use fusion_core::seed::{SeedDims, SeedQ};
+use host_sim::trace::{
+    GroundTruth, Sidecar, Trace, TraceErrorKind, TruthSample, read_truth, sidecar_path, truth_path,
+};
 use nalgebra::Vector3;
 
 use crate::allan::AllanJson;
@@ -36,12 +38,31 @@ pub enum Model {
     Seed,
 }
 
+/// The seed preset's process noise: the lab's code and its write-up disagree.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SeedQArg {
+    /// `Q = 0.1·I`, what the lab's code ran.
+    Code,
+    /// `Q = I`, what the lab's write-up states.
+    Text,
+}
+
+impl From<SeedQArg> for SeedQ {
+    fn from(q: SeedQArg) -> Self {
+        match q {
+            SeedQArg::Code => Self::Code,
+            SeedQArg::Text => Self::Text,
+        }
+    }
+}
+
 /// Arguments of `reckon replay`.
 #[derive(Debug, Clone, clap::Args)]
 #[command(after_help = "\
 Examples:
   reckon replay walk.csv --out walk-replay      # estimates.csv, position.png, trajectory.png
   reckon replay walk.csv --dims 1 --model seed  # the lab's 1-D method, for comparison
+  reckon replay walk.csv --dims 1 --model seed --seed-q text   # with the write-up's Q = I
   reckon replay tab.csv --smooth --json         # one JSON object on stdout
   reckon replay walk.csv --noise still.json     # Q and R from `reckon allan still.csv --json`
   reckon replay walk.csv --accel-cal six.accelcal.json   # accelerometer bias and scale removed
@@ -61,6 +82,10 @@ pub struct ReplayArgs {
     /// Estimator.
     #[arg(long, value_enum, default_value_t = Model::Default)]
     pub model: Model,
+    /// The seed preset's process noise: code (`Q = 0.1·I`, what the lab's code ran) or
+    /// text (`Q = I`, what its write-up states) [default: code].
+    #[arg(long, value_enum, value_name = "code|text")]
+    pub seed_q: Option<SeedQArg>,
     /// Smooth the default estimator's result backwards (Rauch–Tung–Striebel).
     #[arg(long)]
     pub smooth: bool,
@@ -126,16 +151,25 @@ fn dims_for(args: &ReplayArgs, trace: &Trace) -> (u8, Option<String>) {
 
 /// The estimator options for these arguments in `dims`: [`options`], with the default
 /// estimator told that the accelerometer is calibrated (`--accel-cal`) and tuned from
-/// `--noise`.
+/// `--noise`, or the seed preset given `--seed-q`.
 ///
 /// # Errors
-/// `--smooth` or `--noise` with the seed preset, or an Allan JSON that cannot be read or
-/// holds noise out of range.
+/// `--smooth` or `--noise` with the seed preset, `--seed-q` with the default estimator, or
+/// an Allan JSON that cannot be read or holds noise out of range.
 fn estimator_options(args: &ReplayArgs, dims: u8) -> anyhow::Result<Options> {
     if args.smooth && args.model == Model::Seed {
         anyhow::bail!("--smooth smooths the default estimator; the seed preset has no smoother");
     }
     let mut opts = options(dims, args.model, args.smooth);
+    if let Some(q) = args.seed_q {
+        let Estimator::Seed(s) = &mut opts.estimator else {
+            anyhow::bail!(
+                "--seed-q sets the seed preset's Q (with --model seed); the default estimator's \
+                 comes from the sensor's noise (--noise)"
+            );
+        };
+        s.q = q.into();
+    }
     if args.accel_cal.is_some()
         && let Estimator::Default(s) = &mut opts.estimator
     {
@@ -173,6 +207,8 @@ pub struct Replay {
     pub heading: Heading,
     /// What in the recording limits the result.
     pub notes: Vec<Note>,
+    /// What about the input makes the score mean less (an unfinished recording).
+    pub warnings: Vec<String>,
 }
 
 /// Runs the estimator over `trace` (with `truth` when given).
@@ -223,7 +259,13 @@ pub fn replay(
         e.samples = i as u32 + 1;
         estimates.push(e);
     }
-    let stated = trace.sidecar.as_ref().and_then(|s| s.ground_truth.clone());
+    // An unfinished recording stopped short of what its sidecar states.
+    let warnings: Vec<String> = unfinished_warning(trace).into_iter().collect();
+    let stated = trace
+        .sidecar
+        .as_ref()
+        .filter(|_| warnings.is_empty())
+        .and_then(|s| s.ground_truth.clone());
     let score = score::score(
         run.metrics.track,
         run.metrics.truth,
@@ -231,8 +273,13 @@ pub fn replay(
         truth.as_deref(),
         stated.as_ref(),
     );
+    let mut notes = notes(trace, &run, options);
+    if !warnings.is_empty() {
+        // Cut short, it may end mid-move: no stop at its end is the cut, not the recording.
+        notes.retain(|n| *n != Note::NoStopAfterMoving);
+    }
     Ok(Replay {
-        notes: notes(trace, &run, options),
+        notes,
         label: run.label,
         estimates,
         score,
@@ -240,6 +287,7 @@ pub fn replay(
         stated,
         metrics: run.metrics,
         heading: run.heading,
+        warnings,
     })
 }
 
@@ -452,9 +500,10 @@ pub fn json(r: &Replay) -> serde_json::Value {
         o.insert("relevels".into(), r.metrics.relevels.into());
         o.insert(
             "notes".into(),
-            r.notes
+            r.warnings
                 .iter()
-                .map(ToString::to_string)
+                .cloned()
+                .chain(r.notes.iter().map(ToString::to_string))
                 .collect::<Vec<_>>()
                 .into(),
         );
@@ -480,14 +529,16 @@ pub fn correct_accel(trace: &mut Trace, cal: &AccelCalibration) {
 /// # Errors
 /// The trace cannot be read (naming file and line), the estimator fails, or writing fails.
 pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
-    let mut trace = Trace::load(&args.trace)?;
-    for w in trace
-        .sidecar
-        .iter()
-        .flat_map(host_sim::trace::Sidecar::warnings)
-    {
-        let side = sidecar_path(&args.trace);
+    let mut trace = load_trace(&args.trace)?;
+    let side = sidecar_path(&args.trace);
+    for w in trace.sidecar.iter().flat_map(Sidecar::warnings) {
         eprintln!("reckon: warning: {}: {w}", side.display());
+    }
+    if trace.sidecar.is_none() {
+        eprintln!(
+            "reckon: note: {}",
+            no_sidecar_note(&side, args.dims.is_some())
+        );
     }
     if trace.samples.is_empty() {
         anyhow::bail!("{}: no samples", args.trace.display());
@@ -516,6 +567,9 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
         eprintln!("reckon: {why}");
     }
     let r = replay(&trace, truth, &options)?;
+    for w in &r.warnings {
+        eprintln!("reckon: warning: {w}");
+    }
     let written = write_outputs(&r, &dir, !args.no_plots)?;
     if args.json {
         let mut out = std::io::stdout().lock();
@@ -533,6 +587,86 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
         eprintln!("reckon: wrote {}", w.display());
     }
     Ok(())
+}
+
+/// Reads the trace; a file that is not one (empty, an estimates CSV, the trace's sidecar or
+/// truth) is named for what it is, with the trace to pass instead.
+///
+/// # Errors
+/// The trace cannot be read (naming file and line).
+fn load_trace(path: &Path) -> anyhow::Result<Trace> {
+    let e = match Trace::load(path) {
+        Ok(trace) => return Ok(trace),
+        Err(e) => e,
+    };
+    let shown = path.display();
+    if let TraceErrorKind::MissingHeader(found) = &e.kind {
+        let blank = std::fs::read(path).is_ok_and(|b| b.iter().all(u8::is_ascii_whitespace));
+        if found.is_empty() && blank {
+            anyhow::bail!(
+                "{shown}: the file is empty; a trace CSV starts with the header `{}`",
+                TRACE_HEADER_START
+            );
+        }
+        if found.starts_with("seq,t_s,") {
+            anyhow::bail!(
+                "{shown}: an estimates file (the `seq,t_s,q_w,…` columns `reckon replay` and \
+                 `reckon monitor --record` write), not a trace: replay the trace the estimates \
+                 came from (its header starts `{TRACE_HEADER_START}`)"
+            );
+        }
+    }
+    let name = path.to_string_lossy();
+    let stem = [".truth.csv", ".json"]
+        .iter()
+        .find_map(|ext| name.strip_suffix(ext));
+    match stem {
+        Some(stem)
+            if matches!(
+                e.kind,
+                TraceErrorKind::MissingHeader(_) | TraceErrorKind::BadHeader(_)
+            ) =>
+        {
+            anyhow::bail!(
+                "{e}; pass the trace CSV, {stem}.csv (replay reads {stem}.json and \
+                 {stem}.truth.csv beside it)"
+            )
+        }
+        _ => Err(e.into()),
+    }
+}
+
+/// How a trace's header starts.
+const TRACE_HEADER_START: &str = "#timestamp [ns],w_RS_S_x [rad s^-1],…";
+
+/// What a trace without a sidecar at `side` means for its replay.
+fn no_sidecar_note(side: &Path, dims_given: bool) -> String {
+    let dims = if dims_given {
+        ""
+    } else {
+        "it runs in 3-D unless --dims says otherwise, and "
+    };
+    format!(
+        "no sidecar {}: {dims}there is no stated ground truth (distance, return to the start) \
+         to compare with",
+        side.display()
+    )
+}
+
+/// The warning for a trace whose sidecar's `status` says the recording did not finish (`reckon
+/// record` writes `"recording"` until it ends and `"complete"` when it has; a killed recorder
+/// leaves `"recording"`), `None` for a finished one or one without a status.
+fn unfinished_warning(trace: &Trace) -> Option<String> {
+    let status = trace.sidecar.as_ref()?.extra.get("status")?;
+    if status.as_str() == Some("complete") {
+        return None;
+    }
+    Some(format!(
+        "{}: status {status}: the recording did not finish (the recorder was \
+         stopped or killed) and may end mid-move, so the ground truth it states (distances, \
+         return to the start) is not compared; the truth file, if any, still is",
+        sidecar_path(&trace.path).display()
+    ))
 }
 
 /// Refuses an output folder where a file replay writes ([`OUTPUT_FILES`]) is one of
