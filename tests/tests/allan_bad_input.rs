@@ -211,7 +211,7 @@ fn taus_the_data_cannot_have_are_dropped_or_an_error() {
     assert!(e.contains("τ from 0.0100 s (one sample) to 4.99 s"), "{e}");
     assert!(!o.exists());
 
-    let (stdout, _) = reckon_allan(&[
+    let (stdout, stderr) = reckon_allan(&[
         "allan",
         s(&v),
         "--rate",
@@ -223,9 +223,11 @@ fn taus_the_data_cannot_have_are_dropped_or_an_error() {
     ])
     .unwrap();
     assert!(
-        stdout.contains("warning: --taus: 0.001 s, 1000000000 s dropped: these data allow τ from 0.0100 s (one sample) to 4.99 s"),
-        "{stdout}"
+        stderr.contains("reckon allan: warning: --taus: 0.001 s, 1000000000 s dropped: these data allow τ from 0.0100 s (one sample) to 4.99 s"),
+        "{stderr}"
     );
+    // Not in the table, where `> table.txt` would hide it.
+    assert!(!stdout.contains("warning"), "{stdout}");
     let json = AllanJson::read(&o.join("allan.json")).unwrap();
     assert_eq!(json.series[0].tau_s, [1.0, 2.0]);
 }
@@ -253,17 +255,27 @@ fn a_long_timestamp_gap_is_an_error_unless_the_rate_is_given() {
     assert!(e.contains("--rate"), "{e}");
     assert!(!o.exists());
     // With the rate given the samples are taken as evenly spaced, with a warning.
-    let (stdout, _) = reckon_allan(&["allan", s(&p), "--rate", "100", "--out", s(&o)]).unwrap();
-    assert!(
-        stdout.contains("warning: 1 gaps longer than twice"),
-        "{stdout}"
-    );
+    // The first gap is named by its line, and the warning is on stderr in both modes.
+    let warning = "reckon allan: warning: 1 gaps longer than twice the usual sample interval \
+                   (the first before ";
+    for json in [false, true] {
+        let mut args = vec!["allan", s(&p), "--rate", "100", "--out", s(&o)];
+        if json {
+            args.push("--json");
+        }
+        let (stdout, stderr) = reckon_allan(&args).unwrap();
+        assert!(
+            stderr.contains(&format!("{warning}{}:815)", p.display())),
+            "{stderr}"
+        );
+        assert!(!stdout.contains("warning"), "{stdout}");
+    }
     // Jitter alone passes.
     let jittery = trace(dir.path(), "jitter.csv", 2000, false, &|i| {
         even(i) + if i % 2 == 1 { 3_000_000 } else { 0 }
     });
-    let (stdout, _) = reckon_allan(&["allan", s(&jittery), "--out", s(&o)]).unwrap();
-    assert!(!stdout.contains("warning"), "{stdout}");
+    let (_, stderr) = reckon_allan(&["allan", s(&jittery), "--out", s(&o)]).unwrap();
+    assert!(!stderr.contains("warning"), "{stderr}");
 }
 
 #[test]

@@ -27,7 +27,8 @@ fn shared_the_lab_capture_with_jittery_timestamps_analyses() {
         ),
         "{table}"
     );
-    assert!(!table.contains("warning"), "{table}");
+    let notes = String::from_utf8(stderr).unwrap();
+    assert!(!notes.contains("warning"), "{notes}");
     let json = AllanJson::read(&out.join("allan.json")).unwrap();
     for axis in [
         "gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z",

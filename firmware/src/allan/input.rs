@@ -300,7 +300,7 @@ fn read_trace(path: &Path, rate_hz: Option<f64>) -> anyhow::Result<Input> {
             )
         })?,
     };
-    let mut warnings = times.warnings();
+    let mut warnings = times.warnings(|row| row_location(path, row, true));
     if samples > 0 && duplicates * 100 > samples {
         warnings.push(format!(
             "{:.1}% of rows repeat the previous row (a reader faster than the sensor?); they are kept",
@@ -403,7 +403,7 @@ impl Input {
             samples: samples.len(),
             is_phase: false,
             series: trace_series(columns),
-            warnings: times.warnings(),
+            warnings: times.warnings(|i| format!("{}: sample {}", label.display(), i + 1)),
         })
     }
 }
@@ -429,6 +429,8 @@ struct TimeStats {
     reference_ns: Option<i64>,
     early: Vec<i64>,
     gaps: usize,
+    /// The (0-based) sample after the first gap.
+    first_gap: Option<usize>,
     /// The longest interval, ns, and the (0-based) sample after it.
     longest: (i64, usize),
 }
@@ -448,7 +450,10 @@ impl TimeStats {
                 self.longest = (dt, self.count);
             }
             if let Some(r) = self.reference_ns {
-                self.gaps += usize::from(dt > r.saturating_mul(2));
+                if dt > r.saturating_mul(2) {
+                    self.gaps += 1;
+                    self.first_gap.get_or_insert(self.count);
+                }
             } else {
                 self.early.push(dt);
                 if self.early.len() == 101 {
@@ -462,15 +467,16 @@ impl TimeStats {
 
     /// Settles the typical interval when the trace had fewer than 101 intervals.
     fn finish(&mut self) {
-        if self.reference_ns.is_none()
-            && let Some(r) = host_sim::trace::median_ns(&mut self.early)
-        {
-            self.gaps += self
-                .early
-                .iter()
-                .filter(|&&d| d > r.saturating_mul(2))
-                .count();
-            self.reference_ns = Some(r);
+        if self.reference_ns.is_none() {
+            // `median_ns` reorders; the first gap is found in the order the intervals came.
+            let early = self.early.clone();
+            if let Some(r) = host_sim::trace::median_ns(&mut self.early) {
+                let gap = |d: &i64| *d > r.saturating_mul(2);
+                self.gaps += early.iter().filter(|d| gap(d)).count();
+                // Interval k is the step before sample k + 1.
+                self.first_gap = early.iter().position(gap).map(|k| k + 1);
+                self.reference_ns = Some(r);
+            }
         }
     }
 
@@ -482,14 +488,16 @@ impl TimeStats {
         (dt > r.saturating_mul(MAX_GAP_INTERVALS)).then_some((dt, row, r))
     }
 
-    /// What the user should know about the timing.
-    fn warnings(&self) -> Vec<String> {
-        if self.gaps == 0 {
+    /// What the user should know about the timing; `at` names where a (0-based) sample is
+    /// (its file and line).
+    fn warnings(&self, at: impl Fn(usize) -> String) -> Vec<String> {
+        let Some(first) = self.first_gap.filter(|_| self.gaps > 0) else {
             return Vec::new();
-        }
+        };
         vec![format!(
-            "{} gaps longer than twice the usual sample interval: the Allan deviation assumes evenly spaced samples",
-            self.gaps
+            "{} gaps longer than twice the usual sample interval (the first before {}): the Allan deviation assumes evenly spaced samples",
+            self.gaps,
+            at(first)
         )]
     }
 
@@ -663,10 +671,12 @@ mod tests {
         );
         let given = Input::from_samples(label, &samples, Some(100.0)).unwrap();
         assert_eq!((given.samples, given.rate_hz), (100, 100.0));
-        assert!(
-            given.warnings[0].starts_with("1 gaps longer"),
-            "{:?}",
-            given.warnings
+        assert_eq!(
+            given.warnings,
+            [
+                "1 gaps longer than twice the usual sample interval (the first before live: sample \
+              51): the Allan deviation assumes evenly spaced samples"
+            ]
         );
     }
 }

@@ -90,7 +90,7 @@ pub struct Report {
     pub statistic: Statistic,
     /// Every axis, in input order.
     pub axes: Vec<Axis>,
-    /// Warnings about the input.
+    /// Warnings about the input (`reckon allan` prints them on stderr, not in the table).
     pub warnings: Vec<String>,
 }
 

@@ -107,9 +107,6 @@ pub fn render(report: &Report) -> String {
         long_name(report.statistic),
         report.taus
     );
-    for w in &report.warnings {
-        let _ = writeln!(out, "warning: {w}");
-    }
     if !fits_noise(report.statistic) {
         render_curves(report, &mut out);
         return out;

@@ -120,10 +120,11 @@ pub fn run_to(args: &AllanArgs, out: &mut dyn Write, err: &mut dyn Write) -> any
         .clone()
         .unwrap_or_else(|| default_out_dir(&args.input));
     let written = report.write_outputs(&dir)?;
+    // On stderr in both modes: `> table.txt` would hide them.
+    for w in &report.warnings {
+        writeln!(err, "reckon allan: warning: {w}")?;
+    }
     if args.json {
-        for w in &report.warnings {
-            writeln!(err, "reckon allan: warning: {w}")?;
-        }
         serde_json::to_writer(&mut *out, &report.to_json()).context("writing the JSON")?;
         writeln!(out)?;
     } else {
