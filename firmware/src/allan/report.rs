@@ -265,35 +265,43 @@ impl Report {
     /// Kalibr's `imu.yaml`, `None` for an input that is not an IMU trace.
     ///
     /// Kalibr takes one value per sensor: the largest of the three axes (the conservative
-    /// choice). Where an axis has no random-walk region its bound is used, and a comment
-    /// says so.
+    /// choice), and each line's comment names that axis. Where that axis has no random-walk
+    /// region its bound is written, and the comment says so.
     #[must_use]
     pub fn kalibr_yaml(&self) -> Option<String> {
         let json = self.to_json();
-        let worst = |sensor: &str, f: &dyn Fn(&NoiseJson) -> f64| -> Option<f64> {
-            ["x", "y", "z"]
-                .iter()
-                .map(|a| json.noise.get(&format!("{sensor}_{a}")).map(f))
-                .try_fold(0.0_f64, |acc, v| v.map(|v| acc.max(v)))
-        };
-        let bounded = |sensor: &str| {
-            ["x", "y", "z"].iter().any(|a| {
-                json.noise
-                    .get(&format!("{sensor}_{a}"))
-                    .is_some_and(|e| e.random_walk.is_none())
-            })
-        };
-        let an = worst("accel", &|e| e.white_noise)?;
-        let ak = worst("accel", &NoiseJson::random_walk_or_bound)?;
-        let gn = worst("gyro", &|e| e.white_noise)?;
-        let gk = worst("gyro", &NoiseJson::random_walk_or_bound)?;
-        let note = |b: bool| {
-            if b {
-                "; upper bound: no +1/2 region in this capture"
-            } else {
-                ""
+        // The largest of `sensor`'s axes by `f`: the value, the axis and its entry.
+        let worst = |sensor: &str, f: &dyn Fn(&NoiseJson) -> f64| {
+            let mut best: Option<(f64, String, &NoiseJson)> = None;
+            for a in ["x", "y", "z"] {
+                let name = format!("{sensor}_{a}");
+                let e = json.noise.get(&name)?;
+                if best.as_ref().is_none_or(|b| f(e) > b.0) {
+                    best = Some((f(e), name, e));
+                }
             }
+            best
         };
+        let white = |sensor: &str| {
+            let (v, axis, _) = worst(sensor, &|e| e.white_noise)?;
+            Some((v, format!(", {axis}'s (the largest of x, y, z)")))
+        };
+        let walk = |sensor: &str| {
+            let (v, axis, e) = worst(sensor, &NoiseJson::random_walk_or_bound)?;
+            let what = if e.random_walk.is_none() {
+                format!(
+                    ", {axis}'s upper bound (the largest of x, y, z): no +1/2 region in this \
+                     capture"
+                )
+            } else {
+                format!(", {axis}'s (the largest of x, y, z)")
+            };
+            Some((v, what))
+        };
+        let (an, an_axis) = white("accel")?;
+        let (ak, ak_axis) = walk("accel")?;
+        let (gn, gn_axis) = white("gyro")?;
+        let (gk, gk_axis) = walk("gyro")?;
         let mut y = String::new();
         let _ = writeln!(
             y,
@@ -310,22 +318,20 @@ impl Report {
         let _ = writeln!(y, "#Accelerometers");
         let _ = writeln!(
             y,
-            "accelerometer_noise_density: {an:.6e}  # [m/s^2/sqrt(Hz)] white noise (continuous time)"
+            "accelerometer_noise_density: {an:.6e}  # [m/s^2/sqrt(Hz)] white noise (continuous time){an_axis}"
         );
         let _ = writeln!(
             y,
-            "accelerometer_random_walk: {ak:.6e}  # [m/s^3/sqrt(Hz)] bias random walk{}",
-            note(bounded("accel"))
+            "accelerometer_random_walk: {ak:.6e}  # [m/s^3/sqrt(Hz)] bias random walk{ak_axis}"
         );
         let _ = writeln!(y, "#Gyroscopes");
         let _ = writeln!(
             y,
-            "gyroscope_noise_density: {gn:.6e}  # [rad/s/sqrt(Hz)] white noise (continuous time)"
+            "gyroscope_noise_density: {gn:.6e}  # [rad/s/sqrt(Hz)] white noise (continuous time){gn_axis}"
         );
         let _ = writeln!(
             y,
-            "gyroscope_random_walk: {gk:.6e}  # [rad/s^2/sqrt(Hz)] bias random walk{}",
-            note(bounded("gyro"))
+            "gyroscope_random_walk: {gk:.6e}  # [rad/s^2/sqrt(Hz)] bias random walk{gk_axis}"
         );
         let _ = writeln!(y, "rostopic: /imu0");
         let _ = writeln!(y, "update_rate: {:.3}  # [Hz]", self.rate_hz);
@@ -438,5 +444,124 @@ impl Report {
             .iter()
             .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
             .collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use fusion_core::allan::identify::Quality;
+
+    use super::*;
+
+    /// A fit with white noise `n`, random walk `k` (`None`: no +1/2 region) and bound.
+    fn fit(n: f64, k: Option<f64>, bound: f64) -> NoiseFit {
+        NoiseFit {
+            white_noise: n,
+            white_noise_tau_s: Some((0.01, 1.0)),
+            bias_instability: 1e-4,
+            floor: 0.664e-4,
+            floor_tau_s: 30.0,
+            flat_tau_s: (10.0, 60.0),
+            random_walk: k,
+            random_walk_tau_s: k.map(|_| (300.0, 3000.0)),
+            random_walk_bound: bound,
+            quality: if k.is_some() {
+                Quality::OK
+            } else {
+                Quality::NO_RANDOM_WALK_REGION
+            },
+        }
+    }
+
+    /// A report of six axes with these fits (gyro x, y, z, then accel x, y, z).
+    fn report(fits: [NoiseFit; 6]) -> Report {
+        let names = [
+            "gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z",
+        ];
+        let axes = names
+            .iter()
+            .zip(fits)
+            .map(|(name, fit)| Axis {
+                name: (*name).to_owned(),
+                sensor: if name.starts_with("gyro") {
+                    Sensor::Gyro
+                } else {
+                    Sensor::Accel
+                },
+                curve: Curve {
+                    statistic: Statistic::Oadev,
+                    rate_hz: 224.0,
+                    n_phase: 1000,
+                    confidence: ci::ONE_SIGMA,
+                    points: Vec::new(),
+                },
+                fit: Some(fit),
+                overflow_row: None,
+            })
+            .collect();
+        Report {
+            path: "stationary.csv".into(),
+            rate_hz: 224.0,
+            rate_given: false,
+            samples: 999,
+            is_phase: false,
+            taus: Taus::default(),
+            statistic: Statistic::Oadev,
+            axes,
+            warnings: Vec::new(),
+        }
+    }
+
+    fn line<'a>(yaml: &'a str, key: &str) -> &'a str {
+        yaml.lines()
+            .find(|l| l.starts_with(key))
+            .unwrap_or_else(|| panic!("{key} in {yaml}"))
+    }
+
+    /// The README's 3 h example: gyro_x has only a bound, below gyro_y's fitted K, which is
+    /// what is written; the comment calls it neither a bound nor gyro_x's.
+    #[test]
+    fn imu_yaml_calls_a_value_a_bound_only_when_the_written_axis_is_one() {
+        let accel = || fit(2.3e-3, Some(1.3e-4), 2e-4);
+        let r = report([
+            fit(2.69e-4, None, 1.09e-5),
+            fit(3.11e-4, Some(1.22e-5), 2e-5),
+            fit(2.27e-4, Some(8.18e-6), 2e-5),
+            accel(),
+            fit(2.5e-3, Some(1.6e-4), 2e-4),
+            accel(),
+        ]);
+        let yaml = r.kalibr_yaml().unwrap();
+        assert_eq!(
+            line(&yaml, "gyroscope_random_walk:"),
+            "gyroscope_random_walk: 1.220000e-5  # [rad/s^2/sqrt(Hz)] bias random walk, \
+             gyro_y's (the largest of x, y, z)"
+        );
+        assert_eq!(
+            line(&yaml, "gyroscope_noise_density:"),
+            "gyroscope_noise_density: 3.110000e-4  # [rad/s/sqrt(Hz)] white noise (continuous \
+             time), gyro_y's (the largest of x, y, z)"
+        );
+        assert_eq!(
+            line(&yaml, "accelerometer_noise_density:"),
+            "accelerometer_noise_density: 2.500000e-3  # [m/s^2/sqrt(Hz)] white noise \
+             (continuous time), accel_y's (the largest of x, y, z)"
+        );
+
+        // With gyro_x's bound the largest, it is written, and called a bound.
+        let mut fits = r.axes.iter().map(|a| a.fit.clone().unwrap());
+        let mut fits: [NoiseFit; 6] = std::array::from_fn(|_| fits.next().unwrap());
+        fits[0].random_walk_bound = 3e-5;
+        let yaml = report(fits).kalibr_yaml().unwrap();
+        assert_eq!(
+            line(&yaml, "gyroscope_random_walk:"),
+            "gyroscope_random_walk: 3.000000e-5  # [rad/s^2/sqrt(Hz)] bias random walk, \
+             gyro_x's upper bound (the largest of x, y, z): no +1/2 region in this capture"
+        );
+        assert!(
+            line(&yaml, "accelerometer_random_walk:")
+                .ends_with(" accel_y's (the largest of x, y, z)"),
+            "{yaml}"
+        );
     }
 }
