@@ -321,3 +321,51 @@ fn breakpoint_taus_are_in_the_legend() {
     }
     assert!(seen > 0, "no breakpoints to check");
 }
+
+/// The legend line of `axis` in `svg`.
+fn legend<'a>(svg: &'a str, axis: &str) -> &'a str {
+    svg.lines()
+        .find(|l| l.contains(&format!("{axis}:")))
+        .unwrap_or_else(|| panic!("no legend for {axis}"))
+}
+
+#[test]
+fn every_value_in_the_legend_has_its_unit() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    reckon_tests::reckon(&["sim", "stationary", "--duration", "60", "--out", s(d)]).unwrap();
+    let o = d.join("o");
+    reckon_allan(&["allan", s(&d.join("stationary.csv")), "--out", s(&o)]).unwrap();
+    let json = AllanJson::read(&o.join("allan.json")).unwrap();
+    let sig3 = reckon::allan::table::sig3;
+    let svg = |name: &str| std::fs::read_to_string(o.join(name)).unwrap();
+    // The magnetometer's axis is in nT (the JSON in µT): so are its legend's values.
+    let mag = svg("mag.svg");
+    for axis in ["mag_x", "mag_y", "mag_z"] {
+        let e = &json.noise[axis];
+        let line = legend(&mag, axis);
+        for text in [
+            format!("N {} nT/√Hz", sig3(e.white_noise * 1e3)),
+            format!("B {} nT", sig3(e.bias_instability * 1e3)),
+        ] {
+            assert!(line.contains(&text), "{axis}: {text} in {line}");
+        }
+    }
+    let gyro = svg("gyro.svg");
+    let line = legend(&gyro, "gyro_x");
+    assert!(line.contains(" °/√h") && line.contains(" °/h"), "{line}");
+    let accel = svg("accel.svg");
+    let line = legend(&accel, "accel_x");
+    assert!(line.contains(" m/s/√h") && line.contains(" µg"), "{line}");
+
+    let v = values(d, "v.txt", &noisy_values(1000));
+    reckon_allan(&["allan", s(&v), "--rate", "100", "--out", s(&o)]).unwrap();
+    let e = &AllanJson::read(&o.join("allan.json")).unwrap().noise["value"];
+    let line = legend(&svg("value.svg"), "value").to_owned();
+    for text in [
+        format!("N {} value/√Hz", sig3(e.white_noise)),
+        format!("B {} value ", sig3(e.bias_instability)),
+    ] {
+        assert!(line.contains(&text), "{text} in {line}");
+    }
+}

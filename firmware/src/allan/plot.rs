@@ -3,7 +3,8 @@
 //! marked. PNG and SVG, drawn with plotters.
 //!
 //! Gyro curves are drawn in °/h and accelerometer curves in µg (the units these plots are
-//! usually read in); the JSON keeps SI units.
+//! usually read in), magnetometer curves in nT; the JSON keeps SI units (µT). Every value in
+//! the legend carries its unit.
 
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -302,12 +303,28 @@ fn legend_label(name: &str, sensor: Sensor, e: Option<&NoiseJson>) -> String {
             h("bias_instability_ug", "µg"),
             h("random_walk_m_s_h_sqrt_h", "m/s/h/√h")
         ),
-        Sensor::Mag | Sensor::Value => format!(
-            "N {}   B {}   K {}",
-            sig3(e.white_noise),
-            sig3(e.bias_instability),
-            e.random_walk.map_or_else(|| "—".to_owned(), sig3)
+        // In the plot's unit (nT, as its axis; the JSON and the table are in µT).
+        Sensor::Mag => format!(
+            "N {} nT/√Hz   B {} nT   K {}",
+            sig3(e.white_noise * 1e3),
+            sig3(e.bias_instability * 1e3),
+            e.random_walk
+                .map_or_else(|| "—".to_owned(), |k| format!("{} nT/s/√Hz", sig3(k * 1e3)))
         ),
+        Sensor::Value => {
+            let u = |unit: &str| unit.replace("sqrt(Hz)", "√Hz");
+            format!(
+                "N {} {}   B {} {}   K {}",
+                sig3(e.white_noise),
+                u(&e.units.white_noise),
+                sig3(e.bias_instability),
+                u(&e.units.bias_instability),
+                e.random_walk.map_or_else(
+                    || "—".to_owned(),
+                    |k| format!("{} {}", sig3(k), u(&e.units.random_walk))
+                )
+            )
+        }
     };
     let breaks = e.breakpoints_tau_s.as_ref().map_or_else(String::new, |b| {
         let taus: Vec<String> = std::iter::once(b.white_to_flat)
