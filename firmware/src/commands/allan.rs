@@ -36,7 +36,7 @@ pub struct AllanArgs {
     #[arg(long)]
     pub json: bool,
     /// Folder for the plots (PNG and SVG), allan.json and imu.yaml (default: `<input
-    /// name>_allan` beside the input, as `record --allan` and `replay` write theirs).
+    /// name>_allan` beside the input, the folder `record --allan` writes too).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 }
@@ -94,7 +94,7 @@ pub fn run(args: &AllanArgs) -> anyhow::Result<()> {
 }
 
 /// The default output folder: `<stem>_allan` beside the input (where `record --allan` puts
-/// it, and `replay` its `NAME-replay`), not in the current folder.
+/// it; `replay` puts its `NAME-replay` beside the trace too), not in the current folder.
 #[must_use]
 pub fn default_out_dir(input: &Path) -> PathBuf {
     let stem = input
@@ -176,6 +176,25 @@ mod tests {
         assert_eq!(
             default_out_dir(Path::new("/data/values.txt")),
             Path::new("/data/values_allan")
+        );
+    }
+
+    /// `--help` says where the files go, and it is where `record --allan` puts them.
+    #[test]
+    fn the_help_names_the_default_folder_truly() {
+        let help = parse(&["--help"]).unwrap_err().to_string();
+        let help = help.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert!(
+            help.contains(
+                "(default: `<input name>_allan` beside the input, the folder `record --allan` \
+                 writes too)"
+            ),
+            "{help}"
+        );
+        let csv = Path::new("caps/still.csv");
+        assert_eq!(
+            default_out_dir(csv),
+            crate::commands::record::allan_dir(csv)
         );
     }
 }
