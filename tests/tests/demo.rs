@@ -95,3 +95,52 @@ fn demo_reports_every_scenario_and_writes_its_files() {
     // A second run into the same folder replaces its own files instead of failing.
     run(&args, &mut Vec::new()).unwrap();
 }
+
+/// Each trace the demo ran has a replay hint, and running it gives the demo's estimates
+/// (without `--dims`, replay runs the sim's traces in 3-D).
+#[test]
+fn demo_hints_replay_every_trace_as_it_ran_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = DemoArgs {
+        out: dir.path().join("demo"),
+        seed: 3,
+        stationary_s: 60.0,
+    };
+    let mut report = Vec::new();
+    run(&args, &mut report).unwrap();
+    let report = String::from_utf8(report).unwrap();
+    let hints: Vec<Vec<&str>> = report
+        .lines()
+        .filter_map(|l| l.strip_prefix("  reckon replay "))
+        .map(|l| l.split_whitespace().collect())
+        .collect();
+    let traces = args.out.join("traces");
+    let labels = [
+        "tilt-steps",
+        "there-and-back-fast",
+        "there-and-back-slow",
+        "rounds",
+        "square",
+        "stationary",
+    ];
+    assert_eq!(hints.len(), labels.len(), "{report}");
+    for (hint, label) in hints.iter().zip(labels) {
+        let trace = traces.join(format!("{label}.csv"));
+        assert_eq!(hint[0], trace.to_str().unwrap(), "{report}");
+        let out = dir.path().join(label);
+        let mut replay = vec!["replay"];
+        replay.extend(&hint[..]);
+        replay.extend(["--no-plots", "--out", out.to_str().unwrap()]);
+        reckon_tests::reckon(&replay).unwrap();
+        // The demo's folder holds its default estimator's estimates (not the stationary's).
+        let demo = args.out.join(label).join("estimates.csv");
+        if label == "stationary" {
+            assert_eq!(hint[1..], ["--dims", "3"]);
+            continue;
+        }
+        assert!(
+            std::fs::read(out.join("estimates.csv")).unwrap() == std::fs::read(&demo).unwrap(),
+            "{label}: {hint:?} does not replay the demo's estimates"
+        );
+    }
+}

@@ -113,6 +113,8 @@ pub fn run(args: &DemoArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     )?;
 
     tilt_steps(dir, args.seed, out)?;
+    // Each trace and the dimensions it was replayed in, for the hint at the end.
+    let mut ran = vec![("tilt-steps", 3)];
     for (label, scenario, speed, rounds, dims) in [
         ("there-and-back-fast", "there-and-back", "fast", None, 1),
         ("there-and-back-slow", "there-and-back", "slow", None, 1),
@@ -127,8 +129,10 @@ pub fn run(args: &DemoArgs, out: &mut dyn Write) -> anyhow::Result<()> {
             duration_s: None,
         };
         dead_reckoning(&run, dims, dir, args.seed, out)?;
+        ran.push((label, dims));
     }
     stationary(dir, args.seed, args.stationary_s, out)?;
+    ran.push(("stationary", 3));
 
     writeln!(
         out,
@@ -136,11 +140,18 @@ pub fn run(args: &DemoArgs, out: &mut dyn Write) -> anyhow::Result<()> {
          {0}/<scenario>/; Allan plots, JSON and imu.yaml in {0}/allan/",
         dir.display()
     )?;
+    // `replay` would run the sim's traces in 3-D without `--dims`.
     writeln!(
         out,
-        "replay any trace yourself: reckon replay {}/traces/square.csv --dims 2 --json",
-        dir.display()
+        "replay a trace yourself, in the dimensions the demo ran it (--json for one JSON object):"
     )?;
+    for (label, dims) in ran {
+        writeln!(
+            out,
+            "  reckon replay {}/traces/{label}.csv --dims {dims}",
+            dir.display()
+        )?;
+    }
     Ok(())
 }
 
