@@ -474,7 +474,7 @@ mod tests {
     }
 
     /// A report of six axes with these fits (gyro x, y, z, then accel x, y, z).
-    fn report(fits: [NoiseFit; 6]) -> Report {
+    fn report(fits: &[NoiseFit; 6]) -> Report {
         let names = [
             "gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z",
         ];
@@ -495,7 +495,7 @@ mod tests {
                     confidence: ci::ONE_SIGMA,
                     points: Vec::new(),
                 },
-                fit: Some(fit),
+                fit: Some(*fit),
                 overflow_row: None,
             })
             .collect();
@@ -518,12 +518,12 @@ mod tests {
             .unwrap_or_else(|| panic!("{key} in {yaml}"))
     }
 
-    /// The README's 3 h example: gyro_x has only a bound, below gyro_y's fitted K, which is
-    /// what is written; the comment calls it neither a bound nor gyro_x's.
+    /// The README's 3 h example: `gyro_x` has only a bound, below `gyro_y`'s fitted K, which
+    /// is what is written; the comment calls it neither a bound nor `gyro_x`'s.
     #[test]
     fn imu_yaml_calls_a_value_a_bound_only_when_the_written_axis_is_one() {
         let accel = || fit(2.3e-3, Some(1.3e-4), 2e-4);
-        let r = report([
+        let r = report(&[
             fit(2.69e-4, None, 1.09e-5),
             fit(3.11e-4, Some(1.22e-5), 2e-5),
             fit(2.27e-4, Some(8.18e-6), 2e-5),
@@ -549,10 +549,10 @@ mod tests {
         );
 
         // With gyro_x's bound the largest, it is written, and called a bound.
-        let mut fits = r.axes.iter().map(|a| a.fit.clone().unwrap());
+        let mut fits = r.axes.iter().map(|a| a.fit.unwrap());
         let mut fits: [NoiseFit; 6] = std::array::from_fn(|_| fits.next().unwrap());
         fits[0].random_walk_bound = 3e-5;
-        let yaml = report(fits).kalibr_yaml().unwrap();
+        let yaml = report(&fits).kalibr_yaml().unwrap();
         assert_eq!(
             line(&yaml, "gyroscope_random_walk:"),
             "gyroscope_random_walk: 3.000000e-5  # [rad/s^2/sqrt(Hz)] bias random walk, \

@@ -604,8 +604,8 @@ fn load_trace(path: &Path) -> anyhow::Result<Trace> {
         let blank = std::fs::read(path).is_ok_and(|b| b.iter().all(u8::is_ascii_whitespace));
         if found.is_empty() && blank {
             anyhow::bail!(
-                "{shown}: the file is empty; a trace CSV starts with the header `{}`",
-                TRACE_HEADER_START
+                "{shown}: the file is empty; a trace CSV starts with the header \
+                 `{TRACE_HEADER_START}`"
             );
         }
         if found.starts_with("seq,t_s,") {
@@ -811,7 +811,7 @@ mod tests {
     }
 
     /// Two seconds of a board at rest, level, with this sidecar.
-    fn still(sidecar: host_sim::trace::Sidecar) -> Trace {
+    fn still(sidecar: Sidecar) -> Trace {
         let samples = (0..400)
             .map(|k| host_sim::trace::ImuSample::new(k * 5_000_000, [0.0; 3], [0.0, 0.0, 9.80665]))
             .collect();
@@ -831,7 +831,7 @@ mod tests {
                 .chain(flags.iter().copied());
             Wrap::parse_from(all).replay
         };
-        let lab = still(host_sim::trace::Sidecar {
+        let lab = still(Sidecar {
             scenario: Some("there_and_back_1d".into()),
             ..Default::default()
         });
@@ -843,7 +843,7 @@ mod tests {
             )
         );
         assert_eq!(dims_for(&args(&["--dims", "3"]), &lab), (3, None));
-        let sim = still(host_sim::trace::Sidecar {
+        let sim = still(Sidecar {
             scenario: Some("square".into()),
             ..Default::default()
         });
@@ -862,7 +862,7 @@ mod tests {
             confidence: Some("documented".into()),
             ..GroundTruth::default()
         };
-        let trace = still(host_sim::trace::Sidecar {
+        let trace = still(Sidecar {
             ground_truth: Some(square),
             ..Default::default()
         });
@@ -884,7 +884,7 @@ mod tests {
         assert!(stated[2].starts_with("path 4.000 m; estimated 0.000 m (-4.000 m)"));
         assert_eq!(stated[3], "tilt 18.00°; estimated 0.00° (-18.00°)");
 
-        let bare = still(host_sim::trace::Sidecar::default());
+        let bare = still(Sidecar::default());
         let r = replay(&bare, None, &options(3, Model::Default, false)).unwrap();
         let lines = summary(&r, Path::new("still.csv"));
         assert!(!lines.iter().any(|l| l.contains("stated")), "{lines:#?}");
@@ -894,7 +894,7 @@ mod tests {
     /// chart, and one left by an earlier replay is removed.
     #[test]
     fn no_error_chart_when_the_truth_goes_nowhere() {
-        let trace = still(host_sim::trace::Sidecar::default());
+        let trace = still(Sidecar::default());
         let truth: Vec<TruthSample> = trace
             .samples
             .iter()
