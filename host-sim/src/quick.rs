@@ -225,9 +225,7 @@ pub fn sidecar(name: &str, p: &Provenance<'_>) -> Sidecar {
         producer,
     } = *p;
     let (nominal, actual, corrected) = rates_hz;
-    let mut extra = serde_json::Map::new();
-    extra.insert("seed".into(), json!(seed));
-    extra.insert("noise_profile".into(), json!(errors.name));
+    let mut extra = part_fields(seed, errors, part);
     extra.insert(
         "device".into(),
         json!({
@@ -248,10 +246,6 @@ pub fn sidecar(name: &str, p: &Provenance<'_>) -> Sidecar {
         json!(part.timebase_correction),
     );
     extra.insert(
-        "simulated_part".into(),
-        serde_json::to_value(part).unwrap_or(Value::Null),
-    );
-    extra.insert(
         "provenance".into(),
         json!({
             "source": "simulated",
@@ -267,6 +261,25 @@ pub fn sidecar(name: &str, p: &Provenance<'_>) -> Sidecar {
         ground_truth: Some(scenario.truth.clone()),
         extra,
     }
+}
+
+/// What a simulated trace's sidecar states about its part: the `seed`, the `noise_profile`
+/// and the errors drawn for the part (`simulated_part`). Also for recordings of the
+/// simulator made otherwise (`reckon record --sim`), so both say it alike.
+#[must_use]
+pub fn part_fields(
+    seed: u64,
+    errors: &SensorErrors,
+    part: &PartErrors,
+) -> serde_json::Map<String, Value> {
+    let mut fields = serde_json::Map::new();
+    fields.insert("seed".into(), json!(seed));
+    fields.insert("noise_profile".into(), json!(errors.name));
+    fields.insert(
+        "simulated_part".into(),
+        serde_json::to_value(part).unwrap_or(Value::Null),
+    );
+    fields
 }
 
 /// Writes `<dir>/<name>.csv`, `<name>.truth.csv` and `<name>.json`; refuses to overwrite

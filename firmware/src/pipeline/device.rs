@@ -375,17 +375,11 @@ impl ImuSource for SimSource {
 
     fn simulation(&self) -> Option<serde_json::Map<String, serde_json::Value>> {
         let hat = self.hat.lock().ok()?;
-        let mut m = serde_json::Map::new();
-        m.insert("seed".into(), self.seed.into());
-        m.insert(
-            "noise_profile".into(),
-            SensorErrors::datasheet().name.into(),
-        );
-        m.insert(
-            "simulated_part".into(),
-            serde_json::to_value(hat.sensor().part()).ok()?,
-        );
-        Some(m)
+        Some(host_sim::quick::part_fields(
+            self.seed,
+            &SensorErrors::datasheet(),
+            hat.sensor().part(),
+        ))
     }
 }
 
