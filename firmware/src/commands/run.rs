@@ -39,8 +39,9 @@ The accelerometer likewise, from six still poses (each body axis up, then down):
   reckon run --accel-cal six.accelcal.json
 
 Ctrl-C or SIGTERM stops cleanly and prints a summary (samples, lost, duplicated) on stderr;
-a simulated run without --duration stops so at the end of its scenario. A simulated run is paced in real time unless --duration is given and the output is a file
-or pipe (or --pace fast).")]
+a simulated run without --duration stops so at the end of its scenario. A simulated run is
+paced in real time unless --duration is given and the output is a file or pipe (or --pace
+fast).")]
 #[expect(
     clippy::doc_markdown,
     reason = "the doc comments are the --help text, where backticks would show"
