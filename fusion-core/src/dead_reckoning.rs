@@ -84,9 +84,11 @@
 //! itself in. Two things break the lock. When the detector learns its gyro bias again (the
 //! zero-rate output moved while the board sat still, [`crate::zupt`]), the rotation the old
 //! bias integrated meanwhile is taken back ([`Attitude::unturn`]). And whenever the detector
-//! has said still for [`DeadReckoningSettings::relevel_after_s`] while the ENU residual of
-//! its window stays steadily off (a push varies; a glide matches gravity), or right after a
-//! bias change, the tilt is levelled on the window ([`Attitude::relevel`]), `v = 0` is
+//! has said still for [`DeadReckoningSettings::relevel_after_s`] while its window's specific
+//! force in ENU stays steadily off gravity (a push varies; a glide matches gravity), right
+//! after a bias change, or when gravity has turned between two still readings otherwise than
+//! the gyro says ([`BodyBias::refused`]: a knock faster than the gyro's full scale), the
+//! tilt is levelled on the window ([`Attitude::relevel`]), `v = 0` is
 //! applied without the gate (its position correction is what the velocity error implies)
 //! and the ENU bias restarts ([`DeadReckoning::relevels`]). On host-sim a 2–3 °/s jump of
 //! the gyro offset during a still start costs 0.8–1.6 cm instead of 150 m: after a bias
@@ -142,8 +144,10 @@ use crate::process_noise;
 use crate::smoother::{StepRecord, rts_smooth};
 use crate::zupt::{Zupt, ZuptState};
 
-/// A disagreement between the detector and the orientation is steady when the ENU residual
-/// of the window mean stays within this range, m/s² (a push varies by more).
+/// A disagreement between the detector and the orientation is steady when the window mean's
+/// specific force in ENU, gravity removed, stays within this range, m/s² (a push varies by
+/// more). The ENU bias estimate is left out: while the board seems to accelerate it follows
+/// the disagreement, which would then never look steady.
 const STEADY_DISAGREEMENT_MPS2: f32 = 0.05;
 
 /// A body-bias change this large (m/s²) re-levels the tilt at once; smaller ones are left to
@@ -155,7 +159,7 @@ const BODY_BIAS_RELEVEL_MPS2: f32 = 0.01;
 const TILT_ERROR_MEMORY_S: f32 = 3.0;
 
 /// The detector says still, the orientation says accelerating: since when, and the range
-/// of the window mean's ENU residual meanwhile (m/s²).
+/// of the window mean's ENU specific force, gravity removed, meanwhile (m/s²).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Disagreement {
     since_ns: i64,
@@ -215,6 +219,8 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     relevels: u32,
     /// The detector's count of bias changes this estimator has acted on.
     relearned_seen: u32,
+    /// The body-bias estimate's count of refused readings this estimator has acted on.
+    refused_seen: u32,
     /// Time (ns) and position (m, ENU) of the latest zero-velocity update.
     last_rest: Option<(i64, Vector3<f32>)>,
     /// Gaps in the data navigation started again after.
@@ -316,6 +322,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             disagreement: None,
             relevels: 0,
             relearned_seen: 0,
+            refused_seen: 0,
             last_rest: None,
             gaps: 0,
             body_bias: BodyBias::new(settings.body_bias_sigma_mps2)
@@ -350,7 +357,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     }
 
     /// How many times the tilt was levelled again because the detector and the orientation
-    /// disagreed ([`DeadReckoningSettings::relevel_after_s`]).
+    /// disagreed ([`DeadReckoningSettings::relevel_after_s`]), the gyro bias was learned again,
+    /// or gravity turned otherwise than the gyro said ([`BodyBias::refused`]).
     #[must_use]
     pub fn relevels(&self) -> u32 {
         self.relevels
@@ -661,7 +669,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     /// Follows a disagreement between the detector (still) and the orientation (accelerating);
     /// true once it has lasted [`DeadReckoningSettings::relevel_after_s`] and stayed steady.
     fn disagrees_steadily(&mut self, t_ns: i64) -> bool {
-        let r = self.residual(self.corrected(self.zupt.mean_accel_mps2()));
+        let r = self.nav_accel(self.corrected(self.zupt.mean_accel_mps2()));
         let d = self.disagreement.get_or_insert(Disagreement {
             since_ns: t_ns,
             low: r,
@@ -857,8 +865,9 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     }
 
     /// The orientation found wrong: after a gyro bias change (going back to the last rest
-    /// position `p` if the board has been still since, `Some(Some(p))`), or after a steady
-    /// disagreement while `still` and not `quiet` (`Some(None)`: relevel where it is).
+    /// position `p` if the board has been still since, `Some(Some(p))`), or while `still`
+    /// after a body-bias reading was refused or a steady disagreement while not `quiet`
+    /// (`Some(None)`: relevel where it is).
     /// `None`: it stands.
     ///
     /// Inlined: left out of line at opt-level "s", it took `Attitude::unturn` in with it
@@ -875,6 +884,10 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         quiet: bool,
     ) -> Option<Option<Vector3<f32>>> {
         if self.zupt.bias_relearned() == self.relearned_seen {
+            if still && self.body_bias.refused() != self.refused_seen {
+                self.refused_seen = self.body_bias.refused();
+                return Some(None);
+            }
             if still && !quiet {
                 self.disagrees_steadily(t_ns).then_some(None)
             } else {

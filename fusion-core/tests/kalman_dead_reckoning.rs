@@ -441,3 +441,90 @@ fn a_stop_the_hand_keeps_rocking_is_a_stop() {
         "{x_m} {v_mps}"
     );
 }
+
+/// Final and worst position error (m) of `settings` on a knock: the still board tipped by
+/// 20° about x in 30 ms, faster than the ±500 °/s full scale, so that the gyro sees about
+/// two thirds of it; 3 s later turned back level in 1 s, and after 2 s still pushed 0.4 m
+/// along x (register model, datasheet noise). Also the estimator.
+fn knocked(settings: DeadReckoningSettings, seed: u64) -> (f64, f64, DeadReckoning) {
+    let text = "hold 3\nrotate 20 0 0 in 0.03\nhold 3\nrotate 0 0 0 in 1\nhold 2\nmove 0.4 0 0 in 2\nhold 3\n";
+    let sc = scenario::Scenario {
+        name: "knock".into(),
+        trajectory: scenario::parse_segments(text).unwrap().build(),
+        truth: host_sim::trace::GroundTruth::default(),
+    };
+    let out = simulate(&SimSpec::new(sc, seed));
+    let peak_dps = out
+        .imu
+        .iter()
+        .map(|s| s.gyro_rad_s[0].abs().to_degrees())
+        .fold(0.0, f64::max);
+    // Clipped: the knock's own peak rate is about 890 °/s.
+    assert!(
+        (499.0..501.0).contains(&peak_dps),
+        "seed {seed}: {peak_dps} °/s"
+    );
+    let mut dr = DeadReckoning::new(settings);
+    let (mut err, mut worst) = (0.0, 0.0_f64);
+    for (s, truth) in out.imu.iter().zip(&out.truth) {
+        let p = dr
+            .update(s.t_ns, f32x3(s.gyro_rad_s), f32x3(s.accel_mps2))
+            .unwrap()
+            .position_m;
+        err = (0..3)
+            .map(|i| (f64::from(p[i]) - truth.position_m[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        worst = worst.max(err);
+    }
+    (err, worst, dr)
+}
+
+/// After a knock gravity turned by more than the gyro says, beyond what any bias in doubt
+/// explains. Taken as a measurement of the body-frame accelerometer bias, it made a bias of
+/// about 2.7 m/s² (prior 0.49) and the trip ended 10–12 m away; the reading is refused and the
+/// tilt levelled again at once (the board is still: the reading is a still one). Without the
+/// body-bias estimate, the orientation disagrees with the still accelerometer steadily, and
+/// after 2 s the tilt is levelled again; that check took the ENU bias estimate into the
+/// disagreement, which followed it while the board seemed to accelerate, so it never saw a
+/// steady one and the trip ended 38–39 m away.
+#[test]
+fn a_knock_past_the_gyro_full_scale_is_levelled_again() {
+    let without_body_bias = DeadReckoningSettings {
+        body_bias_sigma_mps2: 0.0,
+        ..DeadReckoningSettings::default()
+    };
+    for seed in 0..3 {
+        let (err, worst, dr) = knocked(DeadReckoningSettings::default(), seed);
+        let body_bias = dr.body_accel_bias_mps2();
+        println!(
+            "seed {seed}: error {err:.3} m (worst {worst:.3} m), {} refused, {} relevelled, body bias {body_bias:?} m/s²",
+            dr.body_bias().refused(),
+            dr.relevels()
+        );
+        assert!(
+            err < 0.03 && worst < 0.2,
+            "seed {seed}: {err} m, worst {worst} m"
+        );
+        assert_eq!(
+            (dr.body_bias().refused(), dr.relevels()),
+            (1, 1),
+            "seed {seed}"
+        );
+        assert!(
+            body_bias.iter().all(|b| b.abs() < 0.2),
+            "seed {seed}: {body_bias:?}"
+        );
+        let (err, worst, dr) = knocked(without_body_bias, seed);
+        println!(
+            "  without the body bias: error {err:.3} m (worst {worst:.3} m), {} relevelled",
+            dr.relevels()
+        );
+        // Two seconds at the tilt error's 1.5 m/s² before the relevel.
+        assert!(
+            err < 0.03 && worst < 3.0,
+            "seed {seed}: {err} m, worst {worst} m"
+        );
+        assert_eq!(dr.relevels(), 1, "seed {seed}");
+    }
+}

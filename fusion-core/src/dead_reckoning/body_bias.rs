@@ -21,7 +21,10 @@
 //! compared with the previous one: inside a rest `Φ ≈ I`, the pair is skipped (a turn must
 //! be well beyond the gyro's error over it, [`MIN_TURN_TO_ERROR`]); across a move or a turn on
 //! the spot it says what the turn revealed. The last batch before a move is dropped (the
-//! detector sees the start of a move late).
+//! detector sees the start of a move late). A reading the estimate cannot explain (its
+//! normalised innovation squared beyond the 99.9% quantile) is refused and counted
+//! ([`BodyBias::refused`]): gravity turned otherwise than the gyro says, so the gyro missed
+//! rotation (a knock faster than its full scale) and the orientation is wrong, not the bias.
 //!
 //! ```
 //! use fusion_core::dead_reckoning::{BodyBias, BodyBiasNoise};
@@ -68,6 +71,12 @@ pub const BATCH_S: f32 = 0.1;
 /// never pass; a real turn of a few degrees does by far.
 const MIN_TURN_TO_ERROR: f32 = 10.0;
 
+/// A reading whose normalised innovation squared exceeds this (the 99.9% chi-square quantile,
+/// 3 degrees of freedom) is refused: gravity turned otherwise than the gyro says by more than
+/// any bias in doubt explains, so the gyro missed rotation (it saturates in a knock). The
+/// lab's recordings and the simulator's scenarios stay under 2.2.
+const GATE_NIS: f32 = 16.27;
+
 /// The body-frame accelerometer bias estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyBias {
@@ -84,6 +93,8 @@ pub struct BodyBias {
     /// detector's window sees the start of a move late, so the last batch before a move may
     /// hold some of it, and is dropped.
     tentative: Option<Reading>,
+    /// Readings refused by the gate.
+    refused: u32,
 }
 
 /// A rotation the gyro measured, with what its errors make of gravity.
@@ -158,6 +169,7 @@ impl BodyBias {
             span_s: 0.0,
             count: 0,
             tentative: None,
+            refused: 0,
         })
     }
 
@@ -171,6 +183,13 @@ impl BodyBias {
     #[must_use]
     pub fn covariance(&self) -> &Matrix3<f32> {
         self.kf.covariance()
+    }
+
+    /// Readings refused so far: gravity turned otherwise than the gyro said, beyond what the
+    /// bias's doubt explains ([`GATE_NIS`]).
+    #[must_use]
+    pub fn refused(&self) -> u32 {
+        self.refused
     }
 
     /// Forgets the readings so far (the rotation since is not to be trusted: the gyro bias
@@ -268,9 +287,13 @@ impl BodyBias {
             let white = 2.0 * noise.accel_density * noise.accel_density / reading.span_s.max(1e-3);
             let linear = 2.0 * noise.residual_accel_mps2 * noise.residual_accel_mps2;
             let r = white + linear + turn_var;
-            let kf = update_rows(&self.kf, &h, &z, r)?;
-            change = kf.state() - self.kf.state();
-            self.kf = kf;
+            let (kf, nis) = update_rows(&self.kf, &h, &z, r)?;
+            if nis > GATE_NIS {
+                self.refused += 1;
+            } else {
+                change = kf.state() - self.kf.state();
+                self.kf = kf;
+            }
         }
         self.anchor = Some(reading.mean);
         self.turn = self.turn.since(&reading.turn);
@@ -279,7 +302,9 @@ impl BodyBias {
 }
 
 /// `kf` after the measurement `z = H·b + v`, `v ~ N(0, r·I)`, taken one row at a time (with
-/// `R = r·I` that is the joint update exactly): per row `k = P·hᵀ/s`, `P ← P − s·k·kᵀ`.
+/// `R = r·I` that is the joint update exactly): per row `k = P·hᵀ/s`, `P ← P − s·k·kᵀ`; and
+/// the measurement's normalised innovation squared, the sum of the rows' `y²/s` (the joint
+/// `yᵀ·S⁻¹·y` decomposes so).
 /// Written out on the entries because nalgebra's temporaries cost the microcontroller build
 /// (opt-level "s") half a KiB of stack (`bench/footprint.sh`); `rows_match_the_joint_update`
 /// checks it against [`KalmanFilter::update`].
@@ -288,7 +313,8 @@ fn update_rows(
     h: &Matrix3<f32>,
     z: &Vector3<f32>,
     r: f32,
-) -> Result<KalmanFilter<f32, 3>, KalmanError> {
+) -> Result<(KalmanFilter<f32, 3>, f32), KalmanError> {
+    let mut nis = 0.0;
     let mut x = *kf.state();
     let mut p = *kf.covariance();
     for row in 0..3 {
@@ -304,6 +330,7 @@ fn update_rows(
             return Err(KalmanError::NotPositiveDefinite);
         }
         let y = z[row] - (0..3).map(|j| h[(row, j)] * x[j]).sum::<f32>();
+        nis += y * y / s;
         for i in 0..3 {
             x[i] += ph[i] / s * y;
             for j in 0..3 {
@@ -311,7 +338,7 @@ fn update_rows(
             }
         }
     }
-    KalmanFilter::new(x, p)
+    Ok((KalmanFilter::new(x, p)?, nis))
 }
 
 #[cfg(test)]
@@ -359,9 +386,13 @@ mod tests {
         let h = Matrix3::identity() - q.to_rotation_matrix().into_inner();
         let z = Vector3::new(0.05, -0.03, 0.02);
         let r = 0.004;
-        let rows = update_rows(&kf, &h, &z, r).unwrap();
+        let (rows, nis) = update_rows(&kf, &h, &z, r).unwrap();
         let mut joint = kf;
-        joint.update(&z, &h, &(Matrix3::identity() * r)).unwrap();
+        let innovation = joint.update(&z, &h, &(Matrix3::identity() * r)).unwrap();
+        assert!(
+            (nis - innovation.nis).abs() < 1e-4 * innovation.nis,
+            "{nis} {innovation:?}"
+        );
         assert!(
             (rows.state() - joint.state()).norm() < 1e-6,
             "{rows:?} {joint:?}"

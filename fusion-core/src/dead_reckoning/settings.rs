@@ -98,7 +98,7 @@ pub struct DeadReckoningSettings {
     /// Default 0.005 m/s² (the noise of a 0.2 s window mean, with margin).
     pub level_sigma_mps2: f32,
     /// When the detector has said still this long while the orientation, steadily, says the
-    /// board accelerates, the orientation is wrong (after a gyro bias change, say): the
+    /// board accelerates, the orientation is wrong (a gyro bias change, a knock): the
     /// tilt is levelled again on the window, `v = 0` applied without the gate, and the ENU
     /// bias restarted, s. A push is never this steady, and a glide matches gravity.
     /// Default 2 s.
