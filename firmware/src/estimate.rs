@@ -52,12 +52,16 @@ impl Flags {
     /// glitch) and was learned again since the previous estimate: dead reckoning took back
     /// the turn the old value integrated and levelled its tilt again.
     pub const GYRO_BIAS_RELEARNED: Self = Self(1 << 14);
+    /// Dead reckoning found its tilt wrong while the board sat still and levelled it again
+    /// since the previous estimate (gravity turned otherwise than the gyro said: a knock
+    /// faster than the gyro's full scale); the output orientation was levelled with it.
+    pub const RELEVELLED: Self = Self(1 << 15);
 
     /// No flag set.
     pub const NONE: Self = Self(0);
 
     /// Every flag with its name, in bit order (for text output and docs).
-    pub const NAMES: [(Self, &'static str); 15] = [
+    pub const NAMES: [(Self, &'static str); 16] = [
         (Self::STATIONARY, "stationary"),
         (Self::SIMULATED, "simulated"),
         (Self::SAMPLES_LOST, "samples_lost"),
@@ -73,6 +77,7 @@ impl Flags {
         (Self::MAG_LOST, "mag_lost"),
         (Self::BUS_RETRIES, "bus_retries"),
         (Self::GYRO_BIAS_RELEARNED, "gyro_bias_relearned"),
+        (Self::RELEVELLED, "relevelled"),
     ];
 
     /// True when every bit of `other` is set.

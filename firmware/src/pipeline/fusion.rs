@@ -88,6 +88,8 @@ pub struct Fusion {
     seeded: bool,
     /// The detector's count of gyro bias changes seen so far.
     bias_relearned: u32,
+    /// Dead reckoning's count of relevels seen so far.
+    relevels: u32,
     /// Time of the newest sample the estimators were given.
     last_t_ns: Option<i64>,
     /// Samples were lost or left out since the estimators last saw one.
@@ -116,6 +118,7 @@ impl Fusion {
             refused: 0,
             seeded: false,
             bias_relearned: 0,
+            relevels: 0,
             last_t_ns: None,
             interrupted: false,
             restarts: 0,
@@ -152,6 +155,7 @@ impl Fusion {
             .and_then(|m| s.mag_ut.map(|v| m.corrected_ut(v)));
         let flags = self.ahrs.update(self.ahrs_rate(gyro), accel, mag, dt_s);
         let nav = self.dr.update(s.t_ns, gyro.into(), accel.into());
+        self.follow_relevel(s.t_ns);
         self.hand_over_gyro_bias(s.t_ns);
         self.set_latest(s.t_ns, flags, nav, mag.is_some());
     }
@@ -201,6 +205,26 @@ impl Fusion {
             .map_or(0.0, |t| (t_ns - t).max(0) as f32 * 1e-9);
         self.last_t_ns = Some(t_ns);
         dt_s
+    }
+
+    /// Dead reckoning levelled its tilt again while still, for another reason than a gyro
+    /// bias change (which [`Fusion::hand_over_gyro_bias`] follows): the output's tilt is as
+    /// wrong, and the AHRS would take seconds to pull it right. Level it too, and say so.
+    fn follow_relevel(&mut self, t_ns: i64) {
+        let relevels = self.dr.relevels();
+        if relevels == self.relevels {
+            return;
+        }
+        self.relevels = relevels;
+        if self.dr.zupt().bias_relearned() != self.bias_relearned {
+            return;
+        }
+        self.events |= Flags::RELEVELLED;
+        Attitude::relevel(&mut self.ahrs, self.dr.zupt().mean_accel_mps2());
+        tracing::warn!(
+            "the tilt disagreed with the still accelerometer (t = {:.3} s; a knock faster than the gyro's full scale?): levelled again",
+            t_ns as f64 * 1e-9
+        );
     }
 
     /// The first still period measures the gyro bias (up to ±5 °/s on this part) far better
@@ -323,6 +347,7 @@ impl Fusion {
         self.dr = DeadReckoning::new(self.settings.dead_reckoning());
         self.seeded = false;
         self.bias_relearned = 0;
+        self.relevels = 0;
         self.last_t_ns = None;
     }
 
@@ -523,6 +548,52 @@ mod tests {
         // heading are where they were.
         // (Without taking the turn back the heading is 3.4° off.)
         assert!(last.tilt_deg < 0.2 && last.yaw_deg.abs() < 1.0, "{last:?}");
+    }
+
+    #[test]
+    fn a_knock_past_the_gyro_full_scale_levels_the_output_too() {
+        // 2 s still and flat, then tipped by 20° about x in 31 ms, the gyro clipped at
+        // ±500 °/s (so it sees 15.6°), then still. Dead reckoning refuses the body-bias
+        // reading and levels its tilt, and the output's with it: the AHRS alone was still
+        // 2.7° off a second after the knock, and 0.6° after four.
+        let (g, knock_rad, fs_rad_s) = (9.80665, 20_f64.to_radians(), 500_f64.to_radians());
+        let knock_samples = 7;
+        let rate_rad_s = knock_rad * 225.0 / f64::from(knock_samples);
+        let mut f = fusion();
+        let (mut flagged, mut flagged_at) = (0, 0);
+        let (mut last, mut second_after) = (Estimate::default(), Estimate::default());
+        for i in 0..(6 * 225_i32) {
+            let k = (i - 2 * 225).clamp(0, knock_samples);
+            let roll = knock_rad * f64::from(k) / f64::from(knock_samples);
+            let w = if (1..=knock_samples).contains(&(i - 2 * 225)) {
+                rate_rad_s.min(fs_rad_s)
+            } else {
+                0.0
+            };
+            f.update(&reading(
+                i,
+                [w, 0.0, 0.0],
+                [0.0, g * roll.sin(), g * roll.cos()],
+            ));
+            last = f.take();
+            if i == 3 * 225 {
+                second_after = last;
+            }
+            if last.flags.contains(Flags::RELEVELLED) {
+                flagged += 1;
+                flagged_at = i;
+            }
+        }
+        assert_eq!(flagged, 1);
+        // At once: within half a second of the knock.
+        assert!(flagged_at < 2 * 225 + 112, "{flagged_at}");
+        assert!(!last.flags.contains(Flags::GYRO_BIAS_RELEARNED), "{last:?}");
+        assert!(
+            (second_after.roll_deg - 20.0).abs() < 0.2,
+            "{second_after:?}"
+        );
+        assert!((last.roll_deg - 20.0).abs() < 0.2, "{last:?}");
+        assert!(last.position_m.iter().all(|p| p.abs() < 0.1), "{last:?}");
     }
 
     #[test]
