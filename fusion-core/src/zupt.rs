@@ -22,7 +22,11 @@
 //! [`ZuptSettings::learn_after_s`], the window's mean |a| becomes the gravity reference and its
 //! mean ω the gyro bias; after that, every still sample refines both (a running mean over up
 //! to the last 10 s of still time). Until then the detector reports [`Zupt::learned`] = false
-//! and never says still.
+//! and never says still. The accelerometer's offsets and scale errors also make |a| at rest
+//! depend on the attitude (by 0.09 m/s² on its side for a simulated datasheet part, over the
+//! threshold): a window that stays steady and not rotating, off only in magnitude, for
+//! [`ZuptSettings::relearn_after_s`] is a new attitude, and its |a| the gravity reference
+//! from then on ([`Zupt::gravity_relearned`]).
 //!
 //! A gyro's zero-rate output can also move while the board sits still (a reset, a supply
 //! glitch; up to its ±5 °/s turn-on spread), after which nothing would look still again. A
@@ -95,8 +99,10 @@ pub struct ZuptSettings {
     pub min_samples: usize,
     /// A steady window whose rate stays off the learned bias this long while gravity stays
     /// put in the body frame (a rotation would have swung it) means the gyro's zero-rate
-    /// output has changed (a reset, a supply glitch): the bias is learned again, s.
-    /// Default 1 s (a turn at the smallest rate seen would have swung gravity by 1.1°).
+    /// output has changed (a reset, a supply glitch): the bias is learned again, s. A steady,
+    /// unrotating window off the gravity reference in magnitude this long is a new attitude:
+    /// the reference is learned again. Default 1 s (a turn at the smallest rate seen would
+    /// have swung gravity by 1.1°; a hand does not push that evenly that long).
     pub relearn_after_s: f32,
     /// The same for an offset along gravity, which a steady turn about the vertical would
     /// also give: only after this long, s. Default 10 s.
@@ -190,6 +196,9 @@ pub struct Zupt<const W: usize = 256> {
     relearned: u32,
     relearn_angle: Vector3<f32>,
     relearn_s: f32,
+    /// Since when a steady, unrotating window's magnitude has been off the gravity reference.
+    off_gravity_since_ns: Option<i64>,
+    gravity_relearned: u32,
 }
 
 impl<const W: usize> Zupt<W> {
@@ -218,6 +227,8 @@ impl<const W: usize> Zupt<W> {
             relearned: 0,
             relearn_angle: Vector3::zeros(),
             relearn_s: 0.0,
+            off_gravity_since_ns: None,
+            gravity_relearned: 0,
         }
     }
 
@@ -265,6 +276,12 @@ impl<const W: usize> Zupt<W> {
     #[must_use]
     pub fn bias_relearned(&self) -> u32 {
         self.relearned
+    }
+
+    /// How many times the gravity reference was learned again at a new attitude.
+    #[must_use]
+    pub fn gravity_relearned(&self) -> u32 {
+        self.gravity_relearned
     }
 
     /// The rotation the old bias made a gyro integration turn by, over the stretch that
@@ -375,7 +392,7 @@ impl<const W: usize> Zupt<W> {
         accel_now_norm: f32,
     ) -> ZuptState {
         let n = self.n();
-        let s = &self.settings;
+        let s = self.settings;
         let mean_da = self.sums.a / n;
         let mean_dw = self.sums.w / n;
         // Variances about the window means (centred sums keep them accurate in f32).
@@ -415,6 +432,8 @@ impl<const W: usize> Zupt<W> {
         } else {
             self.offset = None;
         }
+        let rotating = gyro_ms >= s.gyro_rad_s * s.gyro_rad_s;
+        self.follow_gravity(t_ns, self.learned && steady && !still && !rotating, mean_a);
         if still {
             // Average over all the still time seen (up to the last 10 s): a 2 s start-up
             // hold gives a 2 s mean, not a window's.
@@ -431,6 +450,29 @@ impl<const W: usize> Zupt<W> {
             samples: self.len,
         };
         self.state
+    }
+
+    /// The gravity reference is |a| at the attitude it was learned at; an accelerometer's
+    /// offsets and scale errors make |a| at rest depend on the attitude (0.09 m/s² on its side
+    /// for a simulated datasheet part), beyond the threshold, and nothing would look still
+    /// there. A window that is steady and not rotating, only off in magnitude, for
+    /// [`ZuptSettings::relearn_after_s`] is that: a hand does not push that evenly that long.
+    /// Learns the reference again ([`Zupt::gravity_relearned`]); `off` says whether the window
+    /// is such.
+    fn follow_gravity(&mut self, t_ns: i64, off: bool, mean_a: Vector3<f32>) {
+        if !off {
+            self.off_gravity_since_ns = None;
+            return;
+        }
+        let since = *self
+            .off_gravity_since_ns
+            .get_or_insert(t_ns.saturating_sub(self.window_ns()));
+        if elapsed_ns(since, t_ns).unwrap_or(0) as f32 * 1e-9 >= self.settings.relearn_after_s {
+            self.gravity_mps2 = mean_a.norm();
+            self.learned_s = self.settings.window_s;
+            self.gravity_relearned += 1;
+            self.off_gravity_since_ns = None;
+        }
     }
 
     /// A steady window off the learned rate: if gravity has not moved in the body frame as a
@@ -608,9 +650,33 @@ mod tests {
         });
         assert_eq!(still, 0);
         assert!(z.gyro_bias_rad_s()[2].abs() < 1e-6);
-        // And still again afterwards.
+        // And still again afterwards; none of it was taken for a new attitude's gravity.
         let still = feed(&mut z, 225.0, 1.0, |_, _| ([0.0; 3], [0.0, 0.0, 9.81]));
         assert!(still > 150, "{still}");
+        assert_eq!(z.gravity_relearned(), 0);
+    }
+
+    #[test]
+    fn gravity_is_learned_again_at_a_new_attitude() {
+        // Flat, the accelerometer reads 9.70 m/s²; on its side, after a turn, 9.79 (offsets
+        // and scale errors): 0.09 m/s² off the reference, over the threshold.
+        let mut z: Zupt = Zupt::new(ZuptSettings::default());
+        feed(&mut z, 225.0, 1.0, |_, k| {
+            ([0.001 * noise(k), 0.0, 0.0], [0.0, 0.0, 9.70])
+        });
+        assert!(z.state().still);
+        let side = |_, k| ([0.001 * noise(k), 0.0, 0.0], [0.0, 9.79, 0.0]);
+        // Not while it has been so for less than a second (the window's 0.2 s included).
+        let still = feed(&mut z, 225.0, 0.75, side);
+        assert_eq!((still, z.gravity_relearned()), (0, 0));
+        let still = feed(&mut z, 225.0, 1.0, side);
+        assert!(still > 150, "{still}");
+        assert_eq!(z.gravity_relearned(), 1);
+        assert!(
+            (z.gravity_mps2() - 9.79).abs() < 1e-3,
+            "{}",
+            z.gravity_mps2()
+        );
     }
 
     #[test]

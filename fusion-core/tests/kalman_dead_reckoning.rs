@@ -528,3 +528,39 @@ fn a_knock_past_the_gyro_full_scale_is_levelled_again() {
         assert_eq!(dr.relevels(), 1, "seed {seed}");
     }
 }
+
+/// Turned onto its side (90° about x, or about y, in 2 s), 3 s still, pushed 0.4 m along x in
+/// 2 s, 3 s still (register model, datasheet noise). The part's offsets and scale errors make
+/// |a| at rest 0.09 m/s² different on its side from flat, where the detector learned gravity:
+/// beyond its 0.06 m/s² threshold, so nothing looked still there, no zero-velocity update
+/// came, and the trip ended up to 0.7 m off. The detector learns gravity again at the new
+/// attitude after 1 s steady and not rotating.
+#[test]
+fn a_board_turned_onto_its_side_stops_there() {
+    for (axis, turn) in [("x", "90 0 0"), ("y", "0 90 0")] {
+        let text = format!("hold 3\nrotate {turn} in 2\nhold 3\nmove 0.4 0 0 in 2\nhold 3\n");
+        for seed in 0..3 {
+            let sc = scenario::Scenario {
+                name: "side".into(),
+                trajectory: scenario::parse_segments(&text).unwrap().build(),
+                truth: host_sim::trace::GroundTruth::default(),
+            };
+            let out = simulate(&SimSpec::new(sc, seed));
+            let (err, _, dr) = run_to_end(
+                &out.imu,
+                out.truth.last().unwrap(),
+                DeadReckoningSettings::default(),
+            );
+            println!(
+                "about {axis}, seed {seed}: error {err:.3} m, gravity {:.4} m/s² learned again {}×",
+                dr.zupt().gravity_mps2(),
+                dr.zupt().gravity_relearned()
+            );
+            assert!(err < 0.03, "about {axis}, seed {seed}: {err} m");
+            assert!(
+                dr.zupt().gravity_relearned() >= 1,
+                "about {axis}, seed {seed}"
+            );
+        }
+    }
+}

@@ -69,11 +69,15 @@ fn rotating_in_place_stays_in_place() {
     assert!(blind_m > 0.2, "{off:?}");
 }
 
+/// Held at 45° and 90°, the part's offsets and scale errors make |a| at rest differ from
+/// the |g| learned flat by more than the detector's threshold; it learns |g| again at each
+/// hold (before, the holds did not look still: 0.041 m mean, worst 0.127 m). Without
+/// turning updates the turns are integrated blind, and the holds stop what they leaked.
 #[test]
 fn tilting_in_place_stays_in_place() {
     let on = errors("tilt-steps", DeadReckoningSettings::default());
     let (final_m, worst_m) = report("tilt-steps, default", &on);
-    assert!(final_m < 0.06 && worst_m < 0.2, "{on:?}");
+    assert!(final_m < 0.01 && worst_m < 0.02, "{on:?}");
 
     let off = errors(
         "tilt-steps",
@@ -82,6 +86,6 @@ fn tilting_in_place_stays_in_place() {
             ..DeadReckoningSettings::default()
         },
     );
-    let (blind_m, _) = report("tilt-steps, no zero velocity while turning", &off);
-    assert!(blind_m > 0.2, "{off:?}");
+    let (blind_m, blind_worst_m) = report("tilt-steps, no zero velocity while turning", &off);
+    assert!(blind_m > 5.0 * final_m && blind_worst_m > 0.1, "{off:?}");
 }

@@ -195,8 +195,14 @@ fn runtime_replay_and_run_with_accel_cal_stay_closer_to_the_truth() {
     eprintln!(
         "tilt-steps RMS position error, m (calibrated, raw): replay {replayed:.4?}, run {ran:.4?}"
     );
+    // Raw, the detector learns |g| again at each tilted hold (before, the holds did not look
+    // still and raw was 6.5–71 mm off); what calibration still removes is the bias and scale
+    // error the tilt and the hold's learned |g| fold in.
     for (c, r) in replayed.iter().chain(&ran) {
-        assert!(*r > 5.0 * c, "calibrated {c} m against raw {r} m");
+        assert!(
+            *r > 1.5 * c && *r < 0.003,
+            "calibrated {c} m against raw {r} m"
+        );
     }
 }
 
