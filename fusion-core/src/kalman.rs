@@ -357,7 +357,8 @@ impl<T: RealField + Copy, const N: usize> KalmanFilter<T, N> {
         r: T,
         gate: Option<T>,
     ) -> Result<Innovation<T, 1>, KalmanError> {
-        if !(z + r).is_finite() || !all_finite(h) {
+        // Each checked alone: `z + r` could overflow for finite values.
+        if !z.is_finite() || !r.is_finite() || !all_finite(h) {
             return Err(KalmanError::NonFinite);
         }
         let hp = h * self.p;
@@ -510,6 +511,17 @@ mod tests {
         let inn = kf.update_gated(&Vector1::new(1.0), &h, &r, gate).unwrap();
         assert!(inn.accepted);
         assert!((kf.state()[0] - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_scalar_measurement_near_the_range_limit_is_finite() {
+        // z = r = 1e308 are finite, and so is everything the update computes from them; the
+        // scalar path must accept what the general path does.
+        let mut kf = KalmanFilter::new(Vector1::new(1e308_f64), Matrix1::new(1.0)).unwrap();
+        let (z, h, r) = (Vector1::new(1e308), Matrix1::new(1.0), Matrix1::new(1e308));
+        assert_eq!(kf.innovation(&z, &h, &r).map(|i| i.nis), Ok(0.0));
+        assert_eq!(kf.update(&z, &h, &r).map(|i| i.nis), Ok(0.0));
+        assert_eq!(*kf.state(), Vector1::new(1e308));
     }
 
     #[test]
