@@ -511,6 +511,125 @@ mod tests {
         let inn = kf.update_gated(&Vector1::new(1.0), &h, &r, gate).unwrap();
         assert!(inn.accepted);
         assert!((kf.state()[0] - 0.5).abs() < 1e-12);
+        // P = 3, r = 1: S = 4 and y = 2 give NIS = 1 exactly, which a gate of 1 lets through
+        // (only a NIS above the gate is rejected). K = 3/4.
+        let mut kf = KalmanFilter::new(Vector1::new(0.0_f64), Matrix1::new(3.0)).unwrap();
+        let inn = kf
+            .update_gated(&Vector1::new(2.0), &h, &r, Some(1.0))
+            .unwrap();
+        assert_eq!(inn.nis, 1.0);
+        assert!(inn.accepted);
+        assert_eq!(kf.state()[0], 1.5);
+    }
+
+    #[test]
+    fn joint_gate_rejects_outliers_and_accepts_up_to_the_threshold() {
+        // P = 3 I, H = I, R = I: S = 4 I and NIS = |y|² / 4; K = 3/4 I.
+        let h = Matrix2::identity();
+        let r = Matrix2::identity();
+        let mut kf = KalmanFilter::new(Vector2::zeros(), Matrix2::identity() * 3.0).unwrap();
+        let before = kf;
+        let gate = Some(CHI_SQUARE_99[1]);
+        // NIS = 36/4 = 9 + 16/4 = 13 > 9.21: rejected, state and covariance kept.
+        let inn = kf
+            .update_gated(&Vector2::new(6.0, 4.0), &h, &r, gate)
+            .unwrap();
+        assert!(!inn.accepted);
+        assert!((inn.nis - 13.0).abs() < 1e-12);
+        assert_eq!(kf, before);
+        // NIS = 1/4 < 9.21: accepted.
+        let inn = kf
+            .update_gated(&Vector2::new(1.0, 0.0), &h, &r, gate)
+            .unwrap();
+        assert!(inn.accepted);
+        assert!((kf.state() - Vector2::new(0.75, 0.0)).norm() < 1e-12);
+        // NIS exactly at the gate (4/4 = 1) is accepted too.
+        let mut kf = before;
+        let inn = kf
+            .update_gated(&Vector2::new(0.0, 2.0), &h, &r, Some(1.0))
+            .unwrap();
+        assert_eq!(inn.nis, 1.0);
+        assert!(inn.accepted);
+        assert!((kf.state() - Vector2::new(0.0, 1.5)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn innovation_reports_the_residual_without_updating() {
+        // P = [[2, 1], [1, 2]], H = I, R = I: S = [[3, 1], [1, 3]], S⁻¹ = [[3, −1], [−1, 3]]/8;
+        // y = (3, −2): NIS = (3·11 + 2·9)/8 = 51/8.
+        let kf = KalmanFilter::new(Vector2::new(1.0_f64, 2.0), Matrix2::new(2.0, 1.0, 1.0, 2.0))
+            .unwrap();
+        let before = kf;
+        let inn = kf
+            .innovation(
+                &Vector2::new(4.0, 0.0),
+                &Matrix2::identity(),
+                &Matrix2::identity(),
+            )
+            .unwrap();
+        assert_eq!(inn.residual, Vector2::new(3.0, -2.0));
+        assert_eq!(inn.covariance, Matrix2::new(3.0, 1.0, 1.0, 3.0));
+        assert!((inn.nis - 51.0 / 8.0).abs() < 1e-12);
+        assert!(inn.accepted);
+        assert_eq!(kf, before);
+    }
+
+    #[test]
+    fn a_non_finite_joint_measurement_is_non_finite_not_a_failed_factorisation() {
+        // A NaN in H or R would otherwise reach the Cholesky factorisation and be reported as
+        // a covariance that is not positive definite.
+        let mut kf = KalmanFilter::new(Vector2::new(0.0_f64, 1.0), Matrix2::identity()).unwrap();
+        let before = kf;
+        let (z, h, r) = (
+            Vector2::new(0.1, 0.2),
+            Matrix2::identity(),
+            Matrix2::identity(),
+        );
+        let nan_h = Matrix2::new(f64::NAN, 0.0, 0.0, 1.0);
+        let nan_r = Matrix2::new(f64::NAN, 0.0, 0.0, 1.0);
+        let nan_z = Vector2::new(0.0, f64::NAN);
+        for (z, h, r) in [(z, nan_h, r), (z, h, nan_r), (nan_z, h, r)] {
+            assert_eq!(kf.innovation(&z, &h, &r), Err(KalmanError::NonFinite));
+            assert_eq!(kf.update(&z, &h, &r), Err(KalmanError::NonFinite));
+        }
+        assert_eq!(kf, before);
+    }
+
+    #[test]
+    fn a_state_that_overflows_while_the_covariance_stays_finite_is_rejected() {
+        // Predict: x = 1e300·1e10 overflows, P = 1e20 does not.
+        let mut kf = KalmanFilter::new(Vector1::new(1e300_f64), Matrix1::new(1.0)).unwrap();
+        assert_eq!(
+            kf.predict(&Matrix1::new(1e10), &Matrix1::new(0.0)),
+            Err(KalmanError::NonFinite)
+        );
+        assert_eq!(*kf.state(), Vector1::new(1e300));
+        // Update: measuring x₀ (y = 1e150, S = 2, NIS = 5e299) moves the correlated x₁ at
+        // f64::MAX by K₁·y = 1e150·1e150, past the range, while P stays finite.
+        let x0 = Vector2::new(0.0, f64::MAX);
+        let p0 = Matrix2::new(1.0, 2e150, 2e150, 1e301);
+        let mut kf = KalmanFilter::new(x0, p0).unwrap();
+        let before = kf;
+        let h = Matrix1x2::new(1.0, 0.0);
+        assert_eq!(
+            kf.update(&Vector1::new(1e150), &h, &Matrix1::new(1.0)),
+            Err(KalmanError::NonFinite)
+        );
+        // The same through the factorised path, with a second row that measures nothing.
+        let h2 = Matrix2::new(1.0, 0.0, 0.0, 0.0);
+        assert_eq!(
+            kf.update(&Vector2::new(1e150, 0.0), &h2, &Matrix2::identity()),
+            Err(KalmanError::NonFinite)
+        );
+        assert_eq!(kf, before);
+    }
+
+    #[test]
+    fn finite_values_whose_sum_overflows_are_finite() {
+        // 1e308 + 1e308 overflows, yet both entries are finite.
+        let big = Vector2::new(1e308_f64, 1e308);
+        let mut kf = KalmanFilter::new(big, Matrix2::identity()).unwrap();
+        assert_eq!(kf.set_state(big), Ok(()));
     }
 
     #[test]
@@ -522,6 +641,37 @@ mod tests {
         assert_eq!(kf.innovation(&z, &h, &r).map(|i| i.nis), Ok(0.0));
         assert_eq!(kf.update(&z, &h, &r).map(|i| i.nis), Ok(0.0));
         assert_eq!(*kf.state(), Vector1::new(1e308));
+    }
+
+    #[test]
+    fn reset_replaces_state_and_symmetrised_covariance() {
+        let mut kf = KalmanFilter::new(Vector2::zeros(), Matrix2::identity()).unwrap();
+        kf.reset(Vector2::new(1.0_f64, 2.0), Matrix2::new(2.0, 0.4, 0.0, 1.0))
+            .unwrap();
+        assert_eq!(*kf.state(), Vector2::new(1.0, 2.0));
+        assert_eq!(*kf.covariance(), Matrix2::new(2.0, 0.2, 0.2, 1.0));
+        let before = kf;
+        assert_eq!(
+            kf.reset(Vector2::new(f64::NAN, 0.0), Matrix2::identity()),
+            Err(KalmanError::NonFinite)
+        );
+        assert_eq!(
+            kf.set_state(Vector2::new(0.0, f64::INFINITY)),
+            Err(KalmanError::NonFinite)
+        );
+        assert_eq!(kf, before);
+    }
+
+    #[test]
+    fn errors_say_what_failed() {
+        extern crate std;
+        use std::string::ToString;
+        assert!(KalmanError::NonFinite.to_string().contains("non-finite"));
+        let pd = KalmanError::NotPositiveDefinite.to_string();
+        assert!(
+            pd.contains("not positive definite") && pd.contains("Cholesky"),
+            "{pd}"
+        );
     }
 
     #[test]
@@ -563,9 +713,10 @@ mod tests {
         assert!((joint.state() - seq.state()).norm() < 1e-12);
         assert!((joint.covariance() - seq.covariance()).norm() < 1e-12);
         // Extra process noise adds to the covariance only.
-        let before = *seq.state();
+        let before = seq;
         seq.add_process_noise(&Matrix3::identity()).unwrap();
-        assert_eq!(*seq.state(), before);
+        assert_eq!(*seq.state(), *before.state());
+        assert_eq!(*seq.covariance(), before.covariance() + Matrix3::identity());
         assert!(
             seq.add_process_noise(&(Matrix3::identity() * f64::NAN))
                 .is_err()
