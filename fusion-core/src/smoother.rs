@@ -138,6 +138,42 @@ mod tests {
     }
 
     #[test]
+    fn each_step_is_smoothed_with_the_transition_into_the_next() {
+        // Scalar model x_k = F_k x_(k−1) + w (Q = 1) with F_1 = 2 and F_2 = 0.5, measured at
+        // steps 1 (z = 4, r = 5) and 2 (z = 3.5, r = 1.625) from x_0 = 1, P_0 = 1. Worked by
+        // hand and by filterpy's `rts_smoother`: filtered x = 1, 3, 2.5 (predicted 2, 1.5);
+        // smoothed x = 22.2/13, 49/13, 2.5 and P = 88.4/169, 341.25/169, 0.8125.
+        let transitions = [1.0_f64, 2.0, 0.5];
+        let step = |xp: f64, pp: f64, x: f64, p: f64| {
+            StepRecord::new(
+                Vector1::new(xp),
+                Matrix1::new(pp),
+                Vector1::new(x),
+                Matrix1::new(p),
+            )
+        };
+        let mut steps = [
+            step(1.0, 1.0, 1.0, 1.0),
+            step(2.0, 5.0, 3.0, 2.5),
+            step(1.5, 1.625, 2.5, 0.8125),
+        ];
+        rts_smooth(&mut steps, |k| Matrix1::new(transitions[k])).unwrap();
+        let want = [
+            (22.2 / 13.0, 88.4 / 169.0),
+            (49.0 / 13.0, 341.25 / 169.0),
+            (2.5, 0.8125),
+        ];
+        for (k, (s, (x, p))) in steps.iter().zip(want).enumerate() {
+            assert!((s.x[0] - x).abs() < 1e-12, "{k}: x {} vs {x}", s.x[0]);
+            assert!(
+                (s.p[(0, 0)] - p).abs() < 1e-12,
+                "{k}: P {} vs {p}",
+                s.p[(0, 0)]
+            );
+        }
+    }
+
+    #[test]
     fn singular_prediction_is_an_error() {
         let z = StepRecord::new(
             Vector1::new(0.0_f64),
