@@ -45,6 +45,27 @@ fn enable_selects_the_contents_resets_and_starts() {
 }
 
 #[test]
+fn enabling_again_restarts_the_capture_and_keeps_the_fifo_on() {
+    let (mut dev, mut i2c) = fifo_device();
+    i2c.update_expectations(&[
+        count(24),
+        rd(B0::FIFO_R_W, &packets(0, 2)),
+        // The contents are already selected: only the reset and the enable again.
+        wr(B0::FIFO_RST, &[0x1F]),
+        wr(B0::FIFO_RST, &[0x00]),
+        rd(B0::INT_STATUS_2, &[0x00]),
+        wr(B0::USER_CTRL, &[0x60]), // FIFO_EN still set, not toggled off
+        count(12),
+        rd(B0::FIFO_R_W, &packets(0, 1)),
+    ]);
+    let mut buf = [0; 512];
+    dev.read_fifo(&mut buf, None).unwrap();
+    dev.enable_fifo().unwrap();
+    assert_eq!(dev.read_fifo(&mut buf, None).unwrap().first_index, 0);
+    destroy_i2c(dev);
+}
+
+#[test]
 fn temperature_and_magnetometer_make_23_byte_packets() {
     let config = Config {
         fifo: Some(FifoContents {
@@ -133,6 +154,14 @@ fn a_short_maximum_burst_splits_the_read_into_whole_packets() {
     let read = dev.read_fifo(&mut buf, None).unwrap();
     assert_eq!(read.bytes, 60);
     assert_eq!(&buf[..60], &data[..]);
+    // One packet per burst is still enough.
+    dev.set_max_burst_len(12);
+    i2c.update_expectations(&[
+        count(24),
+        rd(B0::FIFO_R_W, &data[..12]),
+        rd(B0::FIFO_R_W, &data[12..24]),
+    ]);
+    assert_eq!(dev.read_fifo(&mut buf, None).unwrap().packets, 2);
     dev.set_max_burst_len(8);
     assert_eq!(
         dev.read_fifo(&mut buf, None),
@@ -337,6 +366,30 @@ fn a_failed_burst_resets_the_fifo_before_the_next_read_and_counts_what_it_held()
 }
 
 #[test]
+fn a_time_that_is_not_finite_and_positive_is_ignored() {
+    let (mut dev, mut i2c) = fifo_device();
+    let mut buf = [0; 512];
+    for t in [0.0, -0.0, f32::NAN, -1.0, f32::INFINITY] {
+        // As without a time: both packets in one burst, the count believed at once (a time
+        // of 0 would allow no more than 1 packet).
+        i2c.update_expectations(&[count(24), rd(B0::FIFO_R_W, &packets(0, 2))]);
+        assert_eq!(dev.read_fifo(&mut buf, Some(t)).unwrap().packets, 2, "{t}");
+    }
+    // Nor does such a time of a failed read count towards the next estimate.
+    i2c.update_expectations(&[
+        count(24),
+        rd(B0::FIFO_R_W, &packets(0, 2)).with_error(ErrorKind::Other),
+        wr(B0::FIFO_RST, &[0x1F]),
+        wr(B0::FIFO_RST, &[0x00]),
+    ]);
+    assert!(dev.read_fifo(&mut buf, Some(-0.1)).is_err());
+    // 0.12 s at 225 Hz: 27 samples.
+    let read = dev.read_fifo(&mut buf, Some(0.12)).unwrap();
+    assert_eq!((read.resynchronised, read.lost_samples), (true, 27));
+    destroy_i2c(dev);
+}
+
+#[test]
 fn a_burst_the_chip_never_acknowledged_keeps_the_fifo_and_the_index() {
     let nack = ErrorKind::NoAcknowledge(embedded_hal::i2c::NoAcknowledgeSource::Address);
     let (mut dev, mut i2c) = fifo_device();
@@ -363,11 +416,15 @@ fn misuse_is_an_error_without_io() {
     );
     destroy_i2c(dev);
 
-    let (mut dev, _i2c) = fifo_device();
+    let (mut dev, mut i2c) = fifo_device();
     assert_eq!(
         dev.read_fifo(&mut buf[..11], None),
         Err(Error::InvalidConfig(ConfigError::BufferTooSmall(12)))
     );
+    // Exactly one packet fits.
+    i2c.update_expectations(&[count(24), rd(B0::FIFO_R_W, &packets(0, 1))]);
+    let read = dev.read_fifo(&mut buf[..12], None).unwrap();
+    assert_eq!((read.packets, read.pending_packets), (1, 1));
     destroy_i2c(dev);
 
     let config = Config {
