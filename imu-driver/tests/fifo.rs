@@ -209,6 +209,20 @@ fn a_full_fifo_without_the_overflow_flag_is_not_an_overflow() {
 }
 
 #[test]
+fn room_for_exactly_one_more_packet_is_not_checked_for_overflow() {
+    let (mut dev, mut i2c) = fifo_device();
+    i2c.update_expectations(&[
+        count(500), // 41 packets and 8 bytes: 12 bytes free
+        count(500),
+        rd(B0::FIFO_R_W, &packets(0, 41)),
+    ]);
+    let mut buf = [0; 512];
+    let read = dev.read_fifo(&mut buf, None).unwrap();
+    assert_eq!((read.packets, read.overflow), (41, false));
+    destroy_i2c(dev);
+}
+
+#[test]
 fn overflow_delivers_the_stored_packets_resets_and_counts_the_loss() {
     let (mut dev, mut i2c) = fifo_device();
     i2c.update_expectations(&[
@@ -301,6 +315,10 @@ fn the_count_is_13_bits_and_an_impossible_count_is_read_again() {
         rd(B0::FIFO_COUNTH, &[0x1F, 0xFF]),
         rd(B0::INT_STATUS_2, &[0x00]),
         rd(B0::FIFO_R_W, &packets(0, 2)),
+        // Whole packets, but more than the FIFO holds: read again too.
+        count(43 * 12),
+        count(24),
+        rd(B0::FIFO_R_W, &packets(0, 2)),
     ]);
     assert_eq!(dev.fifo_count().unwrap(), 24);
     let mut buf = [0; 24];
@@ -308,6 +326,8 @@ fn the_count_is_13_bits_and_an_impossible_count_is_read_again() {
     assert_eq!(read.packets, 2);
     let read = dev.read_fifo(&mut buf, None).unwrap();
     assert_eq!((read.packets, read.pending_packets), (2, 40));
+    let read = dev.read_fifo(&mut buf, None).unwrap();
+    assert_eq!((read.packets, read.pending_packets), (2, 0));
     destroy_i2c(dev);
 }
 
@@ -319,6 +339,34 @@ fn a_count_the_clock_cannot_have_produced_is_read_again() {
     let mut buf = [0; 512];
     let read = dev.read_fifo(&mut buf, Some(0.02)).unwrap();
     assert_eq!((read.packets, read.overflow), (2, false));
+    // Twice not whole packets and more than the clock produced: both reads may be
+    // corrupted, so no more than the 4 packets produced (4.4999 in f32), without the margin.
+    i2c.update_expectations(&[
+        count(6 * 12 + 1),
+        count(6 * 12 + 1),
+        rd(B0::FIFO_R_W, &packets(0, 4)),
+    ]);
+    let read = dev.read_fifo(&mut buf, Some(0.02)).unwrap();
+    assert_eq!((read.packets, read.pending_packets), (4, 0));
+    destroy_i2c(dev);
+}
+
+#[test]
+fn the_clock_check_allows_one_packet_and_a_sixteenth_more() {
+    let (mut dev, mut i2c) = fifo_device();
+    // 0.1 s at 225 Hz: 22.5 → 23 samples, so up to 23 + 1 + 23 / 16 = 25 packets are
+    // believed at once; 26 are read again and no more than 25 read.
+    i2c.update_expectations(&[
+        count(25 * 12),
+        rd(B0::FIFO_R_W, &packets(0, 25)),
+        count(26 * 12),
+        count(26 * 12),
+        rd(B0::FIFO_R_W, &packets(0, 25)),
+    ]);
+    let mut buf = [0; 512];
+    assert_eq!(dev.read_fifo(&mut buf, Some(0.1)).unwrap().packets, 25);
+    let read = dev.read_fifo(&mut buf, Some(0.1)).unwrap();
+    assert_eq!((read.packets, read.first_index), (25, 25));
     destroy_i2c(dev);
 }
 
@@ -516,5 +564,15 @@ fn a_full_fifo_short_of_what_the_clock_produced_is_an_overflow_even_without_the_
     let read = dev.read_fifo(&mut buf, Some(0.19)).unwrap();
     assert!(!read.overflow);
     assert_eq!(read.first_index, 113);
+    // Full, and 0.1956 s produced 44 samples (44.01): two more than stored, an overflow.
+    i2c.update_expectations(&[
+        count(504),
+        rd(B0::INT_STATUS_2, &[0x00]),
+        rd(B0::FIFO_R_W, &packets(0, 42)),
+        wr(B0::FIFO_RST, &[0x1F]),
+        wr(B0::FIFO_RST, &[0x00]),
+    ]);
+    let read = dev.read_fifo(&mut buf, Some(0.1956)).unwrap();
+    assert_eq!((read.overflow, read.lost_samples), (true, 2));
     destroy_i2c(dev);
 }
