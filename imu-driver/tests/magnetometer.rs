@@ -6,7 +6,7 @@ use common::*;
 use embedded_hal::i2c::ErrorKind;
 use embedded_hal_mock::eh1::delay::NoopDelay;
 use embedded_hal_mock::eh1::i2c::Mock as I2cMock;
-use imu_driver::{Address, Config, Error, Icm20948, MagMode, MagSample};
+use imu_driver::{Address, Config, ConfigError, Error, FifoContents, Icm20948, MagMode, MagSample};
 
 /// Bring-up up to the first slave-4 read of WIA1, whose status poll answers `status`.
 fn until_first_status() -> Vec<embedded_hal_mock::eh1::i2c::Transaction> {
@@ -198,6 +198,24 @@ fn switching_off_stops_slave_0_and_the_master_and_shortens_the_sample_read() {
     dev.set_magnetometer_mode(&mut NoopDelay::new(), MagMode::Off)
         .unwrap();
     assert_eq!(dev.read_sample().unwrap().mag, None);
+    destroy_i2c(dev);
+}
+
+#[test]
+fn switching_off_while_the_fifo_carries_the_field_is_refused_without_io() {
+    let config = Config {
+        fifo: Some(FifoContents {
+            temperature: false,
+            magnetometer: true,
+        }),
+        ..Config::default()
+    };
+    let (mut dev, _i2c) = initialized(&config, &default_init(0));
+    assert_eq!(
+        dev.set_magnetometer_mode(&mut NoopDelay::new(), MagMode::Off),
+        Err(Error::InvalidConfig(ConfigError::FifoMagnetometerWhileOff))
+    );
+    assert_eq!(dev.config().magnetometer, MagMode::Continuous100Hz);
     destroy_i2c(dev);
 }
 
