@@ -141,6 +141,32 @@ fn a_silent_aux_bus_times_out_after_a_bounded_number_of_polls() {
 }
 
 #[test]
+fn with_the_gyro_filter_bypassed_the_poll_budget_is_for_9_khz() {
+    let config = Config {
+        gyro_dlpf: imu_driver::GyroDlpf::Bypass,
+        fifo: None,
+        ..Config::default()
+    };
+    let mut seq = reset_and_wake();
+    seq.extend(mag_setup(0x08));
+    // GYRO_CONFIG_1: FS_SEL 1 << 1, FCHOICE 0.
+    seq.extend(rates(true, 4, 0x02, 4, 0x1B));
+    seq.extend([bank(1), rd(B1::TIMEBASE_CORRECTION_PLL, &[0])]);
+    let (mut dev, mut i2c) = initialized(&config, &seq);
+    let mut seq = vec![bank(3)];
+    seq.extend(mag_write(Ak::CNTL2, 0x00));
+    // (5 ms + 3 × 112 µs) / 1 ms = 6 polls (the divider of 4 would give 19).
+    seq.pop();
+    seq.extend((0..6).map(|_| rd(B0::I2C_MST_STATUS, &[0x00])));
+    i2c.update_expectations(&seq);
+    assert_eq!(
+        dev.set_magnetometer_mode(&mut NoopDelay::new(), MagMode::Continuous10Hz),
+        Err(Error::MagnetometerTimeout)
+    );
+    destroy_i2c(dev);
+}
+
+#[test]
 fn another_device_at_the_magnetometer_address_is_named() {
     let mut seq = reset_and_wake();
     seq.extend([
