@@ -141,6 +141,22 @@ fn a_silent_aux_bus_times_out_after_a_bounded_number_of_polls() {
 }
 
 #[test]
+fn at_225_hz_the_poll_budget_covers_three_sample_periods() {
+    let (mut dev, mut i2c) = default_device();
+    let mut seq = vec![bank(3)];
+    seq.extend(mag_write(Ak::CNTL2, 0x00));
+    // Divider 4: a period of 4445 µs, so (5 ms + 3 × 4445 µs) / 1 ms = 19 polls.
+    seq.pop();
+    seq.extend((0..19).map(|_| rd(B0::I2C_MST_STATUS, &[0x00])));
+    i2c.update_expectations(&seq);
+    assert_eq!(
+        dev.set_magnetometer_mode(&mut NoopDelay::new(), MagMode::Continuous10Hz),
+        Err(Error::MagnetometerTimeout)
+    );
+    destroy_i2c(dev);
+}
+
+#[test]
 fn with_the_gyro_filter_bypassed_the_poll_budget_is_for_9_khz() {
     let config = Config {
         gyro_dlpf: imu_driver::GyroDlpf::Bypass,
