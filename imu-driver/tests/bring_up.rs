@@ -128,6 +128,22 @@ fn nack_on_the_first_access_names_the_address_and_the_other_one() {
 }
 
 #[test]
+fn another_bus_error_on_the_first_access_is_reported_as_it_is() {
+    let mut dev = Icm20948::new(
+        I2cMock::new(&[
+            bank(0),
+            rd(B0::WHO_AM_I, &[0xEA]).with_error(ErrorKind::Other),
+        ]),
+        Address::Default,
+    );
+    assert_eq!(
+        dev.init(&mut NoopDelay::new(), &Config::default()),
+        Err(Error::I2c(ErrorKind::Other))
+    );
+    destroy_i2c(dev);
+}
+
+#[test]
 fn nack_during_reset_then_a_retry_reselects_the_bank() {
     let mut seq = vec![
         bank(0),
@@ -211,4 +227,69 @@ fn works_on_a_shared_bus() {
         imu.read_sample().unwrap();
     }
     bus.into_inner().done();
+}
+
+/// Bring-up without magnetometer or FIFO, with these filter register values.
+fn init_with_filters(
+    accel: imu_driver::AccelDlpf,
+    gyro: imu_driver::GyroDlpf,
+    gyro_cfg1: u8,
+    accel_cfg: u8,
+) {
+    let config = Config {
+        accel_dlpf: accel,
+        gyro_dlpf: gyro,
+        magnetometer: MagMode::Off,
+        fifo: None,
+        ..Config::default()
+    };
+    let mut seq = reset_and_wake();
+    seq.extend(rates(true, 4, gyro_cfg1, 4, accel_cfg));
+    seq.extend([bank(1), rd(B1::TIMEBASE_CORRECTION_PLL, &[0])]);
+    let (dev, _) = initialized(&config, &seq);
+    destroy_i2c(dev);
+}
+
+#[test]
+fn every_filter_setting_writes_its_dlpfcfg_and_states_the_datasheet_bandwidths() {
+    use imu_driver::{AccelDlpf as A, GyroDlpf as G};
+    // DS-000189 Table 18: (FCHOICE, DLPFCFG, 3 dB bandwidth, noise bandwidth).
+    for (dlpf, fchoice, cfg, bw, nbw) in [
+        (A::Bypass, 0, 0, 1209.0, 1248.0),
+        (A::Hz246, 1, 1, 246.0, 265.0),
+        (A::Hz111, 1, 2, 111.4, 136.0),
+        (A::Hz50, 1, 3, 50.4, 68.8),
+        (A::Hz24, 1, 4, 23.9, 34.4),
+        (A::Hz11_5, 1, 5, 11.5, 17.0),
+        (A::Hz5_7, 1, 6, 5.7, 8.3),
+        (A::Hz473, 1, 7, 473.0, 499.0),
+    ] {
+        assert_eq!(
+            (dlpf.bandwidth_hz(), dlpf.noise_bandwidth_hz()),
+            (bw, nbw),
+            "{dlpf:?}"
+        );
+        // ACCEL_CONFIG: DLPFCFG << 3 | FS_SEL 1 (±4 g) << 1 | FCHOICE.
+        init_with_filters(dlpf, G::Hz51, 0x1B, (cfg << 3) | 0x02 | fchoice);
+    }
+    // Table 16.
+    for (dlpf, fchoice, cfg, bw, nbw) in [
+        (G::Bypass, 0, 0, 12106.0, 12316.0),
+        (G::Hz197, 1, 0, 196.6, 229.8),
+        (G::Hz152, 1, 1, 151.8, 187.6),
+        (G::Hz120, 1, 2, 119.5, 154.3),
+        (G::Hz51, 1, 3, 51.2, 73.3),
+        (G::Hz24, 1, 4, 23.9, 35.9),
+        (G::Hz11_6, 1, 5, 11.6, 17.8),
+        (G::Hz5_7, 1, 6, 5.7, 8.9),
+        (G::Hz361, 1, 7, 361.4, 376.5),
+    ] {
+        assert_eq!(
+            (dlpf.bandwidth_hz(), dlpf.noise_bandwidth_hz()),
+            (bw, nbw),
+            "{dlpf:?}"
+        );
+        // GYRO_CONFIG_1: DLPFCFG << 3 | FS_SEL 1 (±500 dps) << 1 | FCHOICE.
+        init_with_filters(A::Hz50, dlpf, (cfg << 3) | 0x02 | fchoice, 0x1B);
+    }
 }
