@@ -109,12 +109,13 @@ fn every_accel_full_scale_scales_by_its_sensitivity() {
 #[test]
 fn every_gyro_full_scale_scales_by_its_sensitivity() {
     let (mut dev, mut i2c) = device_without_mag();
-    for (range, fs_sel, lsb_per_dps) in [
-        (GyroRange::Dps250, 0, 131.0_f32),
-        (GyroRange::Dps500, 1, 65.5),
-        (GyroRange::Dps1000, 2, 32.8),
-        (GyroRange::Dps2000, 3, 16.4),
+    for (range, fs_sel, lsb_per_dps, full_scale_dps) in [
+        (GyroRange::Dps250, 0, 131.0_f32, 250.0),
+        (GyroRange::Dps500, 1, 65.5, 500.0),
+        (GyroRange::Dps1000, 2, 32.8, 1000.0),
+        (GyroRange::Dps2000, 3, 16.4, 2000.0),
     ] {
+        assert_eq!(range.full_scale_dps(), full_scale_dps);
         i2c.update_expectations(&[
             bank(2),
             wr(B2::GYRO_CONFIG_1, &[0x19 | (fs_sel << 1)]),
