@@ -235,7 +235,7 @@ fn init_with_filters(
     gyro: imu_driver::GyroDlpf,
     gyro_cfg1: u8,
     accel_cfg: u8,
-) {
+) -> (f32, f32) {
     let config = Config {
         accel_dlpf: accel,
         gyro_dlpf: gyro,
@@ -247,7 +247,9 @@ fn init_with_filters(
     seq.extend(rates(true, 4, gyro_cfg1, 4, accel_cfg));
     seq.extend([bank(1), rd(B1::TIMEBASE_CORRECTION_PLL, &[0])]);
     let (dev, _) = initialized(&config, &seq);
+    let odr_hz = (dev.config().accel_odr_hz(), dev.config().gyro_odr_hz());
     destroy_i2c(dev);
+    odr_hz
 }
 
 #[test]
@@ -270,7 +272,10 @@ fn every_filter_setting_writes_its_dlpfcfg_and_states_the_datasheet_bandwidths()
             "{dlpf:?}"
         );
         // ACCEL_CONFIG: DLPFCFG << 3 | FS_SEL 1 (±4 g) << 1 | FCHOICE.
-        init_with_filters(dlpf, G::Hz51, 0x1B, (cfg << 3) | 0x02 | fchoice);
+        let odr_hz = init_with_filters(dlpf, G::Hz51, 0x1B, (cfg << 3) | 0x02 | fchoice);
+        // Bypassed, the accelerometer runs at 4.5 kHz whatever the divider.
+        let accel_odr_hz = if fchoice == 0 { 4500.0 } else { 225.0 };
+        assert_eq!(odr_hz, (accel_odr_hz, 225.0), "{dlpf:?}");
     }
     // Table 16.
     for (dlpf, fchoice, cfg, bw, nbw) in [
@@ -290,6 +295,9 @@ fn every_filter_setting_writes_its_dlpfcfg_and_states_the_datasheet_bandwidths()
             "{dlpf:?}"
         );
         // GYRO_CONFIG_1: DLPFCFG << 3 | FS_SEL 1 (±500 dps) << 1 | FCHOICE.
-        init_with_filters(A::Hz50, dlpf, (cfg << 3) | 0x02 | fchoice, 0x1B);
+        let odr_hz = init_with_filters(A::Hz50, dlpf, (cfg << 3) | 0x02 | fchoice, 0x1B);
+        // Bypassed, the gyroscope runs at 9 kHz.
+        let gyro_odr_hz = if fchoice == 0 { 9000.0 } else { 225.0 };
+        assert_eq!(odr_hz, (225.0, gyro_odr_hz), "{dlpf:?}");
     }
 }
