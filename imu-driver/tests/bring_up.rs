@@ -75,14 +75,14 @@ fn no_fifo_no_odr_align_and_a_12_bit_accel_divider() {
         magnetometer: MagMode::Off,
         fifo: None,
         odr_align: false,
-        accel_divider: 0x0ABC,
+        accel_divider: 0x0FFF, // the largest
         ..Config::default()
     };
     let mut seq = reset_and_wake();
-    seq.extend(rates(false, 4, 0x1B, 0x0ABC, 0x1B));
+    seq.extend(rates(false, 4, 0x1B, 0x0FFF, 0x1B));
     seq.extend([bank(1), rd(B1::TIMEBASE_CORRECTION_PLL, &[0])]);
     let (dev, _) = initialized(&config, &seq);
-    assert!((dev.config().accel_odr_hz() - 1125.0 / 2749.0).abs() < 1e-6);
+    assert!((dev.config().accel_odr_hz() - 1125.0 / 4096.0).abs() < 1e-6);
     destroy_i2c(dev);
 }
 
