@@ -229,7 +229,8 @@ fn works_on_a_shared_bus() {
     bus.into_inner().done();
 }
 
-/// Bring-up without magnetometer or FIFO, with these filter register values.
+/// Bring-up without magnetometer or FIFO, with these filter register values and the
+/// waits; returns the accel and gyro output rates, Hz.
 fn init_with_filters(
     accel: imu_driver::AccelDlpf,
     gyro: imu_driver::GyroDlpf,
@@ -246,7 +247,20 @@ fn init_with_filters(
     let mut seq = reset_and_wake();
     seq.extend(rates(true, 4, gyro_cfg1, 4, accel_cfg));
     seq.extend([bank(1), rd(B1::TIMEBASE_CORRECTION_PLL, &[0])]);
-    let (dev, _) = initialized(&config, &seq);
+    // Two sample periods after the set-up: 112 µs at 9 kHz, 4445 µs at 225 Hz.
+    let wait_us = if gyro == imu_driver::GyroDlpf::Bypass {
+        224
+    } else {
+        8890
+    };
+    let mut delay = CheckedDelay::new(&[
+        DelayTrans::delay_ms(100),
+        DelayTrans::delay_ms(35),
+        DelayTrans::delay_us(wait_us),
+    ]);
+    let mut dev = Icm20948::new(I2cMock::new(&seq), Address::Default);
+    dev.init(&mut delay, &config).unwrap();
+    delay.done();
     let odr_hz = (dev.config().accel_odr_hz(), dev.config().gyro_odr_hz());
     destroy_i2c(dev);
     odr_hz

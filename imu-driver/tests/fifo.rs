@@ -142,7 +142,9 @@ fn whole_packets_are_read_in_one_burst_and_a_partial_one_is_left() {
 #[test]
 fn a_short_maximum_burst_splits_the_read_into_whole_packets() {
     let (mut dev, mut i2c) = fifo_device();
+    assert_eq!(dev.max_burst_len(), usize::MAX); // no limit by default
     dev.set_max_burst_len(32); // SMBus block limit: 2 packets per burst
+    assert_eq!(dev.max_burst_len(), 32);
     let data = packets(0, 5);
     i2c.update_expectations(&[
         count(60),
