@@ -121,7 +121,22 @@ fn nack_on_the_first_access_names_the_address_and_the_other_one() {
     let msg = err.to_string();
     assert!(
         msg.starts_with("nothing acknowledged I2C address 0x68 (NoAcknowledge(Address))")
-            && msg.contains("0x69 (Address::Alternative)"),
+            && msg.contains("AD0 pin is high, it is at 0x69 (Address::Alternative)"),
+        "{msg}"
+    );
+    destroy_i2c(dev);
+    // At the alternative address, the hint is the other way round.
+    let mut dev = Icm20948::new(
+        I2cMock::new(&[I2cTrans::write(0x69, vec![REG_BANK_SEL, 0]).with_error(nack)]),
+        Address::Alternative,
+    );
+    let msg = dev
+        .init(&mut NoopDelay::new(), &Config::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.starts_with("nothing acknowledged I2C address 0x69")
+            && msg.contains("at 0x68 (Address::Default) if its AD0 pin is low"),
         "{msg}"
     );
     destroy_i2c(dev);
@@ -194,11 +209,14 @@ fn invalid_config_is_rejected_before_any_io() {
         accel_divider: 5000,
         ..Config::default()
     };
+    let err = dev.init(&mut NoopDelay::new(), &config).unwrap_err();
     assert_eq!(
-        dev.init(&mut NoopDelay::new(), &config),
-        Err(Error::InvalidConfig(ConfigError::AccelDividerOutOfRange(
-            5000
-        )))
+        err,
+        Error::InvalidConfig(ConfigError::AccelDividerOutOfRange(5000))
+    );
+    assert_eq!(
+        err.to_string(),
+        "invalid ICM-20948 configuration: accel_divider 5000 does not fit ACCEL_SMPLRT_DIV (0..=4095)"
     );
     destroy_i2c(dev);
 }
