@@ -186,7 +186,7 @@ impl BodyBias {
     }
 
     /// Readings refused so far: gravity turned otherwise than the gyro said, beyond what the
-    /// bias's doubt explains ([`GATE_NIS`]).
+    /// bias's doubt explains (normalised innovation squared over 16.27, the 99.9% quantile).
     #[must_use]
     pub fn refused(&self) -> u32 {
         self.refused
