@@ -170,6 +170,13 @@ struct Offset {
     angle: Vector3<f32>,
 }
 
+/// How long, s, a condition of the window has held at `t_ns`: since the start of the window
+/// (`window_ns` long) it was first seen in, which `since` keeps.
+fn held_s(since: &mut Option<i64>, window_ns: i64, t_ns: i64) -> f32 {
+    let since = *since.get_or_insert(t_ns.saturating_sub(window_ns));
+    elapsed_ns(since, t_ns).unwrap_or(0) as f32 * 1e-9
+}
+
 /// A zero-velocity detector over a window of up to `W` samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Zupt<const W: usize = 256> {
@@ -404,10 +411,8 @@ impl<const W: usize> Zupt<W> {
         if !steady {
             self.steady_since_ns = None;
         } else if !self.learned {
-            let since = *self
-                .steady_since_ns
-                .get_or_insert(t_ns.saturating_sub(self.window_ns()));
-            if elapsed_ns(since, t_ns).unwrap_or(0) as f32 * 1e-9 >= s.learn_after_s {
+            let window_ns = self.window_ns();
+            if held_s(&mut self.steady_since_ns, window_ns, t_ns) >= s.learn_after_s {
                 self.gravity_mps2 = mean_a.norm();
                 self.gyro_bias = mean_w;
                 self.learned_s = s.window_s;
@@ -464,10 +469,9 @@ impl<const W: usize> Zupt<W> {
             self.off_gravity_since_ns = None;
             return;
         }
-        let since = *self
-            .off_gravity_since_ns
-            .get_or_insert(t_ns.saturating_sub(self.window_ns()));
-        if elapsed_ns(since, t_ns).unwrap_or(0) as f32 * 1e-9 >= self.settings.relearn_after_s {
+        let window_ns = self.window_ns();
+        if held_s(&mut self.off_gravity_since_ns, window_ns, t_ns) >= self.settings.relearn_after_s
+        {
             self.gravity_mps2 = mean_a.norm();
             self.learned_s = self.settings.window_s;
             self.gravity_relearned += 1;
