@@ -208,8 +208,9 @@ impl Fusion {
     }
 
     /// Dead reckoning levelled its tilt again while still, for another reason than a gyro
-    /// bias change (which [`Fusion::hand_over_gyro_bias`] follows): the output's tilt is as
-    /// wrong, and the AHRS would take seconds to pull it right. Level it too, and say so.
+    /// bias change (which [`Fusion::hand_over_gyro_bias`], called after this, follows): the
+    /// output's tilt is as wrong, and the AHRS would take seconds to pull it right. Level it
+    /// too, and say so.
     fn follow_relevel(&mut self, t_ns: i64) {
         let relevels = self.dr.relevels();
         if relevels == self.relevels {
