@@ -140,20 +140,26 @@ fn a_silent_aux_bus_times_out_after_a_bounded_number_of_polls() {
     assert_eq!(init_error(&seq), Error::MagnetometerTimeout);
 }
 
-#[test]
-fn at_225_hz_the_poll_budget_covers_three_sample_periods() {
-    let (mut dev, mut i2c) = default_device();
+/// A mode change on `dev` whose aux bus never answers: the CNTL2 write's status is polled
+/// exactly `polls` times, then it times out.
+fn mode_change_times_out_after(mut dev: Icm20948<I2cMock>, mut i2c: I2cMock, polls: usize) {
     let mut seq = vec![bank(3)];
     seq.extend(mag_write(Ak::CNTL2, 0x00));
-    // Divider 4: a period of 4445 µs, so (5 ms + 3 × 4445 µs) / 1 ms = 19 polls.
     seq.pop();
-    seq.extend((0..19).map(|_| rd(B0::I2C_MST_STATUS, &[0x00])));
+    seq.extend((0..polls).map(|_| rd(B0::I2C_MST_STATUS, &[0x00])));
     i2c.update_expectations(&seq);
     assert_eq!(
         dev.set_magnetometer_mode(&mut NoopDelay::new(), MagMode::Continuous10Hz),
         Err(Error::MagnetometerTimeout)
     );
     destroy_i2c(dev);
+}
+
+#[test]
+fn at_225_hz_the_poll_budget_covers_three_sample_periods() {
+    let (dev, i2c) = default_device();
+    // Divider 4: a period of 4445 µs, so (5 ms + 3 × 4445 µs) / 1 ms = 19 polls.
+    mode_change_times_out_after(dev, i2c, 19);
 }
 
 #[test]
@@ -168,18 +174,9 @@ fn with_the_gyro_filter_bypassed_the_poll_budget_is_for_9_khz() {
     // GYRO_CONFIG_1: FS_SEL 1 << 1, FCHOICE 0.
     seq.extend(rates(true, 4, 0x02, 4, 0x1B));
     seq.extend([bank(1), rd(B1::TIMEBASE_CORRECTION_PLL, &[0])]);
-    let (mut dev, mut i2c) = initialized(&config, &seq);
-    let mut seq = vec![bank(3)];
-    seq.extend(mag_write(Ak::CNTL2, 0x00));
+    let (dev, i2c) = initialized(&config, &seq);
     // (5 ms + 3 × 112 µs) / 1 ms = 6 polls (the divider of 4 would give 19).
-    seq.pop();
-    seq.extend((0..6).map(|_| rd(B0::I2C_MST_STATUS, &[0x00])));
-    i2c.update_expectations(&seq);
-    assert_eq!(
-        dev.set_magnetometer_mode(&mut NoopDelay::new(), MagMode::Continuous10Hz),
-        Err(Error::MagnetometerTimeout)
-    );
-    destroy_i2c(dev);
+    mode_change_times_out_after(dev, i2c, 6);
 }
 
 #[test]
