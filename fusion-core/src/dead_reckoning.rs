@@ -30,8 +30,10 @@
 //!    at every sample since, and the turn between samples is fine enough to tell
 //!    (`g·|ω|·dt` under the motion threshold), the gated zero-velocity update is applied too
 //!    ([`DeadReckoningSettings::zupt_while_turning`]), and so it is once the specific force
-//!    has matched gravity within the threshold itself for as long as a push lasts (a hand
-//!    that stops the board but keeps rocking it); otherwise the tilt error a turn makes
+//!    has matched gravity within the threshold itself for as long as a push lasts and the
+//!    board has turned by less than 4° since the last sign of a push (a hand that stops the
+//!    board but keeps rocking it; a board tilted while it glides matches gravity too, and
+//!    its velocity is then in doubt enough for the gate); otherwise the tilt error a turn makes
 //!    (gyro scale and cross-axis errors, the body-fixed accelerometer bias seen at a new
 //!    heading) would be integrated into metres of drift.
 //!    While moving, `a` is a weak measurement of the bias too (a hand-moved board's linear
@@ -154,6 +156,12 @@ const STEADY_DISAGREEMENT_MPS2: f32 = 0.05;
 /// the attitude's own levelling (a tenth of the motion threshold).
 const BODY_BIAS_RELEVEL_MPS2: f32 = 0.01;
 
+/// A hand that holds a board still and rocks it brings it back; one that turns it further
+/// than this since the specific force last looked like a push is tilting or turning it, as a
+/// hand also does while moving it, so the board is not taken to be turning on the spot, rad
+/// (4°: the trips' held pauses, rocked by 0.5–2°, need 2°).
+const ROCKING_SWING_RAD: f32 = 0.07;
+
 /// Tilt error from gyro scale errors is systematic over a move; as a random walk it is given
 /// this correlation time, s, so its variance after a few seconds of turning is about right.
 const TILT_ERROR_MEMORY_S: f32 = 3.0;
@@ -215,6 +223,9 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     /// How long the specific force in ENU has matched gravity plus the bias within the motion
     /// threshold itself, without the bias's doubt added, s.
     matched_for_s: f32,
+    /// The gyro's net rotation since the specific force last looked like a push (was not
+    /// quiet), rad.
+    matched_turn_rad: Vector3<f32>,
     disagreement: Option<Disagreement>,
     relevels: u32,
     /// The detector's count of bias changes this estimator has acted on.
@@ -319,6 +330,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             repeats: 0,
             quiet_since_rest: false,
             matched_for_s: 0.0,
+            matched_turn_rad: Vector3::zeros(),
             disagreement: None,
             relevels: 0,
             relearned_seen: 0,
@@ -520,6 +532,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         self.estimate.velocity_mps = [0.0; 3];
         self.quiet_since_rest = false;
         self.matched_for_s = 0.0;
+        self.matched_turn_rad = Vector3::zeros();
         self.disagreement = None;
         self.last_rest = None;
     }
@@ -731,13 +744,18 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     /// turn during a move is not one, however the gate would judge it); or turning while the
     /// specific force has matched gravity closely for as long as a push lasts
     /// (`moving_accel_memory_s`: a push would have shown by now), as when a hand stops the
-    /// board but keeps rocking it. Either way the turn between samples must be fine enough
+    /// board but keeps rocking it, and only rocking it: turned by less than
+    /// [`ROCKING_SWING_RAD`] since the last sign of a push (a board tilted or turned while it
+    /// glides matches gravity too, and its turn makes the velocity uncertain enough for the
+    /// gate to let it be stopped). Either way the turn between samples must be fine enough
     /// to tell a turn from a push.
     fn turning_on_the_spot(&self, zupt: &ZuptState, w: [f32; 3], dt_s: f32) -> bool {
         self.settings.zupt_while_turning
             && !zupt.still
             && zupt.gyro_rms_rad_s > self.settings.zupt.gyro_rad_s
-            && (self.quiet_since_rest || self.matched_for_s >= self.settings.moving_accel_memory_s)
+            && (self.quiet_since_rest
+                || (self.matched_for_s >= self.settings.moving_accel_memory_s
+                    && self.matched_turn_rad.norm() < ROCKING_SWING_RAD))
             && self.resolves_rotation(w, dt_s)
     }
 
@@ -806,7 +824,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         let bias = self.zupt.gyro_bias_rad_s();
         let w = [0, 1, 2].map(|i| gyro_rad_s[i] - bias[i]);
         let f_c = self.corrected(accel_mps2);
-        let quiet = self.track_gravity(f_c, moving, dt_s);
+        let quiet = self.track_gravity(f_c, w, moving, dt_s);
         if let Some(rest_m) = self.relevel_target(t_ns, zupt.still && !moving, quiet) {
             self.w_prev = w;
             return self.relevel(t_ns, f_c, rest_m);
@@ -853,13 +871,19 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     }
 
     /// Whether the specific force `f_c` matches gravity quietly (never while `moving`);
-    /// adds `dt_s` to the time it has matched gravity closely, or starts that count again.
-    fn track_gravity(&mut self, f_c: [f32; 3], moving: bool, dt_s: f32) -> bool {
+    /// adds `dt_s` to the time it has matched gravity closely, or starts that count again,
+    /// and the turn at `w` rad/s to the one since it was last not quiet.
+    fn track_gravity(&mut self, f_c: [f32; 3], w: [f32; 3], moving: bool, dt_s: f32) -> bool {
         let (quiet, matched) = self.matches_gravity(f_c);
         self.matched_for_s = if matched && !moving {
             self.matched_for_s + dt_s
         } else {
             0.0
+        };
+        self.matched_turn_rad = if quiet && !moving {
+            self.matched_turn_rad + Vector3::from(w) * dt_s
+        } else {
+            Vector3::zeros()
         };
         quiet && !moving
     }

@@ -6,7 +6,7 @@
 use fusion_core::dead_reckoning::{DeadReckoning, DeadReckoningSettings, Status, smooth_axis};
 use fusion_core::smoother::StepRecord;
 use host_sim::config::ChipConfig;
-use host_sim::quick::{SimSpec, simulate};
+use host_sim::quick::{SimOutput, SimSpec, simulate};
 use host_sim::scenario::{self, Options, Speed};
 use host_sim::trace::{ImuSample, TruthSample};
 use proptest::prelude::*;
@@ -377,12 +377,12 @@ fn rocking_back_and_forth_does_not_grow_the_bias_uncertainty() {
 }
 
 /// Pushed 0.4 m along x from rest (1 s at +0.4 m/s² and, with `stop`, 1 s at −0.4 m/s²),
-/// then rolled back and forth by ±1° at 1 Hz for 3 s, as a hand that keeps hold of the
-/// board does; 225 Hz, ideal sensor. Returns the fraction of the rocking's samples with a
+/// then rolled back and forth by ±`rock_deg` at 1 Hz for 3 s, as a hand that keeps hold of
+/// the board does; 225 Hz, ideal sensor. Returns the fraction of the rocking's samples with a
 /// zero-velocity update and the final x position and velocity.
-fn push_then_rock(stop: bool) -> (f64, f32, f32) {
+fn push_then_rock(stop: bool, rock_deg: f64) -> (f64, f32, f32) {
     let mut dr = DeadReckoning::new(DeadReckoningSettings::default());
-    let (a, w0) = (1f64.to_radians(), 2.0 * std::f64::consts::PI);
+    let (a, w0) = (rock_deg.to_radians(), 2.0 * std::f64::consts::PI);
     let g = f64::from(fusion_core::noise::G_MPS2);
     let rock_from_s = if stop { 4.0 } else { 3.0 };
     let (mut rocking, mut stopped) = (0, 0);
@@ -422,17 +422,22 @@ fn push_then_rock(stop: bool) -> (f64, f32, f32) {
 /// A board stopped by a hand that keeps rocking it is not still to the detector (its rate is
 /// over 0.02 rad/s), but once its specific force has matched gravity for longer than a push
 /// lasts it is turning on the spot, and gets zero-velocity updates; the same rocking while
-/// gliding at 0.4 m/s does not stop the glide (the gate refuses).
+/// gliding at 0.4 m/s does not stop the glide (the gate refuses). Rocked by ±2°, it swings
+/// through 4°, which is as far as a rocking hand is taken to turn a board it holds.
 #[test]
 fn a_stop_the_hand_keeps_rocking_is_a_stop() {
-    let (stopped, x_m, v_mps) = push_then_rock(true);
-    println!("held stop: {stopped:.2} of the rocking stopped, x {x_m:.4} m, v {v_mps:.5} m/s");
-    assert!(stopped > 0.7, "{stopped}");
-    assert!(
-        (x_m - 0.4).abs() < 0.01 && v_mps.abs() < 1e-3,
-        "{x_m} {v_mps}"
-    );
-    let (stopped, x_m, v_mps) = push_then_rock(false);
+    for (rock_deg, share) in [(1.0, 0.7), (2.0, 0.5)] {
+        let (stopped, x_m, v_mps) = push_then_rock(true, rock_deg);
+        println!(
+            "held stop, ±{rock_deg}°: {stopped:.2} of the rocking stopped, x {x_m:.4} m, v {v_mps:.5} m/s"
+        );
+        assert!(stopped > share, "±{rock_deg}°: {stopped}");
+        assert!(
+            (x_m - 0.4).abs() < 0.01 && v_mps.abs() < 1e-3,
+            "±{rock_deg}°: {x_m} {v_mps}"
+        );
+    }
+    let (stopped, x_m, v_mps) = push_then_rock(false, 1.0);
     println!("glide: {stopped:.2} of the rocking stopped, x {x_m:.4} m, v {v_mps:.5} m/s");
     assert_eq!(stopped, 0.0);
     // 0.2 m while accelerating, then 3 s at 0.4 m/s.
@@ -442,28 +447,18 @@ fn a_stop_the_hand_keeps_rocking_is_a_stop() {
     );
 }
 
-/// Final and worst position error (m) of `settings` on a knock: the still board tipped by
-/// 20° about x in 30 ms, faster than the ±500 °/s full scale, so that the gyro sees about
-/// two thirds of it; 3 s later turned back level in 1 s, and after 2 s still pushed 0.4 m
-/// along x (register model, datasheet noise). Also the estimator.
-fn knocked(settings: DeadReckoningSettings, seed: u64) -> (f64, f64, DeadReckoning) {
-    let text = "hold 3\nrotate 20 0 0 in 0.03\nhold 3\nrotate 0 0 0 in 1\nhold 2\nmove 0.4 0 0 in 2\nhold 3\n";
+/// `text`'s segments on the register model with datasheet noise, part `seed`.
+fn on_segments(text: &str, seed: u64) -> SimOutput {
     let sc = scenario::Scenario {
-        name: "knock".into(),
+        name: "segments".into(),
         trajectory: scenario::parse_segments(text).unwrap().build(),
         truth: host_sim::trace::GroundTruth::default(),
     };
-    let out = simulate(&SimSpec::new(sc, seed));
-    let peak_dps = out
-        .imu
-        .iter()
-        .map(|s| s.gyro_rad_s[0].abs().to_degrees())
-        .fold(0.0, f64::max);
-    // Clipped: the knock's own peak rate is about 890 °/s.
-    assert!(
-        (499.0..501.0).contains(&peak_dps),
-        "seed {seed}: {peak_dps} °/s"
-    );
+    simulate(&SimSpec::new(sc, seed))
+}
+
+/// Final and worst position error (m) of `settings` over `out`, and the estimator.
+fn errors_along(out: &SimOutput, settings: DeadReckoningSettings) -> (f64, f64, DeadReckoning) {
     let mut dr = DeadReckoning::new(settings);
     let (mut err, mut worst) = (0.0, 0.0_f64);
     for (s, truth) in out.imu.iter().zip(&out.truth) {
@@ -478,6 +473,28 @@ fn knocked(settings: DeadReckoningSettings, seed: u64) -> (f64, f64, DeadReckoni
         worst = worst.max(err);
     }
     (err, worst, dr)
+}
+
+/// Final and worst position error (m) of `settings` on a knock: the still board tipped by
+/// 20° about x in 30 ms, faster than the ±500 °/s full scale, so that the gyro sees about
+/// two thirds of it; 3 s later turned back level in 1 s, and after 2 s still pushed 0.4 m
+/// along x (register model, datasheet noise). Also the estimator.
+fn knocked(settings: DeadReckoningSettings, seed: u64) -> (f64, f64, DeadReckoning) {
+    let out = on_segments(
+        "hold 3\nrotate 20 0 0 in 0.03\nhold 3\nrotate 0 0 0 in 1\nhold 2\nmove 0.4 0 0 in 2\nhold 3\n",
+        seed,
+    );
+    let peak_dps = out
+        .imu
+        .iter()
+        .map(|s| s.gyro_rad_s[0].abs().to_degrees())
+        .fold(0.0, f64::max);
+    // Clipped: the knock's own peak rate is about 890 °/s.
+    assert!(
+        (499.0..501.0).contains(&peak_dps),
+        "seed {seed}: {peak_dps} °/s"
+    );
+    errors_along(&out, settings)
 }
 
 /// After a knock gravity turned by more than the gyro says, beyond what any bias in doubt
@@ -540,12 +557,7 @@ fn a_board_turned_onto_its_side_stops_there() {
     for (axis, turn) in [("x", "90 0 0"), ("y", "0 90 0")] {
         let text = format!("hold 3\nrotate {turn} in 2\nhold 3\nmove 0.4 0 0 in 2\nhold 3\n");
         for seed in 0..3 {
-            let sc = scenario::Scenario {
-                name: "side".into(),
-                trajectory: scenario::parse_segments(&text).unwrap().build(),
-                truth: host_sim::trace::GroundTruth::default(),
-            };
-            let out = simulate(&SimSpec::new(sc, seed));
+            let out = on_segments(&text, seed);
             let (err, _, dr) = run_to_end(
                 &out.imu,
                 out.truth.last().unwrap(),
@@ -560,6 +572,43 @@ fn a_board_turned_onto_its_side_stops_there() {
             assert!(
                 dr.zupt().gravity_relearned() >= 1,
                 "about {axis}, seed {seed}"
+            );
+        }
+    }
+}
+
+/// Pushed 0.4 m along x and back, 3 s each way with 2 s still between, while being tilted
+/// 30° about x (and back); pushed to (0.5, 0.5) m and back while turning 45° about the
+/// vertical; pushed 0.4 m in 4 s while tilted 10° (register model, datasheet noise). Between
+/// the ends of each move the board glides and its specific force matches gravity, which is
+/// how a board a hand keeps rocking at a stop looks too; the turn makes its velocity
+/// uncertain enough for the gate to take the glide for a stop. Taken as one, the trips ended
+/// up to 1.2 m (tilted), 2.0 m (turned) and 0.7 m (slowly tilted) away, 0.6–3.1 m at worst. A
+/// board turned by more than a rocking hand's swing since the last sign of a push is not
+/// stopped.
+#[test]
+fn a_board_tilted_or_turned_while_it_glides_is_not_stopped() {
+    for (what, text) in [
+        (
+            "tilted",
+            "hold 3\nmove 0.4 0 0 rotate 30 0 0 in 3\nhold 2\nmove 0 0 0 rotate 0 0 0 in 3\nhold 3\n",
+        ),
+        (
+            "turned",
+            "hold 3\nmove 0.5 0.5 0 rotate 0 0 45 in 3\nhold 2\nmove 0 0 0 rotate 0 0 0 in 3\nhold 3\n",
+        ),
+        (
+            "slowly tilted",
+            "hold 3\nmove 0.4 0 0 rotate 10 0 0 in 4\nhold 2\nmove 0 0 0 rotate 0 0 0 in 4\nhold 3\n",
+        ),
+    ] {
+        for seed in 0..3 {
+            let (err, worst, _) =
+                errors_along(&on_segments(text, seed), DeadReckoningSettings::default());
+            println!("{what}, seed {seed}: error {err:.3} m, worst {worst:.3} m");
+            assert!(
+                err < 0.05 && worst < 0.4,
+                "{what}, seed {seed}: {err} m, worst {worst} m"
             );
         }
     }
