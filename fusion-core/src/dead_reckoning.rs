@@ -30,10 +30,11 @@
 //!    at every sample since, and the turn between samples is fine enough to tell
 //!    (`g·|ω|·dt` under the motion threshold), the gated zero-velocity update is applied too
 //!    ([`DeadReckoningSettings::zupt_while_turning`]), and so it is once the specific force
-//!    has matched gravity within the threshold itself for as long as a push lasts and the
-//!    board has turned by less than 4° since the last sign of a push (a hand that stops the
-//!    board but keeps rocking it; a board tilted while it glides matches gravity too, and
-//!    its velocity is then in doubt enough for the gate); otherwise the tilt error a turn makes
+//!    has matched gravity within the threshold itself for as long as a push lasts (a hand
+//!    that stops the board but keeps rocking it), if the board has turned by less than 4°
+//!    since the last sign of a push or the filter knew it had stopped then (a board tilted
+//!    while it glides matches gravity too, and its velocity is then in doubt enough for the
+//!    gate); otherwise the tilt error a turn makes
 //!    (gyro scale and cross-axis errors, the body-fixed accelerometer bias seen at a new
 //!    heading) would be integrated into metres of drift.
 //!    While moving, `a` is a weak measurement of the bias too (a hand-moved board's linear
@@ -156,11 +157,14 @@ const STEADY_DISAGREEMENT_MPS2: f32 = 0.05;
 /// the attitude's own levelling (a tenth of the motion threshold).
 const BODY_BIAS_RELEVEL_MPS2: f32 = 0.01;
 
-/// A hand that holds a board still and rocks it brings it back; one that turns it further
-/// than this since the specific force last looked like a push is tilting or turning it, as a
-/// hand also does while moving it, so the board is not taken to be turning on the spot, rad
-/// (4°: the trips' held pauses, rocked by 0.5–2°, need 2°).
+/// A hand that holds a board still and rocks it brings it back: turned by less than this since
+/// the specific force last looked like a push, a board may be one a hand holds, rad (4°: the
+/// trips' held pauses, rocked by 0.5–2°, need 2°).
 const ROCKING_SWING_RAD: f32 = 0.07;
+
+/// The slowest a hand pushes a board, m/s (the trips' legs average 0.2–0.8 m/s, host-sim's
+/// slow there-and-back 0.3 m/s).
+const SLOWEST_GLIDE_MPS: f32 = 0.2;
 
 /// Tilt error from gyro scale errors is systematic over a move; as a random walk it is given
 /// this correlation time, s, so its variance after a few seconds of turning is about right.
@@ -223,9 +227,11 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     /// How long the specific force in ENU has matched gravity plus the bias within the motion
     /// threshold itself, without the bias's doubt added, s.
     matched_for_s: f32,
-    /// The gyro's net rotation since the specific force last looked like a push (was not
-    /// quiet), rad.
-    matched_turn_rad: Vector3<f32>,
+    /// Whether the filter's velocity was consistent with zero (the zero-velocity gate) when
+    /// the specific force last began to match gravity quietly; `None` while it does not.
+    stopped_when_quiet: Option<bool>,
+    /// The gyro's net rotation since then, rad.
+    quiet_turn_rad: Vector3<f32>,
     disagreement: Option<Disagreement>,
     relevels: u32,
     /// The detector's count of bias changes this estimator has acted on.
@@ -330,7 +336,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             repeats: 0,
             quiet_since_rest: false,
             matched_for_s: 0.0,
-            matched_turn_rad: Vector3::zeros(),
+            stopped_when_quiet: None,
+            quiet_turn_rad: Vector3::zeros(),
             disagreement: None,
             relevels: 0,
             relearned_seen: 0,
@@ -532,7 +539,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         self.estimate.velocity_mps = [0.0; 3];
         self.quiet_since_rest = false;
         self.matched_for_s = 0.0;
-        self.matched_turn_rad = Vector3::zeros();
+        self.stopped_when_quiet = None;
+        self.quiet_turn_rad = Vector3::zeros();
         self.disagreement = None;
         self.last_rest = None;
     }
@@ -744,18 +752,21 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     /// turn during a move is not one, however the gate would judge it); or turning while the
     /// specific force has matched gravity closely for as long as a push lasts
     /// (`moving_accel_memory_s`: a push would have shown by now), as when a hand stops the
-    /// board but keeps rocking it, and only rocking it: turned by less than
-    /// [`ROCKING_SWING_RAD`] since the last sign of a push (a board tilted or turned while it
-    /// glides matches gravity too, and its turn makes the velocity uncertain enough for the
-    /// gate to let it be stopped). Either way the turn between samples must be fine enough
-    /// to tell a turn from a push.
+    /// board but keeps rocking it. A board tilted or turned while it glides matches gravity
+    /// too, and its turn makes the velocity uncertain enough for the gate to let it be
+    /// stopped, so this also needs the board to have turned by less than
+    /// [`ROCKING_SWING_RAD`] since the specific force began to match quietly (a hand holding
+    /// it rocks it back), or the filter to have known it stopped then ([`Self::known_stopped`]:
+    /// turned on the spot as soon as it stopped). Either way the turn between samples must be
+    /// fine enough to tell a turn from a push.
     fn turning_on_the_spot(&self, zupt: &ZuptState, w: [f32; 3], dt_s: f32) -> bool {
         self.settings.zupt_while_turning
             && !zupt.still
             && zupt.gyro_rms_rad_s > self.settings.zupt.gyro_rad_s
             && (self.quiet_since_rest
                 || (self.matched_for_s >= self.settings.moving_accel_memory_s
-                    && self.matched_turn_rad.norm() < ROCKING_SWING_RAD))
+                    && (self.quiet_turn_rad.norm() < ROCKING_SWING_RAD
+                        || self.stopped_when_quiet == Some(true))))
             && self.resolves_rotation(w, dt_s)
     }
 
@@ -871,8 +882,8 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     }
 
     /// Whether the specific force `f_c` matches gravity quietly (never while `moving`);
-    /// adds `dt_s` to the time it has matched gravity closely, or starts that count again,
-    /// and the turn at `w` rad/s to the one since it was last not quiet.
+    /// adds `dt_s` to the time it has matched gravity closely, or starts that count again;
+    /// notes, when it begins to match quietly, whether the board was stopped then.
     fn track_gravity(&mut self, f_c: [f32; 3], w: [f32; 3], moving: bool, dt_s: f32) -> bool {
         let (quiet, matched) = self.matches_gravity(f_c);
         self.matched_for_s = if matched && !moving {
@@ -880,11 +891,15 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         } else {
             0.0
         };
-        self.matched_turn_rad = if quiet && !moving {
-            self.matched_turn_rad + Vector3::from(w) * dt_s
+        if quiet && !moving {
+            self.quiet_turn_rad += Vector3::from(w) * dt_s;
+            if self.stopped_when_quiet.is_none() {
+                self.stopped_when_quiet = Some(self.known_stopped());
+            }
         } else {
-            Vector3::zeros()
-        };
+            self.stopped_when_quiet = None;
+            self.quiet_turn_rad = Vector3::zeros();
+        }
         quiet && !moving
     }
 
@@ -1007,16 +1022,7 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
         dt_s: f32,
         coast: bool,
     ) -> Result<bool, EstimatorError> {
-        // NIS of `v = 0` per axis: v² / (P_vv + R), with H = [0, 1, 0].
-        let r = self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps;
-        let nis: f32 = axes
-            .iter()
-            .map(|kf| {
-                let v = kf.state()[1];
-                v * v / (kf.covariance()[(1, 1)] + r)
-            })
-            .sum();
-        if nis < self.settings.zupt_gate {
+        if self.zero_velocity_nis(axes) < self.settings.zupt_gate {
             return Ok(true);
         }
         if !coast {
@@ -1028,6 +1034,29 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
             kf.add_process_noise(&extra)?;
         }
         Ok(false)
+    }
+
+    /// The filter's velocity is consistent with zero (the gate), and it knows its velocity
+    /// well enough for that to mean something: the gate would refuse a glide at
+    /// [`SLOWEST_GLIDE_MPS`] along any axis.
+    fn known_stopped(&self) -> bool {
+        let r = self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps;
+        let gate = self.settings.zupt_gate;
+        self.zero_velocity_nis(&self.axes) < gate
+            && self.axes.iter().all(|kf| {
+                SLOWEST_GLIDE_MPS * SLOWEST_GLIDE_MPS / (kf.covariance()[(1, 1)] + r) >= gate
+            })
+    }
+
+    /// The joint NIS of `v = 0` over the three axes: Σ v² / (`P_vv` + R), with H = [0, 1, 0].
+    fn zero_velocity_nis(&self, axes: &[KalmanFilter<f32, 3>; 3]) -> f32 {
+        let r = self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps;
+        axes.iter()
+            .map(|kf| {
+                let v = kf.state()[1];
+                v * v / (kf.covariance()[(1, 1)] + r)
+            })
+            .sum()
     }
 
     fn zupt_model(&self) -> (Matrix1x3<f32>, Matrix1<f32>) {

@@ -84,9 +84,10 @@ pub struct DeadReckoningSettings {
     /// that begins during a move gets none (the gate alone would let a glide be stopped
     /// once the move has made the velocity uncertain), unless the specific force has matched
     /// gravity within [`DeadReckoningSettings::moving_accel_mps2`] itself for
-    /// [`DeadReckoningSettings::moving_accel_memory_s`] and it has turned by less than 4°
-    /// since the last sign of a push: a hand that stops the board but keeps rocking it (a
-    /// board tilted while it glides matches gravity too). Without it a turn is integrated blind, and the tilt error that the gyro's
+    /// [`DeadReckoningSettings::moving_accel_memory_s`], and it has turned by less than 4°
+    /// since the last sign of a push or the filter knew it had stopped then: a hand that
+    /// stops the board but keeps rocking it (a board tilted while it glides matches gravity
+    /// too). Without it a turn is integrated blind, and the tilt error that the gyro's
     /// scale and cross-axis errors and the body-fixed accelerometer bias make during the turn
     /// leak gravity into the velocity: metres after a 360° turn. Default on.
     pub zupt_while_turning: bool,
