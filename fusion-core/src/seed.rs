@@ -442,6 +442,9 @@ impl<T: RealField + Copy> Seed<T> {
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
+    use std::{format, vec::Vec};
+
     use super::*;
 
     const MS10: i64 = 10_000_000;
@@ -544,6 +547,251 @@ mod tests {
         });
         let p = seed.estimate().position_m;
         assert!(p[1] > 10.0 * p[0].abs(), "{p:?}");
+    }
+
+    /// The lab's filterpy loop for one axis, written out from its equations (no code shared
+    /// with the preset): the mean of the first `cal` readings is the bias, `|z| < clamp` → 0,
+    /// `x = F x`, `P = F P Fᵀ + q·I`, Joseph-form update with `H = [0, 0, 1]`, `R = 100`,
+    /// then `|v| < 0.05` → `v ← 0.9·v`. One `[p, v, a, P_pp, P_vv, P_aa]` per reading after
+    /// the calibration.
+    fn lab_axis(z: &[f64], cal: usize, dt: f64, q: f64, damping: bool) -> Vec<[f64; 6]> {
+        use nalgebra::{Matrix3, RowVector3, Vector3 as V3};
+        let bias = z[..cal].iter().sum::<f64>() / cal.max(1) as f64;
+        let f = Matrix3::new(1.0, dt, 0.5 * dt * dt, 0.0, 1.0, dt, 0.0, 0.0, 1.0);
+        let h = RowVector3::new(0.0, 0.0, 1.0);
+        let (mut x, mut p) = (V3::<f64>::zeros(), Matrix3::<f64>::identity() * 0.01);
+        let mut out = Vec::new();
+        for &raw in &z[cal..] {
+            let mut zk = raw - bias;
+            if zk.abs() < 0.1 {
+                zk = 0.0;
+            }
+            x = f * x;
+            p = f * p * f.transpose() + Matrix3::identity() * q;
+            let s = p[(2, 2)] + 100.0;
+            let k = p.column(2) / s;
+            x += k * (zk - x[2]);
+            let i_kh = Matrix3::identity() - k * h;
+            p = i_kh * p * i_kh.transpose() + k * 100.0 * k.transpose();
+            if damping && x[1].abs() < 0.05 {
+                x[1] *= 0.9;
+            }
+            out.push([x[0], x[1], x[2], p[(0, 0)], p[(1, 1)], p[(2, 2)]]);
+        }
+        out
+    }
+
+    /// Asserts the preset's estimate and variances on start-frame `axis` against a lab row.
+    fn assert_axis(seed: &Seed<f64>, axis: usize, want: &[f64; 6], what: &str) {
+        let e = seed.estimate();
+        let (pp, pv, pa) = seed.variances();
+        let got = [
+            e.position_m[axis],
+            e.velocity_mps[axis],
+            e.accel_mps2[axis],
+            pp[axis],
+            pv[axis],
+            pa[axis],
+        ];
+        for (g, w) in got.iter().zip(want) {
+            assert!(
+                (g - w).abs() <= 1e-9 * w.abs().max(1.0),
+                "{what}: {got:?} vs lab {want:?}"
+            );
+        }
+    }
+
+    /// Start-frame accelerations (excluding gravity) of a test trip: still for 1.5 s, then
+    /// a push and a brake per axis, each axis on its own schedule and size.
+    fn trip(k: usize) -> [f64; 3] {
+        let pulse = |start: usize, len: usize, a: f64| {
+            if (start..start + len).contains(&k) {
+                a
+            } else if (start + len..start + 2 * len).contains(&k) {
+                -a
+            } else {
+                0.0
+            }
+        };
+        [
+            pulse(150, 60, 0.6),
+            pulse(180, 40, -0.45),
+            pulse(220, 30, 0.3),
+        ]
+    }
+
+    #[test]
+    fn every_preset_axis_is_the_labs_filter() {
+        // Without rotation each axis of the 2-D and 3-D presets, and the 1-D preset on any
+        // axis, is the lab's 1-D filter on that axis's readings (P0, Q, R are diagonal and F, H
+        // block-diagonal, so the axes never mix). Biases differ per axis; damping on.
+        let bias = [0.05, -0.03, 9.8];
+        let reading = |k: usize| -> [f64; 3] { core::array::from_fn(|i| bias[i] + trip(k)[i]) };
+        let n = 500;
+        for (q, q_value) in [(SeedQ::Code, 0.1), (SeedQ::Text, 1.0)] {
+            let lab: Vec<Vec<[f64; 6]>> = (0..3)
+                .map(|i| {
+                    let z: Vec<f64> = (0..n).map(|k| reading(k)[i]).collect();
+                    lab_axis(&z, 100, 0.01, q_value, true)
+                })
+                .collect();
+            let presets: [(SeedDims, &[usize]); 5] = [
+                (SeedDims::One(Axis::X), &[0]),
+                (SeedDims::One(Axis::Y), &[1]),
+                (SeedDims::One(Axis::Z), &[2]),
+                (SeedDims::Two, &[0, 1]),
+                (SeedDims::Three, &[0, 1, 2]),
+            ];
+            for (dims, axes) in presets {
+                let mut s = SeedSettings::<f64>::new(dims);
+                s.q = q;
+                s.damping = true;
+                let mut seed = Seed::new(s);
+                for k in 0..n {
+                    seed.update(k as i64 * MS10, [0.0; 3], reading(k)).unwrap();
+                    if k < 100 {
+                        continue;
+                    }
+                    for (axis, lab) in lab.iter().enumerate() {
+                        let what = format!("{dims:?} {q:?} axis {axis} reading {k}");
+                        // Axes the preset does not estimate stay at zero.
+                        let want = if axes.contains(&axis) {
+                            lab[k - 100]
+                        } else {
+                            [0.0; 6]
+                        };
+                        assert_axis(&seed, axis, &want, &what);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fixed_dt_replaces_the_measured_interval() {
+        // The lab's scripts used dt = 0.01 s in F whatever the rate: at 200 Hz the preset
+        // with `fixed_dt_s` is the lab's filter with dt = 0.01 over 200 calibration readings.
+        let mut s = SeedSettings::<f64>::one_d_x();
+        s.fixed_dt_s = Some(0.01);
+        let mut seed = Seed::new(s);
+        let z: Vec<f64> = (0..700).map(|k| 0.05 + trip(k / 2)[0]).collect();
+        let lab = lab_axis(&z, 200, 0.01, 0.1, false);
+        for (k, &ax) in z.iter().enumerate() {
+            seed.update(k as i64 * MS10 / 2, [0.0; 3], [ax, 0.0, 9.8])
+                .unwrap();
+            if k >= 200 {
+                assert_axis(&seed, 0, &lab[k - 200], &format!("reading {k}"));
+            }
+        }
+    }
+
+    #[test]
+    fn two_d_and_three_d_undo_the_rotation_since_calibration() {
+        // A gyro bias during calibration, then a turn at a constant rate about a fixed axis
+        // (yaw for 2-D, a skew axis for 3-D), then the trip's accelerations: the body readings
+        // are the start-frame specific force rotated by the true attitude, so once rotated
+        // back the preset must be the lab's filter on the start-frame accelerations.
+        let gyro_bias = Vector3::new(0.02, -0.01, 0.03);
+        let g = Vector3::new(0.0, 0.0, 9.8);
+        let lab: Vec<Vec<[f64; 6]>> = (0..3)
+            .map(|i| {
+                let z: Vec<f64> = (0..600_usize)
+                    .map(|k| trip(k.saturating_sub(100))[i])
+                    .collect();
+                lab_axis(&z, 100, 0.01, 0.1, false)
+            })
+            .collect();
+        let cases = [
+            (SeedDims::Two, Vector3::z(), core::f64::consts::FRAC_PI_2, 2),
+            (SeedDims::Three, Vector3::new(1.0, 2.0, 2.0) / 3.0, 1.2, 3),
+        ];
+        for (dims, axis, rate_rad_s, n_axes) in cases {
+            let mut seed = Seed::new(SeedSettings::<f64>::new(dims));
+            for k in 0..600_usize {
+                // Turning for readings 120..220 (1 s); the trip's pushes start at reading 250.
+                let turning = (120..220).contains(&k);
+                let turned_s = (k.clamp(119, 219) - 119) as f64 * 0.01;
+                let q_true = UnitQuaternion::from_scaled_axis(axis * rate_rad_s * turned_s);
+                let f_start = g + Vector3::from(trip(k.saturating_sub(100)));
+                let accel = q_true.inverse() * f_start;
+                let gyro = gyro_bias
+                    + if turning {
+                        axis * rate_rad_s
+                    } else {
+                        Vector3::zeros()
+                    };
+                seed.update(k as i64 * MS10, gyro.into(), accel.into())
+                    .unwrap();
+                if k >= 100 {
+                    for (i, lab) in lab.iter().enumerate().take(n_axes) {
+                        let what = format!("{dims:?} axis {i} reading {k}");
+                        assert_axis(&seed, i, &lab[k - 100], &what);
+                    }
+                }
+            }
+            assert!(seed.estimate().position_m[0].abs() > 0.05, "the trip moved");
+        }
+    }
+
+    #[test]
+    fn calibration_window_follows_calibration_s() {
+        // 0.5 s at 100 Hz: readings 0..50 calibrate (the lab's `k < calibration`), and their
+        // mean, not more, is the bias.
+        let mut s = SeedSettings::<f64>::one_d_x();
+        s.calibration_s = 0.5;
+        let mut seed = Seed::new(s);
+        for k in 0..60 {
+            let e = seed
+                .update(
+                    k * MS10,
+                    [0.0, 0.0, 0.001 * k as f64],
+                    [0.01 * k as f64, 0.0, 9.8],
+                )
+                .unwrap();
+            assert_eq!(e.calibrating, k < 50, "reading {k}");
+            assert_eq!(seed.calibration().is_some(), k >= 50, "reading {k}");
+        }
+        let (a, g) = seed.calibration().unwrap();
+        assert!((a[0] - 0.01 * 24.5).abs() < 1e-12, "{a:?}");
+        assert!((g[2] - 0.001 * 24.5).abs() < 1e-12, "{g:?}");
+        // No calibration window: nothing to average, the biases are zero and the first
+        // reading already runs the filter.
+        let mut s = SeedSettings::<f64>::one_d_x();
+        s.calibration_s = 0.0;
+        let mut seed = Seed::new(s);
+        let e = seed.update(0, [0.0; 3], [0.5, 0.0, 9.8]).unwrap();
+        assert!(!e.calibrating);
+        assert_eq!(seed.calibration(), Some(([0.0; 3], [0.0; 3])));
+        assert!(
+            e.accel_mps2[0] > 0.0 && e.accel_mps2[0].is_finite(),
+            "{e:?}"
+        );
+    }
+
+    #[test]
+    fn thresholds_are_strict_as_in_the_lab() {
+        // The lab clamps `abs(z) < 0.1` and damps `abs(v) < 0.05`: a reading or a velocity
+        // exactly at the threshold is kept.
+        let mut seed = Seed::new(SeedSettings::<f64>::one_d_x());
+        run(&mut seed, 101, |k| {
+            ([0.0; 3], [if k == 100 { 0.1 } else { 0.0 }, 0.0, 9.8])
+        });
+        assert!(seed.estimate().accel_mps2[0] > 0.0);
+        // With dt = 0 the update cannot change v (P starts diagonal), so damping alone acts.
+        let mut s = SeedSettings::<f64>::one_d_x();
+        s.damping = true;
+        for (v0, v1) in [(0.05, 0.05), (0.04, 0.036), (-0.04, -0.036)] {
+            let mut pva = Pva::<f64, 3, 1>::new();
+            pva.kf
+                .set_state(SVector::<f64, 3>::new(0.0, v0, 0.0))
+                .unwrap();
+            pva.step(0.0, SVector::<f64, 1>::new(0.0), &s).unwrap();
+            assert!(
+                (pva.axis(0)[1] - v1).abs() < 1e-15,
+                "{v0} → {:?}",
+                pva.axis(0)
+            );
+        }
     }
 
     #[test]
