@@ -260,8 +260,11 @@ mod tests {
             / n)
             .sqrt();
         let rms = (last.iter().map(|(g, _)| g.norm_squared()).sum::<f32>() / n).sqrt();
+        let mean_g = last.iter().map(|(g, _)| *g).sum::<Vector3<f32>>() / n;
         let s = d.stats();
         assert_eq!(s.count, 8);
+        assert!((s.accel_mean_mps2 - mean_a).norm() < 1e-5, "{s:?}");
+        assert!((s.gyro_mean_rad_s - mean_g).norm() < 1e-6, "{s:?}");
         assert!((s.accel_magnitude_mean_mps2 - mean_norm).abs() < 1e-4);
         assert!((s.accel_std_mps2 - std_vec).abs() < 1e-3);
         assert!((s.gyro_rms_rad_s - rms).abs() < 1e-5);
