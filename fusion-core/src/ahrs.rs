@@ -994,4 +994,411 @@ mod tests {
         );
         assert!(ahrs.quaternion().angle_to(&q) < 1e-3);
     }
+
+    /// Settings with rejection off, so every finite sample is used: for checks of single
+    /// steps against the update equations.
+    fn accept_all(gain_per_s: f32, bias_gain_per_s2: f32) -> AhrsSettings {
+        AhrsSettings {
+            gain_per_s,
+            bias_gain_per_s2,
+            rejection_timeout_s: 0.0,
+            ..AhrsSettings::default()
+        }
+    }
+
+    /// A filter already at `q_nb`, heading known (and, with no magnetometer sample yet, any
+    /// field strength accepted).
+    fn started_at(settings: AhrsSettings, q_nb: &UnitQuaternion<f32>) -> Ahrs {
+        let mut ahrs = Ahrs::new(settings);
+        ahrs.set_quaternion(*q_nb);
+        ahrs
+    }
+
+    /// The first-order step `q ⊗ (1, ½ ω dt)`, normalised, with nalgebra's Hamilton product
+    /// (Mahony et al. 2008, Fusion).
+    fn first_order_step(
+        q: &UnitQuaternion<f32>,
+        rate_rad_s: &Vector3<f32>,
+        dt_s: f32,
+    ) -> UnitQuaternion<f32> {
+        let h = rate_rad_s * (0.5 * dt_s);
+        UnitQuaternion::new_normalize(q.quaternion() * Quaternion::new(1.0, h.x, h.y, h.z))
+    }
+
+    fn assert_same_q(got: &UnitQuaternion<f32>, want: &UnitQuaternion<f32>, tol: f32) {
+        let d = (got.quaternion().coords - want.quaternion().coords).amax();
+        assert!(d < tol, "{got:?} against {want:?}: {d}");
+    }
+
+    #[test]
+    fn gyro_integration_is_the_first_order_quaternion_step() {
+        let q0 = Euler::from_degrees(20.0, -35.0, 120.0).to_quaternion();
+        let g = Vector3::new(0.0, 0.0, G);
+        let gyro = Vector3::new(0.3, -0.7, 1.1);
+        let mut ahrs = started_at(accept_all(0.0, 0.0), &q0);
+        ahrs.update(gyro, g, None, 0.02);
+        assert_same_q(
+            &ahrs.quaternion(),
+            &first_order_step(&q0, &gyro, 0.02),
+            1e-6,
+        );
+        // A known rotation: 1 rad/s about body z for 1 s turns the yaw by 1 rad (each
+        // normalised first-order step falls short by (ω dt)² / 12 of its angle: 1e-5 here).
+        let mut ahrs = started_at(accept_all(0.0, 0.0), &UnitQuaternion::identity());
+        for _ in 0..100 {
+            ahrs.update(Vector3::new(0.0, 0.0, 1.0), g, None, 0.01);
+        }
+        assert!(
+            (ahrs.euler().yaw_rad - 1.0).abs() < 1e-4,
+            "{:?}",
+            ahrs.euler()
+        );
+    }
+
+    #[test]
+    fn one_step_follows_the_update_equations() {
+        // ω = ω_gyro − b + k_p e and ḃ = −k_i e, e the sum of measured × predicted for
+        // gravity (against up) and the field's horizontal part (against east), worked with
+        // nalgebra's rotations instead of the filter's rotation-matrix rows.
+        let (k_p, k_i, dt) = (2.0, 0.5, 0.05);
+        let settings = AhrsSettings {
+            gain_per_s: k_p,
+            bias_gain_per_s2: k_i,
+            ..AhrsSettings::default()
+        };
+        let q0 = Euler::from_degrees(20.0, -35.0, 120.0).to_quaternion();
+        // The sensors see 5° more tilt and 4° less heading than the estimate: both within
+        // the 10° rejection angles.
+        let tilted = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 5f32.to_radians()) * q0;
+        let turned = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 4f32.to_radians()) * q0;
+        let accel = tilted.inverse() * Vector3::new(0.0, 0.0, G);
+        let mag = turned.inverse() * Vector3::new(0.0, 22.0, -42.0);
+        let gyro = Vector3::new(0.3, -0.2, 0.1);
+        let bias0 = Vector3::new(0.01, -0.02, 0.03);
+
+        let up = q0.inverse() * Vector3::z();
+        let east = q0.inverse() * Vector3::x();
+        let e = accel.normalize().cross(&up) + mag.cross(&up).normalize().cross(&east);
+        let bias = bias0 - e * (k_i * dt);
+        let want = first_order_step(&q0, &(gyro - bias + e * k_p), dt);
+
+        let mut ahrs = started_at(settings, &q0);
+        ahrs.set_gyro_bias_rad_s(bias0);
+        let f = ahrs.update(gyro, accel, Some(mag), dt);
+        assert!(
+            !f.accel_ignored && !f.mag_ignored && !f.accel_recovery && !f.mag_recovery,
+            "{f:?}"
+        );
+        assert!(
+            (ahrs.gyro_bias_rad_s() - bias).amax() < 1e-6,
+            "{} against {bias}",
+            ahrs.gyro_bias_rad_s()
+        );
+        assert_same_q(&ahrs.quaternion(), &want, 1e-6);
+        assert_eq!(ahrs.accel_mps2(), accel);
+    }
+
+    #[test]
+    fn an_error_beyond_ninety_degrees_is_corrected_at_full_rate() {
+        let (k_p, dt) = (1.0, 0.01);
+        let level = UnitQuaternion::identity();
+        // Gravity measured 120° from up, about x: measured × predicted is sin 120° along x,
+        // stretched to unit length.
+        let a = Vector3::new(0.0, 120f32.to_radians().sin(), 120f32.to_radians().cos()) * G;
+        let mut ahrs = started_at(accept_all(k_p, 0.0), &level);
+        ahrs.update(Vector3::zeros(), a, None, dt);
+        let want = first_order_step(&level, &Vector3::new(k_p, 0.0, 0.0), dt);
+        assert_same_q(&ahrs.quaternion(), &want, 1e-7);
+        // Exactly upside down the error has no direction: nothing to correct, and no NaN.
+        let mut ahrs = started_at(accept_all(k_p, 0.0), &level);
+        ahrs.update(Vector3::zeros(), Vector3::new(0.0, 0.0, -G), None, dt);
+        assert_eq!(ahrs.quaternion(), level);
+    }
+
+    #[test]
+    fn the_gyro_bias_is_clamped_to_its_limit() {
+        let settings = AhrsSettings {
+            gyro_bias_limit_rad_s: 0.01,
+            bias_gain_per_s2: 100.0,
+            ..AhrsSettings::default()
+        };
+        let mut ahrs = Ahrs::new(settings);
+        ahrs.set_gyro_bias_rad_s(Vector3::new(-0.2, 0.005, 0.2));
+        assert_eq!(ahrs.gyro_bias_rad_s(), Vector3::new(-0.01, 0.005, 0.01));
+        // A large error drives the estimate past the limit on both signs: roll 5° and pitch
+        // −5° give e = (+, −, 0), and k_i dt = 1 makes the step −e.
+        let mut ahrs = started_at(settings, &UnitQuaternion::identity());
+        let tilt = Euler::from_degrees(5.0, -5.0, 0.0).to_quaternion();
+        let a = tilt.inverse() * Vector3::new(0.0, 0.0, G);
+        let e = a.normalize().cross(&Vector3::z());
+        assert!(e.x > 0.05 && e.y < -0.05 && e.z == 0.0, "{e}");
+        ahrs.update(Vector3::zeros(), a, None, 0.01);
+        assert_eq!(ahrs.gyro_bias_rad_s(), Vector3::new(-0.01, 0.01, 0.0));
+    }
+
+    #[test]
+    fn the_rejection_counter_drains_nine_times_faster_than_it_fills() {
+        // dt = 1/64 s against a 1 s timeout: every sum is exact in binary.
+        let (dt, timeout) = (1.0 / 64.0, 1.0);
+        let mut r = Rejection::default();
+        for _ in 0..32 {
+            assert!(!r.accept(false, dt, timeout));
+        }
+        assert_eq!(r.counter_s, 0.5);
+        assert!(r.accept(true, dt, timeout));
+        assert_eq!(r.counter_s, 0.5 - 9.0 / 64.0);
+        // 41/64 s of rejection reach the timeout again: recovery, the sample is used.
+        for _ in 0..40 {
+            assert!(!r.accept(false, dt, timeout));
+        }
+        assert!(r.accept(false, dt, timeout));
+        assert_eq!(r.counter_s, timeout);
+        // Recovery lasts until the counter has drained (8 accepted samples of 9/64 s), and
+        // meanwhile a disagreeing sample is still used.
+        for _ in 0..7 {
+            assert!(r.accept(true, dt, timeout) && r.recovering);
+        }
+        assert_eq!(r.counter_s, 1.0 / 64.0);
+        assert!(r.accept(false, dt, timeout), "still recovering");
+        assert!(r.accept(true, dt, timeout) && !r.recovering);
+        assert_eq!(r.counter_s, 0.0);
+        assert!(!r.accept(false, dt, timeout), "recovered: rejecting again");
+    }
+
+    #[test]
+    fn rejection_angles_and_their_disabled_values() {
+        assert!((rejection_cos(60.0, true) - 0.5).abs() < 1e-6);
+        // Disabled, every cosine (even −1, the opposite direction) agrees.
+        for (deg, enabled) in [
+            (0.0, true),
+            (-5.0, true),
+            (180.0, true),
+            (200.0, true),
+            (60.0, false),
+        ] {
+            assert!(rejection_cos(deg, enabled) < -1.0, "{deg} {enabled}");
+        }
+    }
+
+    #[test]
+    fn rejection_is_off_without_a_timeout_or_a_gain() {
+        let g = Vector3::new(0.0, 0.0, G);
+        // 0.3 g sideways while level: apparent gravity 16.7° off.
+        let pushed = Vector3::new(0.3 * G, 0.0, G);
+        for settings in [
+            AhrsSettings {
+                rejection_timeout_s: 0.0,
+                ..AhrsSettings::default()
+            },
+            AhrsSettings {
+                gain_per_s: 0.0,
+                ..AhrsSettings::default()
+            },
+            AhrsSettings {
+                accel_rejection_deg: 0.0,
+                ..AhrsSettings::default()
+            },
+        ] {
+            let mut ahrs = Ahrs::new(settings);
+            ahrs.update(Vector3::zeros(), g, None, 0.01);
+            let f = ahrs.update(Vector3::zeros(), pushed, None, 0.01);
+            assert!(!f.accel_ignored && !f.accel_recovery, "{settings:?}: {f:?}");
+        }
+    }
+
+    #[test]
+    fn field_strength_tolerance_bounds() {
+        let g = Vector3::new(0.0, 0.0, G);
+        let m = Vector3::new(0.0, 20.0, -40.0);
+        // ±25 % of the strength that set the heading.
+        for (factor, disturbed) in [(1.2, false), (1.3, true), (0.8, false), (0.7, true)] {
+            let mut ahrs = Ahrs::new(AhrsSettings::default());
+            ahrs.update(Vector3::zeros(), g, Some(m), 0.01);
+            let f = ahrs.update(Vector3::zeros(), g, Some(m * factor), 0.01);
+            assert_eq!(
+                (f.mag_disturbed, f.mag_ignored),
+                (disturbed, disturbed),
+                "{factor}"
+            );
+        }
+        // 0 turns the check off.
+        let settings = AhrsSettings {
+            mag_field_tolerance: 0.0,
+            ..AhrsSettings::default()
+        };
+        for factor in [0.1, 3.0] {
+            let mut ahrs = Ahrs::new(settings);
+            ahrs.update(Vector3::zeros(), g, Some(m), 0.01);
+            let f = ahrs.update(Vector3::zeros(), g, Some(m * factor), 0.01);
+            assert!(!f.mag_disturbed && !f.mag_ignored, "{factor}: {f:?}");
+        }
+    }
+
+    #[test]
+    fn initialisation_waits_for_a_usable_accelerometer() {
+        let settings = AhrsSettings {
+            min_accel_mps2: 3.0,
+            ..AhrsSettings::default()
+        };
+        let mut ahrs = Ahrs::new(settings);
+        let f = ahrs.flags();
+        assert!(f.initialising && f.heading_unknown && f.accel_ignored && f.mag_ignored);
+        assert!(!f.accel_degenerate && !f.non_finite_input);
+        // Free fall (just below the minimum), with a non-finite magnetometer.
+        let nan_mag = Some(Vector3::new(f32::NAN, 0.0, 0.0));
+        let f = ahrs.update(Vector3::zeros(), Vector3::new(0.0, 0.0, 2.9), nan_mag, 0.01);
+        assert!(
+            f.initialising && f.accel_ignored && f.accel_degenerate,
+            "{f:?}"
+        );
+        assert!(
+            f.non_finite_input && f.mag_ignored && f.heading_unknown,
+            "{f:?}"
+        );
+        let inf_accel = Vector3::new(0.0, f32::INFINITY, 0.0);
+        let f = ahrs.update(Vector3::zeros(), inf_accel, None, 0.01);
+        assert!(f.initialising && f.accel_ignored, "{f:?}");
+        assert!(!f.accel_degenerate && f.non_finite_input, "{f:?}");
+        assert_eq!(ahrs.quaternion(), UnitQuaternion::identity());
+        // The first usable sample, just above the minimum, sets roll and pitch as they are:
+        // roll 30° reads gravity as (0, sin 30°, cos 30°).
+        let (s, c) = libm::sincosf(30f32.to_radians());
+        let a = Vector3::new(0.0, s, c) * 3.1;
+        let f = ahrs.update(Vector3::zeros(), a, None, 0.01);
+        assert!(
+            !f.initialising && !f.accel_ignored && !f.accel_degenerate,
+            "{f:?}"
+        );
+        assert!(f.heading_unknown && !f.non_finite_input, "{f:?}");
+        assert_eq!(ahrs.accel_mps2(), a);
+        let want = Euler::from_degrees(30.0, 0.0, 0.0).to_quaternion();
+        assert!(ahrs.quaternion().angle_to(&want) < 1e-6);
+    }
+
+    #[test]
+    fn an_accelerometer_too_long_to_square_is_unusable() {
+        let mut ahrs = started_at(AhrsSettings::default(), &UnitQuaternion::identity());
+        let a = Vector3::new(0.0, 0.0, 1e20);
+        let f = ahrs.update(Vector3::zeros(), a, None, 0.01);
+        assert!(
+            f.accel_ignored && f.accel_degenerate && !f.non_finite_input,
+            "{f:?}"
+        );
+        assert_eq!(ahrs.accel_mps2(), a);
+    }
+
+    #[test]
+    fn gravity_and_linear_acceleration_in_both_frames() {
+        // With a declination, so the magnetic state is turned back into true north.
+        let settings = AhrsSettings {
+            declination_deg: 13.0,
+            ..accept_all(0.0, 0.0)
+        };
+        let q = Euler::from_degrees(10.0, -20.0, 30.0).to_quaternion();
+        let linear_nav = Vector3::new(1.0, 2.0, -0.5);
+        let a = q.inverse() * (linear_nav + Vector3::new(0.0, 0.0, G));
+        let mut ahrs = started_at(settings, &q);
+        ahrs.update(Vector3::zeros(), a, None, 0.01);
+        assert!(
+            ahrs.quaternion().angle_to(&q) < 1e-6,
+            "set_quaternion round trip"
+        );
+        let e = ahrs.euler().to_degrees();
+        assert!(
+            (e[0] - 10.0).abs() < 1e-3 && (e[1] + 20.0).abs() < 1e-3,
+            "{e:?}"
+        );
+        assert!((e[2] - 30.0).abs() < 1e-3, "{e:?}");
+        // Yaw 30° counterclockwise from east is heading 60° clockwise from north.
+        assert!((ahrs.heading_rad().to_degrees() - 60.0).abs() < 1e-3);
+        let gravity_body = q.inverse() * Vector3::new(0.0, 0.0, G);
+        assert!((ahrs.gravity_body_mps2() - gravity_body).amax() < 1e-5);
+        assert!((ahrs.linear_accel_body_mps2() - q.inverse() * linear_nav).amax() < 1e-5);
+        assert!((ahrs.linear_accel_nav_mps2() - linear_nav).amax() < 1e-5);
+        // NED of an ENU vector (e, n, u) is (n, e, −u).
+        for v in [Vector3::x(), Vector3::y(), Vector3::z()] {
+            let enu = q * v;
+            let ned = Vector3::new(enu.y, enu.x, -enu.z);
+            assert!((ahrs.quaternion_ned() * v - ned).amax() < 1e-6, "{v}");
+        }
+    }
+
+    #[test]
+    fn a_zero_period_changes_nothing() {
+        let q = Euler::from_degrees(10.0, -20.0, 30.0).to_quaternion();
+        // The sensors see 5° more heading: a real period would correct towards it.
+        let seen = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 5f32.to_radians()) * q;
+        let (a, m) = still_reading(&seen, &Vector3::new(0.0, 22.0, -42.0));
+        let mut ahrs = started_at(AhrsSettings::default(), &q);
+        let f = ahrs.update(Vector3::new(0.1, 0.2, 0.3), a, Some(m), 0.0);
+        assert!(
+            !f.mag_ignored && !f.accel_ignored && !f.non_finite_input,
+            "{f:?}"
+        );
+        assert!(ahrs.quaternion().angle_to(&q) < 1e-6);
+        assert_eq!(ahrs.gyro_bias_rad_s(), Vector3::zeros());
+    }
+
+    #[test]
+    fn a_field_within_about_half_a_degree_of_vertical_has_no_heading() {
+        let g = Vector3::new(0.0, 0.0, G);
+        let off_vertical = |deg: f32| {
+            let (s, c) = libm::sincosf(deg.to_radians());
+            Vector3::new(0.0, s, -c) * 45.0
+        };
+        // The first sample: no heading from it.
+        for (deg, degenerate) in [(0.3, true), (1.0, false)] {
+            let mut ahrs = Ahrs::new(AhrsSettings::default());
+            let f = ahrs.update(Vector3::zeros(), g, Some(off_vertical(deg)), 0.01);
+            assert_eq!(
+                (f.mag_degenerate, f.mag_ignored, f.heading_unknown),
+                (degenerate, degenerate, degenerate),
+                "{deg}°"
+            );
+        }
+        // Later samples: degenerate, or (at 1°) too weak horizontally against the reference.
+        let mut ahrs = Ahrs::new(AhrsSettings::default());
+        ahrs.update(
+            Vector3::zeros(),
+            g,
+            Some(Vector3::new(0.0, 20.0, -40.0)),
+            0.01,
+        );
+        for (deg, degenerate) in [(0.3, true), (1.0, false)] {
+            let f = ahrs.update(Vector3::zeros(), g, Some(off_vertical(deg)), 0.01);
+            assert!(f.mag_ignored, "{deg}°");
+            assert_eq!(
+                (f.mag_degenerate, f.mag_disturbed),
+                (degenerate, !degenerate)
+            );
+        }
+        let f = ahrs.update(
+            Vector3::zeros(),
+            g,
+            Some(Vector3::new(1e20, 0.0, 0.0)),
+            0.01,
+        );
+        assert!(
+            f.mag_ignored && f.mag_degenerate && !f.non_finite_input,
+            "{f:?}"
+        );
+    }
+
+    #[test]
+    fn reset_starts_again_with_the_same_settings() {
+        let settings = AhrsSettings {
+            declination_deg: 13.0,
+            ..AhrsSettings::default()
+        };
+        let mut ahrs = Ahrs::new(settings);
+        let (a, m) = still_reading(
+            &Euler::from_degrees(10.0, 20.0, 30.0).to_quaternion(),
+            &Vector3::new(0.0, 22.0, -42.0),
+        );
+        ahrs.update(Vector3::zeros(), a, Some(m), 0.01);
+        ahrs.set_gyro_bias_rad_s(Vector3::new(0.01, 0.0, 0.0));
+        ahrs.reset();
+        assert_eq!(ahrs, Ahrs::new(settings));
+        assert_eq!(ahrs.settings(), &settings);
+    }
 }
