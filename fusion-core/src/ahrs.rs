@@ -35,7 +35,8 @@
 //!   (free fall), a zero magnetometer or one parallel to gravity is ignored and flagged.
 //! - **Non-finite input** is never an error: a non-finite gyro or `dt_s` skips the sample
 //!   (the state stays as it was), a non-finite accelerometer or magnetometer is treated as
-//!   missing; [`AhrsFlags::non_finite_input`] says so. Finite input never fails.
+//!   missing; [`AhrsFlags::non_finite_input`] says so. Finite input never fails (a
+//!   rotation step too large for `f32`, |ω| dt beyond ~1e19 rad, leaves the attitude as it was).
 //!
 //! Everything is `f32`; there is no allocation and no randomness, so the same input gives
 //! bit-identical output. The attitude is `q_nb`, body → ENU (see [`crate::convention`]).
@@ -653,9 +654,18 @@ impl Ahrs {
         let nx = x + w * h[0] + y * h[2] - z * h[1];
         let ny = y + w * h[1] - x * h[2] + z * h[0];
         let nz = z + w * h[2] + x * h[1] - y * h[0];
-        let inv = 1.0 / libm::sqrtf(nw * nw + nx * nx + ny * ny + nz * nz);
-        self.q_nm =
-            UnitQuaternion::new_unchecked(Quaternion::new(nw * inv, nx * inv, ny * inv, nz * inv));
+        let n2 = nw * nw + nx * nx + ny * ny + nz * nz;
+        // A step beyond ~1e19 rad (an absurd but finite rate or period) overflows `n2`, and
+        // normalising would zero the quaternion: keep the attitude instead.
+        if n2 < f32::INFINITY {
+            let inv = 1.0 / libm::sqrtf(n2);
+            self.q_nm = UnitQuaternion::new_unchecked(Quaternion::new(
+                nw * inv,
+                nx * inv,
+                ny * inv,
+                nz * inv,
+            ));
+        }
     }
 
     /// The attitude `q_nb`, body → ENU (true north if the declination is set).
@@ -1400,5 +1410,23 @@ mod tests {
         ahrs.reset();
         assert_eq!(ahrs, Ahrs::new(settings));
         assert_eq!(ahrs.settings(), &settings);
+    }
+
+    #[test]
+    fn an_absurd_but_finite_step_keeps_a_unit_attitude() {
+        // |ω| dt beyond ~1e19 rad overflows the first-order step's norm; before the guard the
+        // quaternion became zero and then NaN for good.
+        let g = Vector3::new(0.0, 0.0, G);
+        for (rate_rad_s, dt_s) in [(1e30, 0.01), (1.0, 1e30), (3e38, 3e38)] {
+            let mut ahrs = started_at(AhrsSettings::default(), &UnitQuaternion::identity());
+            ahrs.update(Vector3::new(rate_rad_s, 0.0, 0.0), g, None, dt_s);
+            ahrs.update(Vector3::zeros(), g, None, 0.01);
+            let q = ahrs.quaternion();
+            assert!(
+                q.angle_to(&UnitQuaternion::identity()) < 1e-6,
+                "{rate_rad_s} {dt_s}: {q:?}"
+            );
+            assert!((q.quaternion().norm() - 1.0).abs() < 1e-6);
+        }
     }
 }
