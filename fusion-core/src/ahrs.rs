@@ -381,7 +381,7 @@ impl Ahrs {
     }
 
     /// The rare cases of [`Ahrs::update`]: a non-finite gyro or period, initialisation,
-    /// and the first magnetometer sample.
+    /// the first magnetometer sample, and finite rates whose sum overflows.
     #[cold]
     #[inline(never)]
     fn update_rare(
@@ -417,10 +417,17 @@ impl Ahrs {
                 }
             }
         } else {
-            // Initialised, first magnetometer sample: an ordinary 6-axis step first.
-            self.step(&gyro_rad_s, &accel_mps2, None, dt_s);
+            // Initialised: the first magnetometer sample (an ordinary 6-axis step first, the
+            // heading below), or a finite gyro whose sum overflowed (the ordinary step).
+            let step_mag = if self.flags.heading_unknown {
+                None
+            } else {
+                mag.as_ref()
+            };
+            self.step(&gyro_rad_s, &accel_mps2, step_mag, dt_s);
         }
         if !self.flags.initialising
+            && self.flags.heading_unknown
             && let Some(m) = mag
         {
             self.initialise_heading(&m);
@@ -1428,5 +1435,19 @@ mod tests {
             );
             assert!((q.quaternion().norm() - 1.0).abs() < 1e-6);
         }
+    }
+
+    #[test]
+    fn a_rate_too_large_to_sum_still_rejects_a_disagreeing_magnetometer() {
+        // The components' sum overflows, so the sample takes the careful path; it used to
+        // take the magnetometer as a first sample there and turn the heading onto it.
+        let g = Vector3::new(0.0, 0.0, G);
+        let m = Vector3::new(0.0, 20.0, -40.0);
+        let mut ahrs = Ahrs::new(AhrsSettings::default());
+        ahrs.update(Vector3::zeros(), g, Some(m), 0.01);
+        let turned = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 40f32.to_radians()) * m;
+        let f = ahrs.update(Vector3::new(3e38, 3e38, 0.0), g, Some(turned), 0.01);
+        assert!(f.mag_ignored && !f.heading_unknown, "{f:?}");
+        assert!(ahrs.euler().yaw_rad.abs() < 1e-6, "{:?}", ahrs.euler());
     }
 }
