@@ -1130,6 +1130,7 @@ mod tests {
         let mut ahrs = started_at(accept_all(k_p, 0.0), &level);
         ahrs.update(Vector3::zeros(), Vector3::new(0.0, 0.0, -G), None, dt);
         assert_eq!(ahrs.quaternion(), level);
+        assert_eq!(ahrs.gyro_bias_rad_s(), Vector3::zeros());
     }
 
     #[test]
@@ -1277,11 +1278,11 @@ mod tests {
         assert!(f.initialising && f.accel_ignored, "{f:?}");
         assert!(!f.accel_degenerate && f.non_finite_input, "{f:?}");
         assert_eq!(ahrs.quaternion(), UnitQuaternion::identity());
-        // The first usable sample, just above the minimum, sets roll and pitch as they are:
-        // roll 30° reads gravity as (0, sin 30°, cos 30°).
+        // The first usable sample, just above the minimum, sets roll and pitch as they are
+        // (roll 30° reads gravity as (0, sin 30°, cos 30°)), even with no period yet.
         let (s, c) = libm::sincosf(30f32.to_radians());
         let a = Vector3::new(0.0, s, c) * 3.1;
-        let f = ahrs.update(Vector3::zeros(), a, None, 0.01);
+        let f = ahrs.update(Vector3::zeros(), a, None, 0.0);
         assert!(
             !f.initialising && !f.accel_ignored && !f.accel_degenerate,
             "{f:?}"
