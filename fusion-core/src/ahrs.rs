@@ -1451,4 +1451,41 @@ mod tests {
         assert!(f.mag_ignored && !f.heading_unknown, "{f:?}");
         assert!(ahrs.euler().yaw_rad.abs() < 1e-6, "{:?}", ahrs.euler());
     }
+
+    #[test]
+    fn the_first_recovered_magnetometer_sample_corrects_by_its_direction_alone() {
+        // dt = 1/64 s against a 4/64 s timeout: the 4th disturbed sample is used again, with
+        // its horizontal part normalised like any other (a 40 % stronger field corrects no
+        // faster), and becomes the new strength reference.
+        let (k_p, dt) = (0.5, 1.0 / 64.0);
+        let settings = AhrsSettings {
+            gain_per_s: k_p,
+            bias_gain_per_s2: 0.0,
+            rejection_timeout_s: 4.0 / 64.0,
+            ..AhrsSettings::default()
+        };
+        let g = Vector3::new(0.0, 0.0, G);
+        let m = Vector3::new(0.0, 20.0, -40.0);
+        let mut ahrs = Ahrs::new(settings);
+        ahrs.update(Vector3::zeros(), g, Some(m), dt);
+        let level = UnitQuaternion::identity();
+        assert_eq!(ahrs.quaternion(), level);
+        let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 8f32.to_radians());
+        let moved = turn * m * 1.4;
+        for _ in 0..3 {
+            let f = ahrs.update(Vector3::zeros(), g, Some(moved), dt);
+            assert!(f.mag_disturbed && f.mag_ignored && !f.mag_recovery, "{f:?}");
+        }
+        assert_eq!(ahrs.quaternion(), level);
+        let f = ahrs.update(Vector3::zeros(), g, Some(moved), dt);
+        assert!(f.mag_disturbed && !f.mag_ignored && f.mag_recovery, "{f:?}");
+        let e = moved.cross(&Vector3::z()).normalize().cross(&Vector3::x());
+        assert_same_q(
+            &ahrs.quaternion(),
+            &first_order_step(&level, &(e * k_p), dt),
+            1e-7,
+        );
+        let f = ahrs.update(Vector3::zeros(), g, Some(moved), dt);
+        assert!(!f.mag_disturbed && !f.mag_ignored, "{f:?}");
+    }
 }
