@@ -366,22 +366,24 @@ impl Ahrs {
         dt_s: f32,
     ) -> AhrsFlags {
         // One sum catches a NaN or infinite gyro or period (finite rates above ~1e37 would
-        // overflow it and take the careful path, which accepts them). The accelerometer and
-        // magnetometer are checked where their norms are computed anyway.
+        // overflow it and take the careful path, which hands them back to the step here).
+        // The accelerometer and magnetometer are checked where their norms are computed anyway.
         let sum = gyro_rad_s.x + gyro_rad_s.y + gyro_rad_s.z + dt_s;
-        if !sum.is_finite()
+        if (!sum.is_finite()
             || dt_s < 0.0
             || self.flags.initialising
-            || self.flags.heading_unknown && mag_ut.is_some()
+            || self.flags.heading_unknown && mag_ut.is_some())
+            && let Some(flags) = self.update_rare(gyro_rad_s, accel_mps2, mag_ut, dt_s)
         {
-            return self.update_rare(gyro_rad_s, accel_mps2, mag_ut, dt_s);
+            return flags;
         }
         self.step(&gyro_rad_s, &accel_mps2, mag_ut.as_ref(), dt_s);
         self.flags
     }
 
     /// The rare cases of [`Ahrs::update`]: a non-finite gyro or period, initialisation,
-    /// the first magnetometer sample, and finite rates whose sum overflows.
+    /// and the first magnetometer sample. `None` hands the sample back to the ordinary
+    /// step (finite rates whose sum overflowed).
     #[cold]
     #[inline(never)]
     fn update_rare(
@@ -390,11 +392,11 @@ impl Ahrs {
         accel_mps2: Vector3<f32>,
         mag_ut: Option<Vector3<f32>>,
         dt_s: f32,
-    ) -> AhrsFlags {
+    ) -> Option<AhrsFlags> {
         let finite = |v: &Vector3<f32>| v.iter().all(|c| c.is_finite());
         if !finite(&gyro_rad_s) || !dt_s.is_finite() || dt_s < 0.0 {
             self.flags.non_finite_input = true;
-            return self.flags;
+            return Some(self.flags);
         }
         let mag = mag_ut.filter(finite);
         if self.flags.initialising {
@@ -416,18 +418,14 @@ impl Ahrs {
                     self.q_nm = rp.to_quaternion();
                 }
             }
+        } else if self.flags.heading_unknown {
+            // Initialised, first magnetometer sample: an ordinary 6-axis step first.
+            self.step(&gyro_rad_s, &accel_mps2, None, dt_s);
         } else {
-            // Initialised: the first magnetometer sample (an ordinary 6-axis step first, the
-            // heading below), or a finite gyro whose sum overflowed (the ordinary step).
-            let step_mag = if self.flags.heading_unknown {
-                None
-            } else {
-                mag.as_ref()
-            };
-            self.step(&gyro_rad_s, &accel_mps2, step_mag, dt_s);
+            // Only a finite gyro whose sum overflowed gets here: the ordinary step.
+            return None;
         }
         if !self.flags.initialising
-            && self.flags.heading_unknown
             && let Some(m) = mag
         {
             self.initialise_heading(&m);
@@ -435,7 +433,7 @@ impl Ahrs {
         if mag_ut.is_some() && mag.is_none() {
             self.flags.non_finite_input = true;
         }
-        self.flags
+        Some(self.flags)
     }
 
     /// The filter proper; inputs are finite, `dt_s ≥ 0`, the filter is initialised and the
