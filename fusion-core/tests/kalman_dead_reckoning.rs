@@ -475,6 +475,20 @@ fn errors_along(out: &SimOutput, settings: DeadReckoningSettings) -> (f64, f64, 
     (err, worst, dr)
 }
 
+/// Asserts that the default estimator ends `text`'s segments within `final_m` of the truth and
+/// is never more than `worst_m` off, on part seeds 0–2.
+fn ends_within(what: &str, text: &str, final_m: f64, worst_m: f64) {
+    for seed in 0..3 {
+        let (err, worst, _) =
+            errors_along(&on_segments(text, seed), DeadReckoningSettings::default());
+        println!("{what}, seed {seed}: error {err:.3} m, worst {worst:.3} m");
+        assert!(
+            err < final_m && worst < worst_m,
+            "{what}, seed {seed}: {err} m, worst {worst} m"
+        );
+    }
+}
+
 /// Final and worst position error (m) of `settings` on a knock: the still board tipped by
 /// 20° about x in 30 ms, faster than the ±500 °/s full scale, so that the gyro sees about
 /// two thirds of it; 3 s later turned back level in 1 s, and after 2 s still pushed 0.4 m
@@ -606,15 +620,7 @@ fn a_board_tilted_or_turned_while_it_glides_is_not_stopped() {
             "hold 3\nmove 0.3 0 0 rotate 20 0 0 in 1.5\nmove 0.6 0 0 rotate 0 0 0 in 1.5\nhold 2\nmove 0 0 0 in 2\nhold 3\n",
         ),
     ] {
-        for seed in 0..3 {
-            let (err, worst, _) =
-                errors_along(&on_segments(text, seed), DeadReckoningSettings::default());
-            println!("{what}, seed {seed}: error {err:.3} m, worst {worst:.3} m");
-            assert!(
-                err < 0.05 && worst < 0.4,
-                "{what}, seed {seed}: {err} m, worst {worst} m"
-            );
-        }
+        ends_within(what, text, 0.05, 0.4);
     }
 }
 
@@ -627,15 +633,7 @@ fn a_board_tilted_or_turned_while_it_glides_is_not_stopped() {
 #[test]
 fn a_board_turned_on_the_spot_as_soon_as_it_stops_stays_there() {
     let text = "hold 3\nmove 0.4 0 0 in 2\nrotate 0 0 90 in 2\nmove 0.4 0.4 0 in 2\nhold 3\n";
-    for seed in 0..3 {
-        let (err, worst, _) =
-            errors_along(&on_segments(text, seed), DeadReckoningSettings::default());
-        println!("seed {seed}: error {err:.3} m, worst {worst:.3} m");
-        assert!(
-            err < 0.03 && worst < 0.1,
-            "seed {seed}: {err} m, worst {worst} m"
-        );
-    }
+    ends_within("turned on the spot", text, 0.03, 0.1);
 }
 
 /// Pushed 0.4 m along x while tilted 20° about x, held there 1.5 s by a hand that rocks it by
@@ -646,13 +644,5 @@ fn a_board_turned_on_the_spot_as_soon_as_it_stops_stays_there() {
 #[test]
 fn a_board_held_at_a_new_tilt_is_held() {
     let text = "hold 3\nmove 0.4 0 0 rotate 20 0 0 in 2\nmove 0.4 0 0 rotate 20 0 0 in 1.5 wobble 1.5 1 0.5 0.5 0.7\nmove 0 0 0 rotate 0 0 0 in 2\nhold 3\n";
-    for seed in 0..3 {
-        let (err, worst, _) =
-            errors_along(&on_segments(text, seed), DeadReckoningSettings::default());
-        println!("seed {seed}: error {err:.3} m, worst {worst:.3} m");
-        assert!(
-            err < 0.03 && worst < 0.15,
-            "seed {seed}: {err} m, worst {worst} m"
-        );
-    }
+    ends_within("held at a tilt", text, 0.03, 0.15);
 }
