@@ -227,8 +227,8 @@ pub struct DeadReckoning<A: Attitude = Ahrs, const W: usize = 256> {
     /// How long the specific force in ENU has matched gravity plus the bias within the motion
     /// threshold itself, without the bias's doubt added, s.
     matched_for_s: f32,
-    /// Whether the filter's velocity was consistent with zero (the zero-velocity gate) when
-    /// the specific force last began to match gravity quietly; `None` while it does not.
+    /// Whether the filter knew the board had stopped ([`Self::known_stopped`]) when the
+    /// specific force last began to match gravity quietly; `None` while it does not.
     stopped_when_quiet: Option<bool>,
     /// The gyro's net rotation since then, rad.
     quiet_turn_rad: Vector3<f32>,
