@@ -1040,23 +1040,26 @@ impl<A: Attitude, const W: usize> DeadReckoning<A, W> {
     /// well enough for that to mean something: the gate would refuse a glide at
     /// [`SLOWEST_GLIDE_MPS`] along any axis.
     fn known_stopped(&self) -> bool {
-        let r = self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps;
         let gate = self.settings.zupt_gate;
         self.zero_velocity_nis(&self.axes) < gate
-            && self.axes.iter().all(|kf| {
-                SLOWEST_GLIDE_MPS * SLOWEST_GLIDE_MPS / (kf.covariance()[(1, 1)] + r) >= gate
-            })
+            && self
+                .axes
+                .iter()
+                .all(|kf| self.velocity_nis(kf, SLOWEST_GLIDE_MPS) >= gate)
     }
 
-    /// The joint NIS of `v = 0` over the three axes: Σ v² / (`P_vv` + R), with H = [0, 1, 0].
+    /// The joint NIS of `v = 0` over the three axes, with each axis's own velocity.
     fn zero_velocity_nis(&self, axes: &[KalmanFilter<f32, 3>; 3]) -> f32 {
-        let r = self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps;
         axes.iter()
-            .map(|kf| {
-                let v = kf.state()[1];
-                v * v / (kf.covariance()[(1, 1)] + r)
-            })
+            .map(|kf| self.velocity_nis(kf, kf.state()[1]))
             .sum()
+    }
+
+    /// The NIS of `v = 0` on one axis whose velocity is `v_mps`: v² / (`P_vv` + R), with
+    /// H = [0, 1, 0].
+    fn velocity_nis(&self, kf: &KalmanFilter<f32, 3>, v_mps: f32) -> f32 {
+        let r = self.settings.zupt_sigma_mps * self.settings.zupt_sigma_mps;
+        v_mps * v_mps / (kf.covariance()[(1, 1)] + r)
     }
 
     fn zupt_model(&self) -> (Matrix1x3<f32>, Matrix1<f32>) {
